@@ -1,0 +1,53 @@
+# OctoPath's commands. Each target installs what it needs into .venv first, so a fresh clone
+# needs nothing but python3 and cargo.
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+
+VENV ?= .venv
+PY := $(VENV)/bin/python
+CARGO ?= cargo
+export PYO3_PYTHON := $(abspath $(PY))
+export VIRTUAL_ENV := $(abspath $(VENV))
+
+.PHONY: demo test test-rust test-python bench lint install clean
+
+## demo: install, then run the main job on the built-in defaults (writes out/demo/)
+demo: install
+	$(VENV)/bin/octopath demo --out out/demo
+
+## test: install, then run every Rust and Python test
+test: install test-rust test-python
+
+test-rust:
+	$(CARGO) test --workspace --locked
+
+test-python: install
+	$(PY) -m pytest
+
+## bench: benchmarks against the named peers (ratios; results under benches/results/)
+bench: install
+	$(PY) benches/run.py
+
+## lint: formatting, clippy and ruff
+lint: $(VENV)/.deps
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+# The virtual environment and the Python dependencies (redone when pyproject.toml changes).
+$(PY):
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+
+$(VENV)/.deps: pyproject.toml | $(PY)
+	$(PY) -m pip install -q "maturin>=1.9.4,<2"
+	$(PY) -m pip install -q $$($(PY) scripts/extras.py dev plot)
+	touch $@
+
+## install: build the extension (release) and install the package into .venv
+install: $(VENV)/.deps
+	$(VENV)/bin/maturin develop --release --quiet
+
+clean:
+	rm -rf target $(VENV) out

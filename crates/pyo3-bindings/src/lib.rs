@@ -1,0 +1,19 @@
+//! `octopath._core`: the Python face of OctoPath's Rust crates.
+//!
+//! This crate only converts: NumPy arrays in (borrowed, checked), NumPy arrays out (moved from
+//! Rust memory, no copies), core errors to Python exceptions. All behaviour lives in the core
+//! crates, which know nothing of Python.
+
+mod arrays;
+mod errors;
+mod kinematics;
+
+use pyo3::prelude::*;
+
+/// The extension module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    kinematics::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,12 @@
+"""OctoPath: learned local trajectory planning for mobile robots.
+
+The heavy lifting happens in Rust (``octopath._core``); this package re-exports it as the public
+API and adds the Python-side workflow (command line, demo). Frames follow ROS REP-103 (x forward,
+y left, z up, yaw counter-clockwise) and every quantity is in SI units.
+"""
+
+from __future__ import annotations
+
+from octopath._core import IcrFit, OdometryEKF, SkidSteer, __version__
+
+__all__ = ["IcrFit", "OdometryEKF", "SkidSteer", "__version__"]
