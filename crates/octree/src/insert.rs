@@ -1,0 +1,403 @@
+//! Scan insertion: validation, parallel ray tracing into sparse bitmaps
+//! ("bricks" of 8x8x8 leaves), and one ordered depth-first tree update.
+//!
+//! Why this equals OctoMap's sequential `insertPointCloud`: OctoMap updates
+//! every key of the de-duplicated free set once (miss) and every key of the
+//! occupied set once (hit), the sets being disjoint. The early abort of
+//! `updateNode` only depends on the value the key had *before* the batch
+//! (updates of other keys, expansion and pruning never change the value or
+//! known-ness at a key), so the set of effective updates is order-free. The
+//! final state of a node is fixed by the last update passing through it, at
+//! which point its children are final; so evaluating prune-or-max bottom-up
+//! once per touched node gives the same tree. Pruned leaves are expanded
+//! exactly when at least one effective update lies below them.
+
+use rayon::prelude::*;
+
+use crate::key::{spread3, KeyCoder, OcTreeKey};
+use crate::ray::{clipped_end, for_each_ray_key, norm_f32, sub};
+use crate::tree::{Brick, Octree};
+use crate::OctreeError;
+
+/// Summary of one insertion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct InsertStats {
+    /// Number of input points.
+    pub points: usize,
+    /// Number of beams traced (after `discretize` de-duplication).
+    pub rays: usize,
+    /// Distinct cells updated as free (misses).
+    pub free_cells: usize,
+    /// Distinct cells updated as occupied (hits).
+    pub occupied_cells: usize,
+    /// Tree size after the insertion.
+    pub num_nodes: usize,
+}
+
+/// A validated beam: origin -> `end`, with the end cell occupied if `hit`.
+#[derive(Clone, Copy)]
+pub(crate) struct Beam {
+    end: [f32; 3],
+    key: OcTreeKey,
+    hit: bool,
+}
+
+const LUT3: [u16; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
+
+/// Open-addressing map from brick code to a brick; consecutive keys of a
+/// ray usually fall into the same brick, which is cached.
+pub(crate) struct BrickMap {
+    slots: Vec<u32>,
+    shift: u32,
+    pub(crate) bricks: Vec<Brick>,
+    last_hi: u64,
+    last_idx: usize,
+}
+
+impl BrickMap {
+    pub(crate) fn new(expected: usize) -> Self {
+        let cap = (expected.max(8) * 2).next_power_of_two();
+        BrickMap {
+            slots: vec![0; cap],
+            shift: 64 - cap.trailing_zeros(),
+            bricks: Vec::with_capacity(expected),
+            last_hi: u64::MAX,
+            last_idx: 0,
+        }
+    }
+
+    #[inline]
+    fn hash(&self, code: u64) -> usize {
+        (code.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as usize
+    }
+
+    fn grow(&mut self) {
+        let cap = self.slots.len() * 2;
+        self.slots = vec![0; cap];
+        self.shift = 64 - cap.trailing_zeros();
+        let mask = cap - 1;
+        for (i, b) in self.bricks.iter().enumerate() {
+            let mut h = (b.code.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as usize;
+            while self.slots[h] != 0 {
+                h = (h + 1) & mask;
+            }
+            self.slots[h] = i as u32 + 1;
+        }
+    }
+
+    #[inline]
+    fn lookup(&mut self, code: u64) -> usize {
+        let mask = self.slots.len() - 1;
+        let mut h = self.hash(code);
+        loop {
+            let s = self.slots[h];
+            if s == 0 {
+                break;
+            }
+            if self.bricks[s as usize - 1].code == code {
+                return s as usize - 1;
+            }
+            h = (h + 1) & mask;
+        }
+        let idx = self.bricks.len();
+        self.bricks.push(Brick::new(code));
+        self.slots[h] = idx as u32 + 1;
+        if self.bricks.len() * 2 > self.slots.len() {
+            self.grow();
+        }
+        idx
+    }
+
+    /// Mark `key` as free (`hit == false`) or occupied.
+    #[inline]
+    pub(crate) fn set(&mut self, key: OcTreeKey, hit: bool) {
+        let k = key.0;
+        let hi = ((k[0] >> 3) as u64) | (((k[1] >> 3) as u64) << 16) | (((k[2] >> 3) as u64) << 32);
+        if hi != self.last_hi {
+            let code = spread3((k[0] >> 3) as u64)
+                | (spread3((k[1] >> 3) as u64) << 1)
+                | (spread3((k[2] >> 3) as u64) << 2);
+            self.last_idx = self.lookup(code);
+            self.last_hi = hi;
+        }
+        let b = (LUT3[(k[0] & 7) as usize]
+            | (LUT3[(k[1] & 7) as usize] << 1)
+            | (LUT3[(k[2] & 7) as usize] << 2)) as usize;
+        let brick = &mut self.bricks[self.last_idx];
+        if hit {
+            brick.occ[b >> 6] |= 1 << (b & 63);
+        } else {
+            brick.free[b >> 6] |= 1 << (b & 63);
+        }
+    }
+}
+
+/// Merge brick lists (OR of equal codes), sort by code and remove occupied
+/// cells from the free masks. Deterministic for any split of the input.
+pub(crate) fn finish_bricks(mut parts: Vec<Vec<Brick>>) -> Vec<Brick> {
+    let mut all = if parts.len() == 1 {
+        parts.pop().unwrap_or_default()
+    } else {
+        parts.concat()
+    };
+    all.sort_unstable_by_key(|b| b.code);
+    let mut out: Vec<Brick> = Vec::with_capacity(all.len());
+    for b in all {
+        match out.last_mut() {
+            Some(last) if last.code == b.code => {
+                for w in 0..8 {
+                    last.occ[w] |= b.occ[w];
+                    last.free[w] |= b.free[w];
+                }
+            }
+            _ => out.push(b),
+        }
+    }
+    for b in &mut out {
+        for w in 0..8 {
+            b.free[w] &= !b.occ[w];
+        }
+    }
+    out
+}
+
+fn check_origin(coder: &KeyCoder, origin: [f32; 3]) -> Result<OcTreeKey, OctreeError> {
+    if !origin.iter().all(|c| c.is_finite()) {
+        return Err(OctreeError::InvalidOrigin("non-finite coordinate"));
+    }
+    coder.point_to_key(origin).ok_or(OctreeError::InvalidOrigin(
+        "outside the key range of the tree",
+    ))
+}
+
+/// `computeUpdate`'s per-point decision: full beam + hit, or clipped beam.
+#[inline]
+fn beam_for(
+    coder: &KeyCoder,
+    origin: [f32; 3],
+    p: [f32; 3],
+    max_range: f64,
+) -> Result<Beam, &'static str> {
+    if !p.iter().all(|c| c.is_finite()) {
+        return Err("non-finite coordinate");
+    }
+    if max_range < 0.0 || norm_f32(sub(p, origin)) <= max_range {
+        let key = coder
+            .point_to_key(p)
+            .ok_or("outside the key range of the tree")?;
+        Ok(Beam {
+            end: p,
+            key,
+            hit: true,
+        })
+    } else {
+        let end = clipped_end(origin, p, max_range);
+        let key = coder
+            .point_to_key(end)
+            .ok_or("beam clipped at max_range ends outside the key range")?;
+        Ok(Beam {
+            end,
+            key,
+            hit: false,
+        })
+    }
+}
+
+impl Octree {
+    /// OctoMap `insertPointCloud(scan, origin, maxrange, lazy_eval, discretize)`.
+    ///
+    /// `max_range < 0` means unlimited. All points are validated first: on
+    /// error (non-finite or out-of-range point or origin) the tree is
+    /// unchanged and the error names the first bad point. The resulting tree
+    /// is identical to OctoMap's for every thread count.
+    pub fn insert_point_cloud(
+        &mut self,
+        points: &[[f32; 3]],
+        origin: [f32; 3],
+        max_range: f64,
+        discretize: bool,
+        lazy: bool,
+    ) -> Result<InsertStats, OctreeError> {
+        if max_range.is_nan() {
+            return Err(OctreeError::InvalidArgument("max_range is NaN".into()));
+        }
+        let coder = self.coder;
+        let ko = check_origin(&coder, origin)?;
+        let beams = self.make_beams(points, origin, max_range, discretize)?;
+        let bricks = self.trace(&beams, origin, ko);
+        let mut stats = InsertStats {
+            points: points.len(),
+            rays: beams.len(),
+            ..Default::default()
+        };
+        for b in &bricks {
+            for w in 0..8 {
+                stats.occupied_cells += b.occ[w].count_ones() as usize;
+                stats.free_cells += b.free[w].count_ones() as usize;
+            }
+        }
+        if let Some(a) = self.decay_per_insert {
+            self.decay_occupied(a)?;
+        }
+        self.apply_bricks(&bricks, lazy)?;
+        stats.num_nodes = self.num_nodes;
+        Ok(stats)
+    }
+
+    fn make_beams(
+        &self,
+        points: &[[f32; 3]],
+        origin: [f32; 3],
+        max_range: f64,
+        discretize: bool,
+    ) -> Result<Vec<Beam>, OctreeError> {
+        let coder = self.coder;
+        if discretize {
+            // computeDiscreteUpdate: unique endpoint keys, replaced by cell centres
+            let mut keys = Vec::with_capacity(points.len());
+            for (index, p) in points.iter().enumerate() {
+                if !p.iter().all(|c| c.is_finite()) {
+                    return Err(OctreeError::InvalidPoint {
+                        index,
+                        reason: "non-finite coordinate",
+                    });
+                }
+                let k = coder.point_to_key(*p).ok_or(OctreeError::InvalidPoint {
+                    index,
+                    reason: "outside the key range of the tree",
+                })?;
+                keys.push((k.morton(), index));
+            }
+            keys.sort_unstable();
+            keys.dedup_by_key(|e| e.0);
+            let mut beams = Vec::with_capacity(keys.len());
+            let mut first_err: Option<(usize, &'static str)> = None;
+            for (m, index) in keys {
+                let c = coder.key_to_point(OcTreeKey::from_morton(m));
+                match beam_for(&coder, origin, c, max_range) {
+                    Ok(b) => beams.push(b),
+                    Err(reason) => {
+                        if first_err.is_none_or(|(i, _)| index < i) {
+                            first_err = Some((index, reason));
+                        }
+                    }
+                }
+            }
+            match first_err {
+                Some((index, reason)) => Err(OctreeError::InvalidPoint { index, reason }),
+                None => Ok(beams),
+            }
+        } else {
+            let f = |(index, p): (usize, &[f32; 3])| {
+                beam_for(&coder, origin, *p, max_range)
+                    .map_err(|reason| OctreeError::InvalidPoint { index, reason })
+            };
+            match &self.pool {
+                Some(pool) if points.len() > 8192 => {
+                    // collect() on an indexed parallel iterator reports the first error in order
+                    let r: Result<Vec<Beam>, OctreeError> =
+                        pool.install(|| points.par_iter().enumerate().map(f).collect());
+                    match r {
+                        Ok(v) => Ok(v),
+                        // rayon may report any failing index: find the first serially
+                        Err(_) => points.iter().enumerate().map(f).collect(),
+                    }
+                }
+                _ => points.iter().enumerate().map(f).collect(),
+            }
+        }
+    }
+
+    fn trace(&self, beams: &[Beam], origin: [f32; 3], ko: OcTreeKey) -> Vec<Brick> {
+        let coder = self.coder;
+        let run = |chunk: &[Beam]| -> Vec<Brick> {
+            let mut map = BrickMap::new(1024.max(chunk.len() / 4));
+            for b in chunk {
+                for_each_ray_key(&coder, origin, b.end, ko, b.key, |k| map.set(k, false));
+                if b.hit {
+                    map.set(b.key, true);
+                }
+            }
+            map.bricks
+        };
+        let parts = match &self.pool {
+            Some(pool) if beams.len() >= 256 => {
+                let chunk = beams.len().div_ceil(self.threads * 4).max(64);
+                pool.install(|| beams.par_chunks(chunk).map(run).collect::<Vec<_>>())
+            }
+            _ => vec![run(beams)],
+        };
+        finish_bricks(parts)
+    }
+
+    /// OctoMap `insertRay(origin, end, maxrange, lazy_eval)`: misses along the
+    /// beam and a hit at `end` (only a clipped miss beam if `max_range > 0`
+    /// and the beam is longer). Equivalent to OctoMap's per-key updates.
+    pub fn insert_ray(
+        &mut self,
+        origin: [f32; 3],
+        end: [f32; 3],
+        max_range: f64,
+        lazy: bool,
+    ) -> Result<(), OctreeError> {
+        let coder = self.coder;
+        let ko = check_origin(&coder, origin)?;
+        if !end.iter().all(|c| c.is_finite()) || max_range.is_nan() {
+            return Err(OctreeError::InvalidPoint {
+                index: 0,
+                reason: "non-finite coordinate",
+            });
+        }
+        let mr = if max_range > 0.0 { max_range } else { -1.0 };
+        let beam = beam_for(&coder, origin, end, mr)
+            .map_err(|reason| OctreeError::InvalidPoint { index: 0, reason })?;
+        let mut map = BrickMap::new(16);
+        for_each_ray_key(&coder, origin, beam.end, ko, beam.key, |k| {
+            map.set(k, false)
+        });
+        if beam.hit {
+            map.set(beam.key, true);
+        }
+        let bricks = finish_bricks(vec![map.bricks]);
+        self.apply_bricks(&bricks, lazy)
+    }
+
+    /// OctoMap `updateNode(point, occupied, lazy_eval)` for one cell.
+    pub fn update_node(
+        &mut self,
+        point: [f32; 3],
+        occupied: bool,
+        lazy: bool,
+    ) -> Result<(), OctreeError> {
+        if !point.iter().all(|c| c.is_finite()) {
+            return Err(OctreeError::InvalidPoint {
+                index: 0,
+                reason: "non-finite coordinate",
+            });
+        }
+        let key = self
+            .coder
+            .point_to_key(point)
+            .ok_or(OctreeError::InvalidPoint {
+                index: 0,
+                reason: "outside the key range of the tree",
+            })?;
+        self.update_keys(&[(key, occupied)], lazy)
+    }
+
+    /// Apply hit/miss updates to distinct cells as one batch (same result as
+    /// OctoMap calling `updateNode` for each, in any order). If a key appears
+    /// twice, a hit wins (like `computeUpdate`'s removal of occupied cells).
+    pub fn update_keys(
+        &mut self,
+        updates: &[(OcTreeKey, bool)],
+        lazy: bool,
+    ) -> Result<(), OctreeError> {
+        let mut map = BrickMap::new(updates.len() / 8 + 8);
+        for &(k, hit) in updates {
+            map.set(k, hit);
+        }
+        let bricks = finish_bricks(vec![map.bricks]);
+        self.apply_bricks(&bricks, lazy)
+    }
+}
