@@ -59,7 +59,7 @@ fn main() {
         "scan: {} points (40 x 1800 beams, misses dropped)",
         pts.len()
     );
-    if let Some(path) = args.get(1) {
+    if let Some(path) = args.get(1).filter(|p| !p.is_empty()) {
         let mut bytes = Vec::with_capacity(pts.len() * 12);
         for p in &pts {
             for c in p {

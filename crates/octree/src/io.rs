@@ -11,7 +11,7 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
 
 use crate::key::TREE_DEPTH;
-use crate::tree::{Node, Octree, ABSENT, LEAF};
+use crate::tree::{Node, Octree, LEAF, MAX_SLOTS};
 use crate::OctreeError;
 
 /// First line of a `.bt` file.
@@ -87,15 +87,10 @@ impl Octree {
         if node.child == LEAF || depth >= TREE_DEPTH {
             return Some(self.model.max_likelihood(node.val));
         }
-        let base = node.child as usize * 8;
-        let mut collapsible = true;
+        let mut collapsible = self.mask_of(n) == 0xff;
         let mut first = 0.0f32;
-        for i in 0..8 {
-            if self.nodes[base + i].child == ABSENT {
-                collapsible = false;
-                continue;
-            }
-            match self.ml_rec(base + i, depth + 1, flags, counts) {
+        for (i, slot) in self.kids(n) {
+            match self.ml_rec(slot, depth + 1, flags, counts) {
                 None => collapsible = false,
                 Some(v) => {
                     if i == 0 {
@@ -142,25 +137,20 @@ impl Octree {
     }
 
     fn bt_rec(&self, n: usize, depth: u32, flags: &[u8], stop: u32, out: &mut Vec<u8>) {
-        let node = self.nodes[n];
         let mut bytes = [0u8; 2];
-        let mut inner = [false; 8];
-        if node.child != LEAF && depth < TREE_DEPTH {
-            let base = node.child as usize * 8;
-            for (i, is_inner) in inner.iter_mut().enumerate() {
-                let c: Node = self.nodes[base + i];
-                if c.child == ABSENT {
-                    continue;
-                }
+        let mut inner = [usize::MAX; 8];
+        if depth < TREE_DEPTH {
+            for (i, slot) in self.kids(n) {
+                let c: Node = self.nodes[slot];
                 let cd = depth + 1;
                 let has_children = c.child != LEAF && cd < TREE_DEPTH;
-                let pruned = has_children && cd >= stop && flags[base + i] & WOULD_PRUNE != 0;
+                let pruned = has_children && cd >= stop && flags[slot] & WOULD_PRUNE != 0;
                 let code = if has_children && !pruned {
-                    *is_inner = true;
+                    inner[i] = slot;
                     3u8
                 } else {
                     let occ = if pruned {
-                        flags[base + i] & ML_OCC != 0
+                        flags[slot] & ML_OCC != 0
                     } else {
                         self.model.is_occupied(self.model.max_likelihood(c.val))
                     };
@@ -172,14 +162,12 @@ impl Octree {
                 };
                 bytes[i / 4] |= code << (2 * (i % 4));
             }
-            out.extend_from_slice(&bytes);
-            for (i, is_inner) in inner.iter().enumerate() {
-                if *is_inner {
-                    self.bt_rec(base + i, depth + 1, flags, stop, out);
-                }
+        }
+        out.extend_from_slice(&bytes);
+        for slot in inner {
+            if slot != usize::MAX {
+                self.bt_rec(slot, depth + 1, flags, stop, out);
             }
-        } else {
-            out.extend_from_slice(&bytes);
         }
     }
 
@@ -213,15 +201,11 @@ impl Octree {
                 crate::key::OcTreeKey([0; 3]),
                 &mut |_, d, node, leaf| {
                     out.extend_from_slice(&node.val.to_le_bytes());
-                    let mut mask = 0u8;
-                    if !leaf && d < TREE_DEPTH {
-                        let base = node.child as usize * 8;
-                        for i in 0..8 {
-                            if self.nodes[base + i].child != ABSENT {
-                                mask |= 1 << i;
-                            }
-                        }
-                    }
+                    let mask = if !leaf && d < TREE_DEPTH {
+                        self.nodes[node.child as usize].child as u8
+                    } else {
+                        0
+                    };
                     out.push(mask);
                 },
             );
@@ -243,6 +227,7 @@ impl Octree {
                 val: tree.model.clamp_max,
                 child: LEAF,
             };
+            tree.root_exists = true;
             tree.num_nodes = 1;
             tree.read_bt_node(&mut r, 0, 0)?;
         }
@@ -255,17 +240,6 @@ impl Octree {
         Ok(tree)
     }
 
-    fn new_children(&mut self, n: usize) -> usize {
-        if self.nodes[n].child == LEAF {
-            let b = self.alloc_block(Node {
-                val: 0.0,
-                child: ABSENT,
-            });
-            self.nodes[n].child = b;
-        }
-        self.nodes[n].child as usize * 8
-    }
-
     fn read_bt_node<R: BufRead>(
         &mut self,
         r: &mut R,
@@ -275,20 +249,19 @@ impl Octree {
         let mut b = [0u8; 2];
         r.read_exact(&mut b)
             .map_err(|_| corrupt("truncated .bt data"))?;
-        if self.blocks_in_use() >= crate::tree::MAX_BLOCKS {
+        if self.nodes.len() + 9 >= MAX_SLOTS {
             return Err(OctreeError::CapacityExceeded);
         }
+        let mut mask = 0u8;
+        let mut vals = [0.0f32; 8];
         let mut inner = [false; 8];
         for i in 0..8 {
             let code = (b[i / 4] >> (2 * (i % 4))) & 3;
             if code == 0 {
                 continue;
             }
-            if depth >= TREE_DEPTH {
-                return Err(corrupt(".bt node below depth 16"));
-            }
-            let base = self.new_children(n);
-            let val = match code {
+            mask |= 1 << i;
+            vals[i] = match code {
                 1 => self.model.clamp_min,
                 2 => self.model.clamp_max,
                 _ => {
@@ -296,27 +269,36 @@ impl Octree {
                     -200.0
                 }
             };
-            self.nodes[base + i] = Node { val, child: LEAF };
-            self.num_nodes += 1;
         }
-        for (i, is_inner) in inner.iter().enumerate() {
-            if *is_inner {
+        if mask == 0 {
+            return Ok(());
+        }
+        if depth >= TREE_DEPTH {
+            return Err(corrupt(".bt node below depth 16"));
+        }
+        let g = self.alloc_group(mask);
+        let mut slot = g + 1;
+        let mut slots = [usize::MAX; 8];
+        for i in 0..8 {
+            if (mask >> i) & 1 == 1 {
+                self.nodes[slot] = Node {
+                    val: vals[i],
+                    child: LEAF,
+                };
+                slots[i] = slot;
+                slot += 1;
+            }
+        }
+        self.nodes[n].child = g as u32;
+        self.num_nodes += mask.count_ones() as usize;
+        for i in 0..8 {
+            if inner[i] {
                 if depth + 1 >= TREE_DEPTH {
                     return Err(corrupt(".bt inner node at depth 16"));
                 }
-                let ci = self.nodes[n].child as usize * 8 + i;
-                self.read_bt_node(r, ci, depth + 1)?;
+                self.read_bt_node(r, slots[i], depth + 1)?;
                 // getMaxChildLogOdds (-FLT_MAX without children)
-                let mut m = -f32::MAX;
-                let c = self.nodes[ci].child;
-                if c != LEAF {
-                    for ch in &self.nodes[c as usize * 8..c as usize * 8 + 8] {
-                        if ch.child != ABSENT && ch.val > m {
-                            m = ch.val;
-                        }
-                    }
-                }
-                self.nodes[ci].val = m;
+                self.set_max_child(slots[i]);
             }
         }
         Ok(())
@@ -340,6 +322,7 @@ impl Octree {
                 val: 0.0,
                 child: LEAF,
             };
+            tree.root_exists = true;
             tree.num_nodes = 1;
             tree.read_ot_node(&mut r, 0, 0)?;
         }
@@ -373,19 +356,19 @@ impl Octree {
         if depth >= TREE_DEPTH {
             return Err(corrupt(".ot node below depth 16"));
         }
-        if self.blocks_in_use() >= crate::tree::MAX_BLOCKS {
+        if self.nodes.len() + 9 >= MAX_SLOTS {
             return Err(OctreeError::CapacityExceeded);
         }
-        let base = self.new_children(n);
-        for i in 0..8 {
-            if mask & (1 << i) != 0 {
-                self.nodes[base + i] = Node {
-                    val: 0.0,
-                    child: LEAF,
-                };
-                self.num_nodes += 1;
-                self.read_ot_node(r, base + i, depth + 1)?;
-            }
+        let g = self.alloc_group(mask);
+        let k = mask.count_ones() as usize;
+        self.nodes[g + 1..g + 1 + k].fill(Node {
+            val: 0.0,
+            child: LEAF,
+        });
+        self.nodes[n].child = g as u32;
+        self.num_nodes += k;
+        for slot in g + 1..g + 1 + k {
+            self.read_ot_node(r, slot, depth + 1)?;
         }
         Ok(())
     }

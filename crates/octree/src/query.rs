@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use crate::key::{OcTreeKey, TREE_DEPTH, TREE_MAX_VAL};
 use crate::ray::normalized;
 use crate::sensor::probability;
-use crate::tree::{corner_to_centre_key, NodeInfo, Octree, ABSENT, LEAF};
+use crate::tree::{corner_to_centre_key, NodeInfo, Octree, LEAF};
 use crate::OctreeError;
 
 /// Leaves returned by [`Octree::leaves_in_bbx`], as parallel arrays.
@@ -257,18 +257,16 @@ impl Octree {
                 f(k, d, node.val);
                 continue;
             }
-            let base = node.child as usize * 8;
             let half = (span / 2) as u16;
-            for c in (0..8).rev() {
-                if self.nodes[base + c].child != ABSENT {
-                    let mut ck = k;
-                    for (a, kk) in ck.0.iter_mut().enumerate() {
-                        if (c >> a) & 1 == 1 {
-                            *kk += half;
-                        }
+            let kids: Vec<(usize, usize)> = self.kids(n).collect();
+            for &(c, slot) in kids.iter().rev() {
+                let mut ck = k;
+                for (a, kk) in ck.0.iter_mut().enumerate() {
+                    if (c >> a) & 1 == 1 {
+                        *kk += half;
                     }
-                    stack.push((base + c, d + 1, ck));
                 }
+                stack.push((slot, d + 1, ck));
             }
         }
     }

@@ -7,22 +7,47 @@ use crate::key::{KeyCoder, OcTreeKey, TREE_DEPTH};
 use crate::sensor::SensorModel;
 use crate::OctreeError;
 
-/// One node: log-odds plus the index of its block of 8 children.
-/// 8 bytes; the children of a node live together in one 64-byte block.
+/// One node: log-odds plus the arena offset of its child group. 8 bytes.
+///
+/// A child group is a header slot (whose `child` field holds the 8-bit
+/// child mask) followed by one slot per existing child in index order, so a
+/// node with `k` children costs `k + 1` slots. Freed groups go to one free
+/// list per size and are reused.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub(crate) struct Node {
     pub val: f32,
-    /// `ABSENT`, `LEAF` or the index of the child block.
+    /// `LEAF` or the offset of the child group header.
     pub child: u32,
 }
 
-/// Slot of a block that holds no node.
-pub(crate) const ABSENT: u32 = u32::MAX;
 /// Node exists and has no children.
-pub(crate) const LEAF: u32 = u32::MAX - 1;
-/// Arena limit in blocks (2^29 blocks = 2^32 node slots, 32 GiB).
-pub(crate) const MAX_BLOCKS: usize = 1 << 29;
+pub(crate) const LEAF: u32 = u32::MAX;
+/// Empty free list.
+const NONE: u32 = u32::MAX;
+/// Arena limit in slots (32 GiB of nodes).
+pub(crate) const MAX_SLOTS: usize = (u32::MAX - 16) as usize;
+
+/// Iterator over `(child index, slot)` of a node's existing children.
+pub(crate) struct Kids {
+    mask: u8,
+    next: usize,
+}
+
+impl Iterator for Kids {
+    type Item = (usize, usize);
+    #[inline]
+    fn next(&mut self) -> Option<(usize, usize)> {
+        if self.mask == 0 {
+            return None;
+        }
+        let c = self.mask.trailing_zeros() as usize;
+        self.mask &= self.mask - 1;
+        let slot = self.next;
+        self.next += 1;
+        Some((c, slot))
+    }
+}
 
 /// Pending updates below a brick (a depth-13 node): bit `b` of word `w` is
 /// leaf `w * 64 + b` in depth-first order. `free` never overlaps `occ`.
@@ -158,15 +183,15 @@ pub struct NodeInfo {
 
 /// A sparse probabilistic octree with OctoMap 1.10 semantics.
 ///
-/// Nodes live in an arena of 8-node blocks (8 bytes per node); the root is
-/// slot 0 of block 0. Freed blocks are kept on an intrusive free list.
+/// Nodes (8 bytes each) live in one arena; the children of a node form a
+/// compact group (mask header + existing children). The root is slot 0.
 #[derive(Clone)]
 pub struct Octree {
     pub(crate) coder: KeyCoder,
     pub(crate) model: SensorModel,
     pub(crate) nodes: Vec<Node>,
-    pub(crate) free_head: u32,
-    pub(crate) free_blocks: usize,
+    pub(crate) free_heads: [u32; 9],
+    pub(crate) root_exists: bool,
     pub(crate) num_nodes: usize,
     pub(crate) threads: usize,
     pub(crate) pool: Option<Arc<rayon::ThreadPool>>,
@@ -193,15 +218,12 @@ impl Octree {
         Ok(Octree {
             coder: KeyCoder::new(resolution),
             model: SensorModel::default(),
-            nodes: vec![
-                Node {
-                    val: 0.0,
-                    child: ABSENT
-                };
-                8
-            ],
-            free_head: ABSENT,
-            free_blocks: 0,
+            nodes: vec![Node {
+                val: 0.0,
+                child: LEAF,
+            }],
+            free_heads: [NONE; 9],
+            root_exists: false,
             num_nodes: 0,
             threads: 1,
             pool: None,
@@ -270,55 +292,144 @@ impl Octree {
         n
     }
 
-    /// Bytes of node storage actually allocated (arena capacity plus the
-    /// tree header). Freed blocks stay allocated for reuse and are counted.
+    /// Bytes of node storage actually allocated (arena capacity, including
+    /// group headers and freed groups kept for reuse, plus the tree header).
     pub fn memory_bytes(&self) -> usize {
         self.nodes.capacity() * std::mem::size_of::<Node>() + std::mem::size_of::<Self>()
     }
 
     /// Remove every node (keeps sensor model, resolution and threads).
     pub fn clear(&mut self) {
-        self.nodes = vec![
-            Node {
-                val: 0.0,
-                child: ABSENT
-            };
-            8
-        ];
-        self.free_head = ABSENT;
-        self.free_blocks = 0;
+        self.nodes = vec![Node {
+            val: 0.0,
+            child: LEAF,
+        }];
+        self.free_heads = [NONE; 9];
+        self.root_exists = false;
         self.num_nodes = 0;
     }
 
     #[inline]
     pub(crate) fn has_root(&self) -> bool {
-        self.nodes[0].child != ABSENT
+        self.root_exists
     }
 
-    pub(crate) fn blocks_in_use(&self) -> usize {
-        self.nodes.len() / 8 - self.free_blocks
-    }
-
-    pub(crate) fn alloc_block(&mut self, fill: Node) -> u32 {
-        if self.free_head != ABSENT {
-            let b = self.free_head;
-            let base = b as usize * 8;
-            self.free_head = self.nodes[base].child;
-            self.free_blocks -= 1;
-            self.nodes[base..base + 8].fill(fill);
-            b
+    /// Existing children of node `n`.
+    #[inline]
+    pub(crate) fn kids(&self, n: usize) -> Kids {
+        let c = self.nodes[n].child;
+        if c == LEAF {
+            Kids { mask: 0, next: 0 }
         } else {
-            let b = (self.nodes.len() / 8) as u32;
-            self.nodes.extend_from_slice(&[fill; 8]);
-            b
+            Kids {
+                mask: self.nodes[c as usize].child as u8,
+                next: c as usize + 1,
+            }
         }
     }
 
-    pub(crate) fn free_block(&mut self, b: u32) {
-        let base = b as usize * 8;
-        self.nodes[base].child = self.free_head;
-        self.free_head = b;
-        self.free_blocks += 1;
+    /// Child mask of node `n` (0 for a leaf).
+    #[inline]
+    pub(crate) fn mask_of(&self, n: usize) -> u8 {
+        let c = self.nodes[n].child;
+        if c == LEAF {
+            0
+        } else {
+            self.nodes[c as usize].child as u8
+        }
+    }
+
+    /// Slot of child `c` of node `n`, if it exists.
+    #[inline]
+    pub(crate) fn child_slot(&self, n: usize, c: usize) -> Option<usize> {
+        let g = self.nodes[n].child;
+        if g == LEAF {
+            return None;
+        }
+        let m = self.nodes[g as usize].child as u8;
+        if (m >> c) & 1 == 0 {
+            return None;
+        }
+        Some(g as usize + 1 + (m & ((1u8 << c) - 1)).count_ones() as usize)
+    }
+
+    /// Allocate a group for `mask`; the caller fills the child slots.
+    pub(crate) fn alloc_group(&mut self, mask: u8) -> usize {
+        let k = mask.count_ones() as usize;
+        let head = self.free_heads[k];
+        let g = if head != NONE {
+            self.free_heads[k] = self.nodes[head as usize].child;
+            head as usize
+        } else {
+            let g = self.nodes.len();
+            if g + k + 1 > self.nodes.capacity() {
+                // grow by 1/4 instead of doubling to bound the slack
+                let add = (self.nodes.capacity() / 4).max(k + 1).max(64);
+                self.nodes.reserve_exact(add);
+            }
+            self.nodes.resize(
+                g + k + 1,
+                Node {
+                    val: 0.0,
+                    child: LEAF,
+                },
+            );
+            g
+        };
+        self.nodes[g] = Node {
+            val: 0.0,
+            child: mask as u32,
+        };
+        g
+    }
+
+    pub(crate) fn free_group(&mut self, g: usize) {
+        let k = (self.nodes[g].child as u8).count_ones() as usize;
+        self.nodes[g].child = self.free_heads[k];
+        self.free_heads[k] = g as u32;
+    }
+
+    /// Make node `n` have at least the children in `want` (new ones get
+    /// `fill`), moving its group if it must grow. Returns the new children.
+    pub(crate) fn ensure_children(&mut self, n: usize, want: u8, fill: Node) -> u8 {
+        let old_g = self.nodes[n].child;
+        let old = self.mask_of(n);
+        let new = old | want;
+        if new == old {
+            return 0;
+        }
+        let g = self.alloc_group(new);
+        let mut src = old_g as usize + 1;
+        let mut dst = g + 1;
+        for c in 0..8 {
+            if (new >> c) & 1 == 0 {
+                continue;
+            }
+            self.nodes[dst] = if (old >> c) & 1 == 1 {
+                src += 1;
+                self.nodes[src - 1]
+            } else {
+                fill
+            };
+            dst += 1;
+        }
+        if old_g != LEAF {
+            self.free_group(old_g as usize);
+        }
+        self.nodes[n].child = g as u32;
+        new & !old
+    }
+
+    /// Give leaf `n` 8 children carrying its value (OctoMap `expandNode`).
+    fn expand_node(&mut self, n: usize) {
+        let v = self.nodes[n].val;
+        let g = self.alloc_group(0xff);
+        self.nodes[g + 1..g + 9].fill(Node {
+            val: v,
+            child: LEAF,
+        });
+        self.nodes[n].child = g as u32;
+        self.num_nodes += 8;
     }
 
     /// Visit every node in pre-order (children 0..7): `(key_of_min_corner, depth, node, is_leaf)`.
@@ -335,18 +446,15 @@ impl Octree {
         if leaf {
             return;
         }
-        let b = node.child as usize * 8;
         let half = 1u16 << (TREE_DEPTH - 1 - depth);
-        for c in 0..8 {
-            if self.nodes[b + c].child != ABSENT {
-                let mut k = key;
-                for (a, kk) in k.0.iter_mut().enumerate() {
-                    if (c >> a) & 1 == 1 {
-                        *kk += half;
-                    }
+        for (c, slot) in self.kids(n) {
+            let mut k = key;
+            for (a, kk) in k.0.iter_mut().enumerate() {
+                if (c >> a) & 1 == 1 {
+                    *kk += half;
                 }
-                self.walk(b + c, depth + 1, k, f);
             }
+            self.walk(slot, depth + 1, k, f);
         }
     }
 
@@ -386,15 +494,10 @@ impl Octree {
         let diff = TREE_DEPTH - depth;
         let mut d = 0;
         for level in (diff..TREE_DEPTH).rev() {
-            let c = self.nodes[n].child;
-            if c == LEAF {
+            if self.nodes[n].child == LEAF {
                 return Some((n, d));
             }
-            let ci = c as usize * 8 + k.child_index(level);
-            if self.nodes[ci].child == ABSENT {
-                return None;
-            }
-            n = ci;
+            n = self.child_slot(n, k.child_index(level))?;
             d += 1;
         }
         Some((n, d))
@@ -418,9 +521,9 @@ impl Octree {
         if bricks.is_empty() {
             return Ok(());
         }
-        // each brick can add at most 13 + 1 + 8 + 64 blocks (expansions on its path)
-        let worst = bricks.len().saturating_mul(86);
-        if self.blocks_in_use().saturating_add(worst) > MAX_BLOCKS {
+        // each brick can add at most 13 + 1 + 8 + 64 groups of <= 9 slots (x2 for moves)
+        let worst = bricks.len().saturating_mul(86 * 9 * 2);
+        if self.nodes.len().saturating_add(worst) > MAX_SLOTS {
             return Err(OctreeError::CapacityExceeded);
         }
         let mut created = false;
@@ -429,6 +532,7 @@ impl Octree {
                 val: 0.0,
                 child: LEAF,
             };
+            self.root_exists = true;
             self.num_nodes += 1;
             created = true;
         }
@@ -455,48 +559,43 @@ impl Octree {
             self.nodes[n].val = self.model.apply(v, u);
             return true;
         }
-        let node = self.nodes[n];
-        if node.child == LEAF {
-            if !created {
-                // known (possibly pruned) leaf: updates at its clamp are no-ops;
-                // expand only if something would really change (updateNode + expandNode)
-                let v = node.val;
-                let f2 = Filt {
-                    hit: f.hit && !self.model.saturated(v, self.model.hit),
-                    miss: f.miss && !self.model.saturated(v, self.model.miss),
-                };
-                if !p.any(f2) {
-                    return false;
-                }
-                f = f2;
-                let b = self.alloc_block(Node {
-                    val: v,
-                    child: LEAF,
-                });
-                self.num_nodes += 8;
-                self.nodes[n].child = b;
-            } else {
-                let b = self.alloc_block(Node {
-                    val: 0.0,
-                    child: ABSENT,
-                });
-                self.nodes[n].child = b;
+        if self.nodes[n].child == LEAF && !created {
+            // known (possibly pruned) leaf: updates at its clamp are no-ops;
+            // expand only if something would really change (updateNode + expandNode)
+            let v = self.nodes[n].val;
+            let f2 = Filt {
+                hit: f.hit && !self.model.saturated(v, self.model.hit),
+                miss: f.miss && !self.model.saturated(v, self.model.miss),
+            };
+            if !p.any(f2) {
+                return false;
+            }
+            f = f2;
+            self.expand_node(n);
+        }
+        let kids = p.children(depth, f);
+        let mut want = 0u8;
+        for (c, k) in kids.iter().enumerate() {
+            if k.is_some() {
+                want |= 1 << c;
             }
         }
-        let base = self.nodes[n].child as usize * 8;
+        let new = self.ensure_children(
+            n,
+            want,
+            Node {
+                val: 0.0,
+                child: LEAF,
+            },
+        );
+        self.num_nodes += new.count_ones() as usize;
+        let g = self.nodes[n].child as usize;
+        let mask = self.nodes[g].child as u8;
         let mut touched = false;
-        for (c, sub) in p.children(depth, f).into_iter().enumerate() {
+        for (c, sub) in kids.into_iter().enumerate() {
             let Some(sub) = sub else { continue };
-            let ci = base + c;
-            let mut cc = false;
-            if self.nodes[ci].child == ABSENT {
-                self.nodes[ci] = Node {
-                    val: 0.0,
-                    child: LEAF,
-                };
-                self.num_nodes += 1;
-                cc = true;
-            }
+            let ci = g + 1 + (mask & ((1u8 << c) - 1)).count_ones() as usize;
+            let cc = (new >> c) & 1 == 1;
             touched |= self.apply_rec(ci, depth + 1, cc, sub, f, lazy);
         }
         if touched && !lazy {
@@ -513,12 +612,12 @@ impl Octree {
     }
 
     #[inline]
-    fn set_max_child(&mut self, n: usize) {
-        let base = self.nodes[n].child as usize * 8;
+    pub(crate) fn set_max_child(&mut self, n: usize) {
         let mut m = -f32::MAX;
-        for c in &self.nodes[base..base + 8] {
-            if c.child != ABSENT && c.val > m {
-                m = c.val;
+        for (_, slot) in self.kids(n) {
+            let v = self.nodes[slot].val;
+            if v > m {
+                m = v;
             }
         }
         self.nodes[n].val = m;
@@ -526,11 +625,11 @@ impl Octree {
 
     /// OctoMap `pruneNode`: collapse 8 existing, childless, equal children.
     fn try_prune(&mut self, n: usize) -> bool {
-        let b = self.nodes[n].child;
-        if b == LEAF || b == ABSENT {
+        let g = self.nodes[n].child;
+        if g == LEAF || self.nodes[g as usize].child as u8 != 0xff {
             return false;
         }
-        let base = b as usize * 8;
+        let base = g as usize + 1;
         let first = self.nodes[base];
         if first.child != LEAF {
             return false;
@@ -542,7 +641,7 @@ impl Octree {
             return false;
         }
         self.nodes[n].val = first.val;
-        self.free_block(b);
+        self.free_group(g as usize);
         self.nodes[n].child = LEAF;
         self.num_nodes -= 8;
         true
@@ -562,17 +661,13 @@ impl Octree {
     }
 
     fn prune_rec(&mut self, n: usize, depth: u32, max_depth: u32) -> usize {
-        let c = self.nodes[n].child;
-        if c == LEAF {
+        if self.nodes[n].child == LEAF {
             return 0;
         }
         if depth < max_depth {
-            let base = c as usize * 8;
             let mut k = 0;
-            for i in 0..8 {
-                if self.nodes[base + i].child != ABSENT {
-                    k += self.prune_rec(base + i, depth + 1, max_depth);
-                }
+            for (_, slot) in self.kids(n) {
+                k += self.prune_rec(slot, depth + 1, max_depth);
             }
             k
         } else {
@@ -586,15 +681,15 @@ impl Octree {
         if !self.has_root() {
             return Ok(());
         }
-        let mut blocks: u128 = 0;
+        let mut groups: u128 = 0;
         self.walk(0, 0, OcTreeKey([0; 3]), &mut |_, d, _, leaf| {
             if leaf && d < TREE_DEPTH {
                 // inner nodes of a full subtree of height 16 - d
                 let h = TREE_DEPTH - d;
-                blocks += ((1u128 << (3 * h)) - 1) / 7;
+                groups += ((1u128 << (3 * h)) - 1) / 7;
             }
         });
-        if blocks + self.blocks_in_use() as u128 > MAX_BLOCKS as u128 {
+        if groups * 9 + self.nodes.len() as u128 > MAX_SLOTS as u128 {
             return Err(OctreeError::CapacityExceeded);
         }
         self.expand_rec(0, 0);
@@ -606,19 +701,12 @@ impl Octree {
             return;
         }
         if self.nodes[n].child == LEAF {
-            let v = self.nodes[n].val;
-            let b = self.alloc_block(Node {
-                val: v,
-                child: LEAF,
-            });
-            self.nodes[n].child = b;
-            self.num_nodes += 8;
+            self.expand_node(n);
         }
-        let base = self.nodes[n].child as usize * 8;
-        for i in 0..8 {
-            if self.nodes[base + i].child != ABSENT {
-                self.expand_rec(base + i, depth + 1);
-            }
+        let g = self.nodes[n].child as usize;
+        let k = (self.nodes[g].child as u8).count_ones() as usize;
+        for slot in g + 1..g + 1 + k {
+            self.expand_rec(slot, depth + 1);
         }
     }
 
@@ -631,16 +719,14 @@ impl Octree {
     }
 
     fn inner_rec(&mut self, n: usize, depth: u32) {
-        let c = self.nodes[n].child;
-        if c == LEAF {
+        if self.nodes[n].child == LEAF {
             return;
         }
         if depth < TREE_DEPTH {
-            let base = c as usize * 8;
-            for i in 0..8 {
-                if self.nodes[base + i].child != ABSENT {
-                    self.inner_rec(base + i, depth + 1);
-                }
+            let g = self.nodes[n].child as usize;
+            let k = (self.nodes[g].child as u8).count_ones() as usize;
+            for slot in g + 1..g + 1 + k {
+                self.inner_rec(slot, depth + 1);
             }
         }
         self.set_max_child(n);
@@ -688,16 +774,12 @@ impl Octree {
     }
 
     fn collect_leaf_slots(&self, n: usize, depth: u32, out: &mut Vec<usize>) {
-        let c = self.nodes[n].child;
-        if c == LEAF || depth >= TREE_DEPTH {
+        if self.nodes[n].child == LEAF || depth >= TREE_DEPTH {
             out.push(n);
             return;
         }
-        let base = c as usize * 8;
-        for i in 0..8 {
-            if self.nodes[base + i].child != ABSENT {
-                self.collect_leaf_slots(base + i, depth + 1, out);
-            }
+        for (_, slot) in self.kids(n) {
+            self.collect_leaf_slots(slot, depth + 1, out);
         }
     }
 }
