@@ -401,3 +401,19 @@ impl Octree {
         self.apply_bricks(&bricks, lazy)
     }
 }
+
+impl Octree {
+    /// OctoMap `computeRayKeys(origin, end)`: the free-space keys of a beam
+    /// (origin cell first, end cell excluded); `None` if either end is
+    /// non-finite or outside the key range.
+    pub fn compute_ray_keys(&self, origin: [f32; 3], end: [f32; 3]) -> Option<Vec<OcTreeKey>> {
+        if !origin.iter().chain(end.iter()).all(|c| c.is_finite()) {
+            return None;
+        }
+        let ko = self.coder.point_to_key(origin)?;
+        let ke = self.coder.point_to_key(end)?;
+        let mut v = Vec::new();
+        for_each_ray_key(&self.coder, origin, end, ko, ke, |k| v.push(k));
+        Some(v)
+    }
+}
