@@ -339,7 +339,7 @@ impl Octree {
             && yaw.is_finite()
             && z0.is_finite()
             && z1.is_finite();
-        if !finite || !(cell.is_finite() && cell > 0.0) || z1 < z0 {
+        if !(finite && cell.is_finite() && cell > 0.0) || z1 < z0 {
             return Err(OctreeError::InvalidArgument(
                 "non-finite window parameters, cell <= 0 or z_range reversed".into(),
             ));

@@ -136,11 +136,11 @@ impl<'a> Pending<'a> {
                 }
             }
             Pending::Brick(b) => {
-                for c in 0..8 {
+                for (c, o) in out.iter_mut().enumerate() {
                     let h = if f.hit { b.occ[c] } else { 0 };
                     let m = if f.miss { b.free[c] } else { 0 };
                     if h | m != 0 {
-                        out[c] = Some(Pending::Word(h, m));
+                        *o = Some(Pending::Word(h, m));
                     }
                 }
             }

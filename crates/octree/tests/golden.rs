@@ -3,7 +3,8 @@
 
 use octopath_octree::{rotate_ip, OcTreeKey, Octree};
 
-const DEG: f64 = 0.017_453_292_519_943_295_75;
+/// `DEG2RAD(1.)` = 0.01745329251994329575 in OctoMap (same f64).
+const DEG: f64 = 0.017_453_292_519_943_295;
 
 /// The 360 x 360 sphere of `unit_tests.cpp` (InsertRay / InsertScan).
 fn sphere_360() -> ([f32; 3], Vec<[f32; 3]>) {

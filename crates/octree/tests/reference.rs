@@ -20,7 +20,9 @@ struct RNode {
 
 impl RNode {
     fn has_children(&self) -> bool {
-        self.ch.as_ref().is_some_and(|c| c.iter().any(|x| x.is_some()))
+        self.ch
+            .as_ref()
+            .is_some_and(|c| c.iter().any(|x| x.is_some()))
     }
     fn child_exists(&self, i: usize) -> bool {
         self.ch.as_ref().is_some_and(|c| c[i].is_some())
@@ -51,7 +53,8 @@ impl RefTree {
 
     fn update_node(&mut self, key: OcTreeKey, u: f32, lazy: bool) {
         if let Some(leaf) = self.search(key) {
-            if (u >= 0.0 && leaf.v >= self.m.clamp_max) || (u <= 0.0 && leaf.v <= self.m.clamp_min) {
+            if (u >= 0.0 && leaf.v >= self.m.clamp_max) || (u <= 0.0 && leaf.v <= self.m.clamp_min)
+            {
                 return;
             }
         }
@@ -63,13 +66,31 @@ impl RefTree {
         }
         let m = self.m;
         let mut size = self.size;
-        rec(self.root.as_mut().unwrap(), created, key, 0, u, lazy, &mut size, &m);
+        rec(
+            self.root.as_mut().unwrap(),
+            created,
+            key,
+            0,
+            u,
+            lazy,
+            &mut size,
+            &m,
+        );
         self.size = size;
     }
 }
 
 #[allow(clippy::too_many_arguments)]
-fn rec(node: &mut RNode, just_created: bool, key: OcTreeKey, depth: u32, u: f32, lazy: bool, size: &mut usize, m: &SensorModel) {
+fn rec(
+    node: &mut RNode,
+    just_created: bool,
+    key: OcTreeKey,
+    depth: u32,
+    u: f32,
+    lazy: bool,
+    size: &mut usize,
+    m: &SensorModel,
+) {
     if depth < 16 {
         let pos = key.child_index(15 - depth);
         let mut created = false;
@@ -90,12 +111,24 @@ fn rec(node: &mut RNode, just_created: bool, key: OcTreeKey, depth: u32, u: f32,
                 created = true;
             }
         }
-        rec(node.ch.as_mut().unwrap()[pos].as_mut().unwrap(), created, key, depth + 1, u, lazy, size, m);
+        rec(
+            node.ch.as_mut().unwrap()[pos].as_mut().unwrap(),
+            created,
+            key,
+            depth + 1,
+            u,
+            lazy,
+            size,
+            m,
+        );
         if !lazy {
             // pruneNode or updateOccupancyChildren
             let c = node.ch.as_ref().unwrap();
-            let collapsible = c.iter().all(|x| x.as_ref().is_some_and(|n| !n.has_children()))
-                && c.iter().all(|x| x.as_ref().unwrap().v == c[0].as_ref().unwrap().v);
+            let collapsible = c
+                .iter()
+                .all(|x| x.as_ref().is_some_and(|n| !n.has_children()))
+                && c.iter()
+                    .all(|x| x.as_ref().unwrap().v == c[0].as_ref().unwrap().v);
             if collapsible {
                 node.v = c[0].as_ref().unwrap().v;
                 node.ch = None;
@@ -151,7 +184,11 @@ fn ref_nodes(t: &RefTree) -> Vec<(u32, OcTreeKey, u32, bool)> {
 fn fast_nodes(t: &Octree) -> Vec<(u32, OcTreeKey, u32, bool)> {
     let mut v = Vec::new();
     t.for_each_node(|n| {
-        let key = if n.depth == 0 { OcTreeKey([32768; 3]) } else { n.key };
+        let key = if n.depth == 0 {
+            OcTreeKey([32768; 3])
+        } else {
+            n.key
+        };
         v.push((n.depth, key, n.log_odds.to_bits(), n.is_leaf))
     });
     v
@@ -165,7 +202,17 @@ fn fix_root(mut v: Vec<(u32, OcTreeKey, u32, bool)>) -> Vec<(u32, OcTreeKey, u32
 }
 
 /// OctoMap `insertPointCloud` on the reference tree (hash sets, shuffled order).
-fn ref_insert(t: &mut RefTree, helper: &Octree, pts: &[[f32; 3]], origin: [f32; 3], maxrange: f64, discretize: bool, lazy: bool, seed: u64) {
+#[allow(clippy::too_many_arguments)]
+fn ref_insert(
+    t: &mut RefTree,
+    helper: &Octree,
+    pts: &[[f32; 3]],
+    origin: [f32; 3],
+    maxrange: f64,
+    discretize: bool,
+    lazy: bool,
+    seed: u64,
+) {
     let coder = helper.coder();
     let mut scan: Vec<[f32; 3]> = pts.to_vec();
     if discretize {
@@ -190,7 +237,11 @@ fn ref_insert(t: &mut RefTree, helper: &Octree, pts: &[[f32; 3]], origin: [f32; 
             let l = norm as f32;
             let dir = [d[0] / l, d[1] / l, d[2] / l];
             let mr = maxrange as f32;
-            let e = [origin[0] + dir[0] * mr, origin[1] + dir[1] * mr, origin[2] + dir[2] * mr];
+            let e = [
+                origin[0] + dir[0] * mr,
+                origin[1] + dir[1] * mr,
+                origin[2] + dir[2] * mr,
+            ];
             free.extend(helper.compute_ray_keys(origin, e).unwrap());
         }
     }
@@ -208,14 +259,30 @@ fn ref_insert(t: &mut RefTree, helper: &Octree, pts: &[[f32; 3]], origin: [f32; 
 }
 
 fn random_scan(rng: &mut rand::rngs::StdRng, n: usize, extent: f32) -> ([f32; 3], Vec<[f32; 3]>) {
-    let origin = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-0.5..0.5)];
+    let origin = [
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-0.5..0.5),
+    ];
     let mut pts = Vec::with_capacity(n);
     for _ in 0..n {
         // mix of a "wall", a "floor" and scattered points so regions saturate and prune
         let p = match rng.random_range(0..3) {
-            0 => [extent, rng.random_range(-extent..extent), rng.random_range(-1.0..2.0)],
-            1 => [rng.random_range(-extent..extent), rng.random_range(-extent..extent), -1.0],
-            _ => [rng.random_range(-extent..extent), rng.random_range(-extent..extent), rng.random_range(-2.0..2.0)],
+            0 => [
+                extent,
+                rng.random_range(-extent..extent),
+                rng.random_range(-1.0..2.0),
+            ],
+            1 => [
+                rng.random_range(-extent..extent),
+                rng.random_range(-extent..extent),
+                -1.0,
+            ],
+            _ => [
+                rng.random_range(-extent..extent),
+                rng.random_range(-extent..extent),
+                rng.random_range(-2.0..2.0),
+            ],
         };
         pts.push(p);
     }
