@@ -78,8 +78,8 @@ proptest! {
         let t = Octree::new(res).unwrap();
         let key = OcTreeKey(k);
         let c = t.coder();
-        for i in 0..3 {
-            prop_assert_eq!(c.coord_to_key_checked(c.key_to_coord(k[i])), Some(k[i]));
+        for ki in k {
+            prop_assert_eq!(c.coord_to_key_checked(c.key_to_coord(ki)), Some(ki));
         }
         prop_assert_eq!(c.point_to_key(c.key_to_point(key)), Some(key));
         prop_assert_eq!(OcTreeKey::from_morton(key.morton()), key);
