@@ -47,7 +47,8 @@ const LUT3: [u16; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
 /// Open-addressing map from brick code to a brick; consecutive keys of a
 /// ray usually fall into the same brick, which is cached.
 pub(crate) struct BrickMap {
-    slots: Vec<u32>,
+    /// `(code, brick index + 1)`; index 0 marks an empty slot.
+    slots: Vec<(u64, u32)>,
     shift: u32,
     pub(crate) bricks: Vec<Brick>,
     last_hi: u64,
@@ -58,7 +59,7 @@ impl BrickMap {
     pub(crate) fn new(expected: usize) -> Self {
         let cap = (expected.max(8) * 2).next_power_of_two();
         BrickMap {
-            slots: vec![0; cap],
+            slots: vec![(0, 0); cap],
             shift: 64 - cap.trailing_zeros(),
             bricks: Vec::with_capacity(expected),
             last_hi: u64::MAX,
@@ -67,41 +68,41 @@ impl BrickMap {
     }
 
     #[inline]
-    fn hash(&self, code: u64) -> usize {
-        (code.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as usize
+    fn hash(code: u64, shift: u32) -> usize {
+        (code.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> shift) as usize
     }
 
     fn grow(&mut self) {
         let cap = self.slots.len() * 2;
-        self.slots = vec![0; cap];
+        self.slots = vec![(0, 0); cap];
         self.shift = 64 - cap.trailing_zeros();
         let mask = cap - 1;
         for (i, b) in self.bricks.iter().enumerate() {
-            let mut h = (b.code.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as usize;
-            while self.slots[h] != 0 {
+            let mut h = Self::hash(b.code, self.shift);
+            while self.slots[h].1 != 0 {
                 h = (h + 1) & mask;
             }
-            self.slots[h] = i as u32 + 1;
+            self.slots[h] = (b.code, i as u32 + 1);
         }
     }
 
     #[inline]
     fn lookup(&mut self, code: u64) -> usize {
         let mask = self.slots.len() - 1;
-        let mut h = self.hash(code);
+        let mut h = Self::hash(code, self.shift);
         loop {
-            let s = self.slots[h];
+            let (c, s) = self.slots[h];
             if s == 0 {
                 break;
             }
-            if self.bricks[s as usize - 1].code == code {
+            if c == code {
                 return s as usize - 1;
             }
             h = (h + 1) & mask;
         }
         let idx = self.bricks.len();
         self.bricks.push(Brick::new(code));
-        self.slots[h] = idx as u32 + 1;
+        self.slots[h] = (code, idx as u32 + 1);
         if self.bricks.len() * 2 > self.slots.len() {
             self.grow();
         }
