@@ -7,6 +7,13 @@ y left, z up, yaw counter-clockwise) and every quantity is in SI units.
 
 from __future__ import annotations
 
-from octopath._core import IcrFit, OdometryEKF, SkidSteer, __version__
+from octopath._core import (
+    FormatError,
+    IcrFit,
+    Octree,
+    OdometryEKF,
+    SkidSteer,
+    __version__,
+)
 
-__all__ = ["IcrFit", "OdometryEKF", "SkidSteer", "__version__"]
+__all__ = ["FormatError", "IcrFit", "Octree", "OdometryEKF", "SkidSteer", "__version__"]

@@ -1,15 +1,18 @@
 """Typed stubs of the Rust extension module ``octopath._core``."""
 
-from typing import Sequence, final
+import os
+from typing import Sequence, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
-__all__ = ["IcrFit", "OdometryEKF", "SkidSteer", "__version__"]
+__all__ = ["FormatError", "IcrFit", "Octree", "OdometryEKF", "SkidSteer", "__version__"]
 
 _ArrayLike = float | Sequence[float] | npt.NDArray[np.float64]
 _FloatArray = npt.NDArray[np.float64]
+_F32 = npt.NDArray[np.float32]
+_Path = str | os.PathLike[str]
 
 @final
 class SkidSteer:
@@ -134,3 +137,103 @@ class OdometryEKF:
         self, wheel_speeds: _FloatArray, yaw_rates: _ArrayLike | None, dt: float
     ) -> _FloatArray:
         """Predict and update over a whole log; the ``(T, 5)`` states after each sample."""
+
+class FormatError(ValueError):
+    """A file is truncated, corrupt, or not of the format it claims to be."""
+
+class _InsertStats(TypedDict):
+    points: int
+    rays: int
+    free_cells: int
+    occupied_cells: int
+    num_nodes: int
+
+class _SensorModel(TypedDict):
+    prob_hit: float
+    prob_miss: float
+    clamp_min: float
+    clamp_max: float
+    occupancy_threshold: float
+
+@final
+class Octree:
+    """A sparse probabilistic octree with OctoMap 1.10's semantics (world frame, metres).
+
+    Keys, sensor model (log-odds with clamping), ray casting, pruning and the ``.bt`` /
+    ``.ot`` files are OctoMap's, so maps are interchangeable with OctoMap and its tools.
+    ``threads`` defaults to every CPU; results never depend on it.
+    """
+
+    def __new__(
+        cls,
+        resolution: float = 0.1,
+        *,
+        prob_hit: float = 0.7,
+        prob_miss: float = 0.4,
+        clamp_min: float = 0.1192,
+        clamp_max: float = 0.971,
+        occupancy_threshold: float = 0.5,
+        threads: int | None = None,
+    ) -> Octree: ...
+    @property
+    def resolution(self) -> float: ...
+    @property
+    def threads(self) -> int: ...
+    @threads.setter
+    def threads(self, value: int) -> None: ...
+    @property
+    def sensor_model(self) -> _SensorModel: ...
+    def insert_point_cloud(
+        self,
+        points: _F32,
+        origin: _ArrayLike,
+        max_range: float = -1.0,
+        discretize: bool = False,
+        lazy: bool = False,
+    ) -> _InsertStats:
+        """Inserts a scan (float32 ``(N, 3)``, world frame) cast from ``origin``."""
+    def insert_ray(
+        self, origin: _ArrayLike, end: _ArrayLike, max_range: float = -1.0, lazy: bool = False
+    ) -> None: ...
+    def update_inner_occupancy(self) -> None: ...
+    def prune(self) -> None: ...
+    def expand(self) -> None: ...
+    def clear(self) -> None: ...
+    def occupancy(self, points: _F32, depth: int = 16) -> _F32:
+        """Occupancy probability per point, NaN where unknown; ``depth < 16`` is coarser."""
+    def log_odds(self, points: _F32) -> _F32: ...
+    def classify(self, points: _F32) -> npt.NDArray[np.int8]:
+        """1 occupied, 0 free, -1 unknown per point (OctoMap's ``getLabels``)."""
+    def cast_ray(
+        self,
+        origin: _ArrayLike,
+        direction: _ArrayLike,
+        max_range: float = -1.0,
+        ignore_unknown: bool = False,
+    ) -> _F32 | None: ...
+    def leaves_in_bbox(self, min: _ArrayLike, max: _ArrayLike) -> tuple[_F32, _F32, _F32]:
+        """Centres ``(N, 3)``, edge lengths ``(N,)`` and log-odds ``(N,)`` of leaves in a box."""
+    def dense_window(
+        self,
+        center_xy: _ArrayLike,
+        yaw: float,
+        shape: Sequence[int],
+        cell: float,
+        z_range: tuple[float, float],
+    ) -> _F32:
+        """Ego-centred window rotated by ``yaw``; values in [-1, 1], unknown exactly 0."""
+    def projection_2d(
+        self, z_min: float, z_max: float
+    ) -> tuple[npt.NDArray[np.int8], tuple[float, float]]:
+        """``(grid[iy, ix], (x0, y0))``: 1 occupied, 0 free, -1 unknown in a height band."""
+    def decay_occupied(self, amount: float) -> None: ...
+    def set_decay_per_insert(self, amount: float | None) -> None: ...
+    def num_nodes(self) -> int: ...
+    def num_leaves(self) -> int: ...
+    def memory_bytes(self) -> int: ...
+    def write_bt(self, path: _Path) -> None: ...
+    def write_ot(self, path: _Path) -> None: ...
+    @staticmethod
+    def read_bt(path: _Path) -> Octree: ...
+    @staticmethod
+    def read_ot(path: _Path) -> Octree: ...

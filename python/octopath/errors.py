@@ -1,7 +1,11 @@
-"""OctoPath's exceptions."""
+"""OctoPath's exceptions.
+
+``FormatError`` is defined in the Rust extension so that the octree's file readers and the
+Python readers raise one and the same class.
+"""
 
 from __future__ import annotations
 
+from octopath._core import FormatError
 
-class FormatError(ValueError):
-    """A file is truncated, corrupt, or not of the format it claims to be."""
+__all__ = ["FormatError"]

@@ -106,12 +106,69 @@ pub fn broadcast_shape(a: &[usize], b: &[usize], names: (&str, &str)) -> PyResul
         .collect()
 }
 
+/// Borrows `obj` as a C-contiguous float32 `(N, 3)` point array, the layout of every cloud.
+pub fn points_f32<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, f32>> {
+    let want = "a C-contiguous float32 array of shape (N, 3)";
+    let untyped = obj.cast::<PyUntypedArray>().map_err(|_| {
+        PyValueError::new_err(format!("`{name}` must be {want}, got {}", type_name(obj)))
+    })?;
+    let dt = untyped.dtype();
+    if !dt.is_equiv_to(&dtype::<f32>(obj.py())) {
+        return Err(PyValueError::new_err(format!(
+            "`{name}` must be {want}, got dtype {dt}; \
+             use numpy.ascontiguousarray({name}, dtype=numpy.float32)"
+        )));
+    }
+    if untyped.ndim() != 2 || untyped.shape()[1] != 3 {
+        return Err(PyValueError::new_err(format!(
+            "`{name}` must be {want}, got shape {:?}",
+            untyped.shape()
+        )));
+    }
+    if !untyped.is_c_contiguous() {
+        return Err(PyValueError::new_err(format!(
+            "`{name}` must be {want}, got a strided view; use numpy.ascontiguousarray({name})"
+        )));
+    }
+    let typed = untyped.cast::<PyArrayDyn<f32>>()?;
+    typed
+        .try_readonly()
+        .map_err(|e| PyValueError::new_err(format!("`{name}` cannot be borrowed: {e}")))
+}
+
+/// Views a borrowed contiguous `(N, 3)` float32 array as points, without copying.
+pub fn as_points<'a>(array: &'a PyReadonlyArrayDyn<'_, f32>) -> PyResult<&'a [[f32; 3]]> {
+    let flat = array
+        .as_slice()
+        .map_err(|e| PyValueError::new_err(format!("points are not contiguous: {e}")))?;
+    Ok(flat.as_chunks::<3>().0)
+}
+
+/// A fixed-size vector of finite numbers (an origin, a direction, a corner).
+pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    let a = f64_array(obj, name)?;
+    let v = a.as_array();
+    check_shape(&v, name, &[Some(N)])?;
+    check_finite(&v, name)?;
+    Ok(std::array::from_fn(|i| v[i]))
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "an object".into())
+}
+
 /// Moves a flat vector into a NumPy array of `shape` without copying.
-pub fn into_numpy<'py>(
+pub fn into_numpy<'py, T: numpy::Element>(
     py: Python<'py>,
-    data: Vec<f64>,
+    data: Vec<T>,
     shape: Vec<usize>,
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
     let array = ArrayD::from_shape_vec(IxDyn(&shape), data)
         .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
     Ok(array.into_pyarray(py))

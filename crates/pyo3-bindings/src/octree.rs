@@ -1,0 +1,410 @@
+//! Bindings of `octopath-octree`: the `Octree` class.
+
+use std::path::PathBuf;
+
+use numpy::PyArrayDyn;
+use octopath_octree::{Octree, SensorModel};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays::{as_points, into_numpy, points_f32, vector};
+use crate::errors::{octree_error, FormatError};
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyOctree>()?;
+    m.add("FormatError", m.py().get_type::<FormatError>())?;
+    Ok(())
+}
+
+fn point3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f32; 3]> {
+    let v = vector::<3>(obj, name)?;
+    Ok([v[0] as f32, v[1] as f32, v[2] as f32])
+}
+
+type Leaves<'py> = (
+    Bound<'py, PyArrayDyn<f32>>,
+    Bound<'py, PyArrayDyn<f32>>,
+    Bound<'py, PyArrayDyn<f32>>,
+);
+
+/// A 2-D grid and the world `(x, y)` of its minimum corner.
+type Projection<'py> = (Bound<'py, PyArrayDyn<i8>>, (f64, f64));
+
+/// A sparse probabilistic octree with OctoMap 1.10's semantics (world frame, metres).
+#[pyclass(name = "Octree", module = "octopath")]
+pub struct PyOctree {
+    inner: Octree,
+}
+
+#[pymethods]
+impl PyOctree {
+    #[new]
+    #[pyo3(signature = (resolution = 0.1, *, prob_hit = 0.7, prob_miss = 0.4,
+        clamp_min = 0.1192, clamp_max = 0.971, occupancy_threshold = 0.5, threads = None))]
+    fn new(
+        resolution: f64,
+        prob_hit: f64,
+        prob_miss: f64,
+        clamp_min: f64,
+        clamp_max: f64,
+        occupancy_threshold: f64,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        let mut inner = Octree::new(resolution).map_err(octree_error)?;
+        let model = SensorModel::from_probabilities(
+            prob_hit,
+            prob_miss,
+            clamp_min,
+            clamp_max,
+            occupancy_threshold,
+        )
+        .map_err(octree_error)?;
+        inner.set_sensor_model(model);
+        let threads =
+            threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        if threads == 0 {
+            return Err(PyValueError::new_err("`threads` must be at least 1"));
+        }
+        inner.set_threads(threads).map_err(octree_error)?;
+        Ok(Self { inner })
+    }
+
+    /// Edge length of the finest cells (m).
+    #[getter]
+    fn resolution(&self) -> f64 {
+        self.inner.resolution()
+    }
+
+    /// Worker threads for inserts and batched queries; results never depend on it.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.inner.threads()
+    }
+
+    #[setter]
+    fn set_threads(&mut self, threads: usize) -> PyResult<()> {
+        if threads == 0 {
+            return Err(PyValueError::new_err("`threads` must be at least 1"));
+        }
+        self.inner.set_threads(threads).map_err(octree_error)
+    }
+
+    /// The sensor model as probabilities: hit, miss, clamp_min, clamp_max, threshold.
+    #[getter]
+    fn sensor_model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let m = self.inner.sensor_model();
+        let p = |l: f32| octopath_octree::probability(l as f64);
+        let d = PyDict::new(py);
+        d.set_item("prob_hit", p(m.hit))?;
+        d.set_item("prob_miss", p(m.miss))?;
+        d.set_item("clamp_min", p(m.clamp_min))?;
+        d.set_item("clamp_max", p(m.clamp_max))?;
+        d.set_item("occupancy_threshold", p(m.occ_threshold))?;
+        Ok(d)
+    }
+
+    /// Inserts a scan: free cells along every ray from `origin`, the end points occupied,
+    /// each cell updated at most once (OctoMap's `insertPointCloud`). `points` is a
+    /// C-contiguous float32 `(N, 3)` array in the world frame; `max_range < 0` means none.
+    /// Returns counts of what was updated. The tree is unchanged if any input is invalid.
+    #[pyo3(signature = (points, origin, max_range = -1.0, discretize = false, lazy = false),
+        text_signature = "(self, /, points, origin, max_range=-1.0, discretize=False, lazy=False)")]
+    fn insert_point_cloud<'py>(
+        &mut self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+        origin: &Bound<'py, PyAny>,
+        max_range: f64,
+        discretize: bool,
+        lazy: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let array = points_f32(points, "points")?;
+        let pts = as_points(&array)?;
+        if pts.is_empty() {
+            return Err(PyValueError::new_err("`points` is empty: a scan needs at least one point"));
+        }
+        let origin = point3(origin, "origin")?;
+        if max_range.is_nan() {
+            return Err(PyValueError::new_err("`max_range` is NaN"));
+        }
+        let tree = &mut self.inner;
+        let stats = py
+            .detach(|| tree.insert_point_cloud(pts, origin, max_range, discretize, lazy))
+            .map_err(octree_error)?;
+        let d = PyDict::new(py);
+        d.set_item("points", stats.points)?;
+        d.set_item("rays", stats.rays)?;
+        d.set_item("free_cells", stats.free_cells)?;
+        d.set_item("occupied_cells", stats.occupied_cells)?;
+        d.set_item("num_nodes", stats.num_nodes)?;
+        Ok(d)
+    }
+
+    /// Inserts one ray (free cells, end occupied unless cut at `max_range`).
+    #[pyo3(signature = (origin, end, max_range = -1.0, lazy = false),
+        text_signature = "(self, /, origin, end, max_range=-1.0, lazy=False)")]
+    fn insert_ray(
+        &mut self,
+        origin: &Bound<'_, PyAny>,
+        end: &Bound<'_, PyAny>,
+        max_range: f64,
+        lazy: bool,
+    ) -> PyResult<()> {
+        let (o, e) = (point3(origin, "origin")?, point3(end, "end")?);
+        self.inner
+            .insert_ray(o, e, max_range, lazy)
+            .map_err(octree_error)
+    }
+
+    /// Recomputes inner nodes after `lazy` inserts.
+    fn update_inner_occupancy(&mut self, py: Python<'_>) {
+        let tree = &mut self.inner;
+        py.detach(|| tree.update_inner_occupancy());
+    }
+
+    /// Collapses every node whose 8 children are equal leaves.
+    fn prune(&mut self, py: Python<'_>) {
+        let tree = &mut self.inner;
+        py.detach(|| tree.prune());
+    }
+
+    /// Undoes all pruning (every leaf at the finest depth).
+    fn expand(&mut self, py: Python<'_>) -> PyResult<()> {
+        let tree = &mut self.inner;
+        py.detach(|| tree.expand()).map_err(octree_error)
+    }
+
+    /// Removes every node.
+    fn clear(&mut self) {
+        self.inner.clear();
+    }
+
+    /// Occupancy probability at each point, NaN where unknown; `depth < 16` reads the coarser
+    /// map of the tree cut at that depth (inner nodes hold the max of their children).
+    #[pyo3(signature = (points, depth = 16))]
+    fn occupancy<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+        depth: u32,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let array = points_f32(points, "points")?;
+        let pts = as_points(&array)?;
+        let tree = &self.inner;
+        let out = py
+            .detach(|| tree.occupancy_batch(pts, depth))
+            .map_err(octree_error)?;
+        into_numpy(py, out, vec![pts.len()])
+    }
+
+    /// Log-odds at each point (finest depth), NaN where unknown.
+    fn log_odds<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let array = points_f32(points, "points")?;
+        let pts = as_points(&array)?;
+        let tree = &self.inner;
+        let out = py.detach(|| tree.log_odds_batch(pts));
+        into_numpy(py, out, vec![pts.len()])
+    }
+
+    /// Class of each point like OctoMap's `getLabels`: 1 occupied, 0 free, -1 unknown.
+    fn classify<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<i8>>> {
+        let array = points_f32(points, "points")?;
+        let pts = as_points(&array)?;
+        let tree = &self.inner;
+        let out = py.detach(|| {
+            let model = tree.sensor_model();
+            tree.log_odds_batch(pts)
+                .into_iter()
+                .map(|l| match l {
+                    l if l.is_nan() => -1,
+                    l if model.is_occupied(l) => 1,
+                    _ => 0,
+                })
+                .collect::<Vec<i8>>()
+        });
+        into_numpy(py, out, vec![pts.len()])
+    }
+
+    /// Centre of the first occupied cell along a ray, or None (free space up to
+    /// `max_range`, unknown space unless `ignore_unknown`, or the map's edge).
+    #[pyo3(signature = (origin, direction, max_range = -1.0, ignore_unknown = false),
+        text_signature = "(self, /, origin, direction, max_range=-1.0, ignore_unknown=False)")]
+    fn cast_ray<'py>(
+        &self,
+        py: Python<'py>,
+        origin: &Bound<'py, PyAny>,
+        direction: &Bound<'py, PyAny>,
+        max_range: f64,
+        ignore_unknown: bool,
+    ) -> PyResult<Option<Bound<'py, PyArrayDyn<f32>>>> {
+        let (o, d) = (point3(origin, "origin")?, point3(direction, "direction")?);
+        let hit = self
+            .inner
+            .cast_ray(o, d, max_range, ignore_unknown)
+            .map_err(octree_error)?;
+        hit.map(|p| into_numpy(py, p.to_vec(), vec![3])).transpose()
+    }
+
+    /// Leaves intersecting the box `[min, max]`: centres `(N, 3)`, edge lengths `(N,)` and
+    /// log-odds `(N,)`, depth-first.
+    fn leaves_in_bbox<'py>(
+        &self,
+        py: Python<'py>,
+        min: &Bound<'py, PyAny>,
+        max: &Bound<'py, PyAny>,
+    ) -> PyResult<Leaves<'py>> {
+        let (lo, hi) = (point3(min, "min")?, point3(max, "max")?);
+        let tree = &self.inner;
+        let leaves = py
+            .detach(|| tree.leaves_in_bbx(lo, hi))
+            .map_err(octree_error)?;
+        let n = leaves.sizes.len();
+        Ok((
+            into_numpy(py, leaves.centers.into_flattened(), vec![n, 3])?,
+            into_numpy(py, leaves.sizes, vec![n])?,
+            into_numpy(py, leaves.log_odds, vec![n])?,
+        ))
+    }
+
+    /// An ego-centred window for the network and the planners, rotated by `yaw` (rad).
+    ///
+    /// `shape` is `(rows, cols)` (the max over the height band `z_range`) or
+    /// `(rows, cols, slices)` (equal height slices). Row 0 is the front, column 0 the left;
+    /// cell `(r, c)` sits at ego `x = (rows/2 − r − 0.5)·cell`, `y = (cols/2 − c − 0.5)·cell`
+    /// around `center_xy` (world). Values are the clamped log-odds scaled into [−1, 1]
+    /// (`l / clamp_max` above 0, `l / |clamp_min|` below); unknown is exactly 0.
+    fn dense_window<'py>(
+        &self,
+        py: Python<'py>,
+        center_xy: &Bound<'py, PyAny>,
+        yaw: f64,
+        shape: Vec<usize>,
+        cell: f64,
+        z_range: (f64, f64),
+    ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let c = vector::<2>(center_xy, "center_xy")?;
+        for (name, v) in [
+            ("yaw", yaw),
+            ("cell", cell),
+            ("z_range", z_range.0),
+            ("z_range", z_range.1),
+        ] {
+            if !v.is_finite() {
+                return Err(PyValueError::new_err(format!("`{name}` must be finite")));
+            }
+        }
+        let tree = &self.inner;
+        let shape_c = shape.clone();
+        let out = py
+            .detach(|| {
+                tree.dense_window(
+                    [c[0] as f32, c[1] as f32],
+                    yaw as f32,
+                    &shape_c,
+                    cell as f32,
+                    (z_range.0 as f32, z_range.1 as f32),
+                )
+            })
+            .map_err(octree_error)?;
+        into_numpy(py, out, shape)
+    }
+
+    /// 2-D occupancy of the height band `[z_min, z_max]` at the tree's resolution:
+    /// returns `(grid, origin)` with `grid[iy, ix]` 1 occupied, 0 free, −1 unknown (int8) and
+    /// `origin` the world `(x, y)` of the grid's minimum corner.
+    fn projection_2d<'py>(
+        &self,
+        py: Python<'py>,
+        z_min: f64,
+        z_max: f64,
+    ) -> PyResult<Projection<'py>> {
+        let tree = &self.inner;
+        let p = py
+            .detach(|| tree.projection_2d(z_min as f32, z_max as f32))
+            .map_err(octree_error)?;
+        let grid = into_numpy(py, p.cells, vec![p.height, p.width])?;
+        Ok((grid, (p.x0, p.y0)))
+    }
+
+    /// Lowers every occupied leaf by `amount` log-odds (never below "just free"): faster
+    /// clearing of moving obstacles. Not in OctoMap; off unless called.
+    fn decay_occupied(&mut self, amount: f64) -> PyResult<()> {
+        self.inner
+            .decay_occupied(amount as f32)
+            .map_err(octree_error)
+    }
+
+    /// Decay applied automatically before every insert (None: off, the default).
+    #[pyo3(signature = (amount))]
+    fn set_decay_per_insert(&mut self, amount: Option<f64>) -> PyResult<()> {
+        self.inner
+            .set_decay_per_insert(amount.map(|a| a as f32))
+            .map_err(octree_error)
+    }
+
+    /// Number of nodes, the root included (OctoMap's `size()`).
+    fn num_nodes(&self) -> usize {
+        self.inner.num_nodes()
+    }
+
+    /// Number of leaves (OctoMap's `getNumLeafNodes()`).
+    fn num_leaves(&self) -> usize {
+        self.inner.num_leaves()
+    }
+
+    /// Bytes the tree's node storage really allocates.
+    fn memory_bytes(&self) -> usize {
+        self.inner.memory_bytes()
+    }
+
+    /// Writes OctoMap's compact `.bt` (max-likelihood, pruned), atomically; the tree itself
+    /// is not changed.
+    fn write_bt(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let tree = &self.inner;
+        py.detach(|| tree.write_bt_path(&path))
+            .map_err(octree_error)
+    }
+
+    /// Writes OctoMap's full `.ot` (every node with its log-odds), atomically.
+    fn write_ot(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let tree = &self.inner;
+        py.detach(|| tree.write_ot_path(&path))
+            .map_err(octree_error)
+    }
+
+    /// Reads an OctoMap `.bt` file.
+    #[staticmethod]
+    fn read_bt(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let inner = py
+            .detach(|| Octree::read_bt_path(&path))
+            .map_err(octree_error)?;
+        Ok(Self { inner })
+    }
+
+    /// Reads an OctoMap `.ot` file.
+    #[staticmethod]
+    fn read_ot(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let inner = py
+            .detach(|| Octree::read_ot_path(&path))
+            .map_err(octree_error)?;
+        Ok(Self { inner })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Octree(resolution={}, nodes={}, threads={})",
+            self.inner.resolution(),
+            self.inner.num_nodes(),
+            self.inner.threads()
+        )
+    }
+}

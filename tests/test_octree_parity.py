@@ -1,0 +1,115 @@
+"""The octree against OctoMap 1.10 itself (``octomap-python``): same scans, same tree.
+
+Equal node and leaf counts, the same class (occupied / free / unknown) for every OctoMap leaf
+and for a large random sample of points, and ``.bt`` / ``.ot`` files read both ways.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import octopath as op
+from octopath.data import read_pcd
+
+from .scans import random_scan, sphere_scan, street_scan
+
+octomap = pytest.importorskip("octomap")
+
+
+def build(scans, resolution, max_range=-1.0, discretize=False, threads=1):
+    ours = op.Octree(resolution, threads=threads)
+    theirs = octomap.OcTree(resolution)
+    for points, origin in scans:
+        ours.insert_point_cloud(points, origin, max_range=max_range, discretize=discretize)
+        theirs.insertPointCloud(points.astype(np.float64), np.asarray(origin, np.float64),
+                                maxrange=max_range, discretize=discretize)  # fmt: skip
+    return ours, theirs
+
+
+def assert_same_tree(ours, theirs, sample_extent: float, seed: int = 0):
+    assert ours.num_nodes() == theirs.size()
+    assert ours.num_leaves() == theirs.getNumLeafNodes()
+    occupied, free = theirs.extractPointCloud()
+    assert np.all(ours.classify(occupied.astype(np.float32)) == 1)
+    assert np.all(ours.classify(free.astype(np.float32)) == 0)
+    rng = np.random.default_rng(seed)
+    sample = rng.uniform(-sample_extent, sample_extent, (200_000, 3)).astype(np.float32)
+    np.testing.assert_array_equal(
+        ours.classify(sample), theirs.getLabels(sample.astype(np.float64))
+    )
+
+
+def street(seed: int, azimuths: int):
+    return lambda: [(street_scan(seed, azimuths), (0.0, 0.0, 1.8))]
+
+
+CASES = {
+    "street 0.2 m": (street(0, 900), 0.2, -1.0, False),
+    "street 0.1 m, max_range 20": (street(1, 900), 0.1, 20.0, False),
+    "street 0.1 m, discretize": (street(2, 600), 0.1, -1.0, True),
+    "random ranges 0.2 m": (lambda: [(random_scan(3), (0.0, 0.0, 0.0))], 0.2, -1.0, False),
+    "random ranges, max_range 15, discretize": (
+        lambda: [(random_scan(4, 10_000), (0.0, 0.0, 0.0))], 0.2, 15.0, True),
+    "sphere 0.05 m": (lambda: [(sphere_scan(5, 10_000, 2.0), (0.3, -0.2, 0.1))], 0.05, -1.0, False),
+    "moving sequence 0.2 m": (lambda: [(street_scan(6 + k, 600, (2.0 * k, 0.3 * k, 1.8)),
+                                        (2.0 * k, 0.3 * k, 1.8)) for k in range(4)],
+                              0.2, -1.0, False),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_same_tree_as_octomap(name):
+    make, res, max_range, discretize = CASES[name]
+    ours, theirs = build(make(), res, max_range, discretize)
+    assert_same_tree(ours, theirs, 30.0)
+
+
+def test_threads_do_not_change_the_tree():
+    scans = [(street_scan(7, 600), (0.0, 0.0, 1.8))]
+    serial, _ = build(scans, 0.1, threads=1)
+    parallel = op.Octree(0.1, threads=2)
+    parallel.insert_point_cloud(*scans[0])
+    assert serial.num_nodes() == parallel.num_nodes()
+    c_s, _, l_s = serial.leaves_in_bbox([-100] * 3, [100] * 3)
+    c_p, _, l_p = parallel.leaves_in_bbox([-100] * 3, [100] * 3)
+    np.testing.assert_array_equal(c_s, c_p)
+    np.testing.assert_array_equal(l_s, l_p)
+
+
+def test_real_pandar_revolution_at_10cm(pandar_pcd: Path):
+    points = read_pcd(pandar_pcd).xyz()
+    ours, theirs = build([(points, (0.0, 0.0, 0.0))], 0.1)
+    assert_same_tree(ours, theirs, 20.0)
+
+
+def test_files_are_read_both_ways_and_bt_bytes_match(tmp_path: Path, pandar_pcd: Path):
+    points = read_pcd(pandar_pcd).xyz()
+    ours, theirs = build([(points, (0.0, 0.0, 0.0))], 0.1)
+    probe = np.random.default_rng(1).uniform(-20, 20, (100_000, 3)).astype(np.float32)
+
+    # .ot: full log-odds; written here, read by OctoMap, and the other way.
+    ours.write_ot(tmp_path / "ours.ot")
+    theirs.write(str(tmp_path / "theirs.ot").encode())
+    assert (tmp_path / "ours.ot").read_bytes() == (tmp_path / "theirs.ot").read_bytes()
+    from_ours = octomap.OcTree.read(str(tmp_path / "ours.ot").encode())
+    assert from_ours.size() == ours.num_nodes()
+    np.testing.assert_array_equal(
+        from_ours.getLabels(probe.astype(np.float64)), ours.classify(probe)
+    )
+    from_theirs = op.Octree.read_ot(tmp_path / "theirs.ot")
+    np.testing.assert_array_equal(from_theirs.log_odds(probe), ours.log_odds(probe))
+
+    # .bt: max-likelihood and pruned. Ours does not change our tree; OctoMap's does.
+    before = ours.num_nodes()
+    ours.write_bt(tmp_path / "ours.bt")
+    assert ours.num_nodes() == before
+    theirs.writeBinary(str(tmp_path / "theirs.bt").encode())
+    assert (tmp_path / "ours.bt").read_bytes() == (tmp_path / "theirs.bt").read_bytes()
+    ml = octomap.OcTree(0.1)
+    assert ml.readBinary(str(tmp_path / "ours.bt").encode())
+    back = op.Octree.read_bt(tmp_path / "theirs.bt")
+    assert back.num_nodes() == ml.size()
+    np.testing.assert_array_equal(back.classify(probe), ml.getLabels(probe.astype(np.float64)))
