@@ -30,6 +30,7 @@ pub struct Calibration {
     pub(crate) cos_az_off: [f64; LASER_COUNT],
     pub(crate) sin_az_off: [f64; LASER_COUNT],
     pub(crate) min_az_off_deg: f64,
+    pub(crate) max_az_off_deg: f64,
 }
 
 impl Calibration {
@@ -158,6 +159,7 @@ impl Calibration {
             cos_az_off: [0.0; LASER_COUNT],
             sin_az_off: [0.0; LASER_COUNT],
             min_az_off_deg: f64::INFINITY,
+            max_az_off_deg: f64::NEG_INFINITY,
         };
         for (i, l) in lasers.iter().enumerate() {
             let (s, c) = l.elevation_deg.to_radians().sin_cos();
@@ -167,6 +169,7 @@ impl Calibration {
             cal.sin_az_off[i] = s;
             cal.cos_az_off[i] = c;
             cal.min_az_off_deg = cal.min_az_off_deg.min(l.azimuth_offset_deg);
+            cal.max_az_off_deg = cal.max_az_off_deg.max(l.azimuth_offset_deg);
         }
         cal
     }

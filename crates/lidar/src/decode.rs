@@ -119,6 +119,7 @@ impl PointCloud {
     }
 
     /// Appends one point.
+    #[inline]
     pub fn push(&mut self, x: f32, y: f32, z: f32, intensity: u8, time: f64, ring: u16) {
         self.x.push(x);
         self.y.push(y);
@@ -185,6 +186,62 @@ pub(crate) struct Point {
     pub time: f64,
 }
 
+/// Points of one return group staged in fixed arrays, then appended to a [`PointCloud`] with
+/// one bulk copy per field (cheaper than six `Vec::push` per point).
+pub(crate) struct Staging {
+    len: usize,
+    x: [f32; MAX_GROUP_POINTS],
+    y: [f32; MAX_GROUP_POINTS],
+    z: [f32; MAX_GROUP_POINTS],
+    intensity: [u8; MAX_GROUP_POINTS],
+    time: [f64; MAX_GROUP_POINTS],
+    ring: [u16; MAX_GROUP_POINTS],
+}
+
+/// At most 2 returns × 40 lasers per group.
+const MAX_GROUP_POINTS: usize = 2 * LASER_COUNT;
+
+impl Staging {
+    pub(crate) fn new() -> Self {
+        Self {
+            len: 0,
+            x: [0.0; MAX_GROUP_POINTS],
+            y: [0.0; MAX_GROUP_POINTS],
+            z: [0.0; MAX_GROUP_POINTS],
+            intensity: [0; MAX_GROUP_POINTS],
+            time: [0.0; MAX_GROUP_POINTS],
+            ring: [0; MAX_GROUP_POINTS],
+        }
+    }
+
+    #[inline]
+    pub(crate) fn push(&mut self, p: Point) {
+        let i = self.len;
+        if i < MAX_GROUP_POINTS {
+            self.x[i] = p.x;
+            self.y[i] = p.y;
+            self.z[i] = p.z;
+            self.intensity[i] = p.intensity;
+            self.time[i] = p.time;
+            self.ring[i] = p.laser as u16;
+            self.len = i + 1;
+        }
+    }
+
+    /// Appends the staged points to `out` and empties the stage; returns how many.
+    pub(crate) fn flush_into(&mut self, out: &mut PointCloud) -> usize {
+        let n = self.len;
+        out.x.extend_from_slice(&self.x[..n]);
+        out.y.extend_from_slice(&self.y[..n]);
+        out.z.extend_from_slice(&self.z[..n]);
+        out.intensity.extend_from_slice(&self.intensity[..n]);
+        out.time.extend_from_slice(&self.time[..n]);
+        out.ring.extend_from_slice(&self.ring[..n]);
+        self.len = 0;
+        n
+    }
+}
+
 /// Turns parsed packets into points using a [`Calibration`].
 ///
 /// Geometry (the one the ground truth uses, as do nebula and Hesai's SDK): with `d` = distance ×
@@ -223,11 +280,11 @@ impl Decoder {
         let mut counts = PointCounts::default();
         let n = packet.return_mode.returns();
         let t0 = packet.time_s();
+        let mut stage = Staging::new();
         let mut first = 0;
         while first + n <= BLOCKS_PER_PACKET {
-            self.decode_group(packet, first, t0, &mut counts, |p| {
-                out.push(p.x, p.y, p.z, p.intensity, p.time, p.laser as u16)
-            });
+            self.decode_group(packet, first, t0, &mut counts, |p| stage.push(p));
+            stage.flush_into(out);
             first += n;
         }
         counts
@@ -267,10 +324,16 @@ impl Decoder {
         let (sa, ca) = (f64::from(head.azimuth) * 0.01).to_radians().sin_cos();
         let cal = &self.calibration;
         let (min_r, max_r) = (self.config.min_range_m, self.config.max_range_m);
+        // Firing time of each block of the group (s); the laser offset is added per point.
+        let mut block_time = [0.0f64; 2];
+        for (r, t) in block_time.iter_mut().enumerate().take(n) {
+            *t = packet_time_s + block_offset_us(first + r, packet.return_mode) * 1e-6;
+        }
         for laser in 0..LASER_COUNT {
             // Rotation by the laser's azimuth offset (angle addition).
             let sin_az = sa * cal.cos_az_off[laser] + ca * cal.sin_az_off[laser];
             let cos_az = ca * cal.cos_az_off[laser] - sa * cal.sin_az_off[laser];
+            let laser_dt = LASER_FIRING_OFFSET_US[laser] * 1e-6;
             for (r, block) in group.iter().enumerate() {
                 let raw = block.distance[laser];
                 if raw == 0 {
@@ -292,10 +355,7 @@ impl Decoder {
                     continue;
                 }
                 let xy = d * cal.cos_el[laser];
-                let time = packet_time_s
-                    + (block_offset_us(first + r, packet.return_mode)
-                        + LASER_FIRING_OFFSET_US[laser])
-                        * 1e-6;
+                let time = block_time.get(r).copied().unwrap_or(packet_time_s) + laser_dt;
                 counts.kept += 1;
                 sink(Point {
                     laser,

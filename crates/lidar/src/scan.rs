@@ -3,7 +3,7 @@
 use std::collections::VecDeque;
 
 use crate::calibration::LASER_COUNT;
-use crate::decode::{Decoder, Point, PointCloud, PointCounts};
+use crate::decode::{Decoder, PointCloud, PointCounts, Staging};
 use crate::error::{ConfigError, PacketError};
 use crate::packet::{Packet, BLOCKS_PER_PACKET};
 
@@ -167,13 +167,12 @@ impl Pending {
         }
     }
 
-    fn push(&mut self, serial: u64, p: Point) {
-        if self.last_serial != serial {
+    /// Appends the staged points, counting the packet once.
+    fn take(&mut self, serial: u64, stage: &mut Staging) {
+        if stage.flush_into(&mut self.points) > 0 && self.last_serial != serial {
             self.last_serial = serial;
             self.packets += 1;
         }
-        self.points
-            .push(p.x, p.y, p.z, p.intensity, p.time, p.laser as u16);
     }
 }
 
@@ -257,12 +256,13 @@ impl ScanAssembler {
         let n = packet.return_mode.returns();
         let t0 = packet.time_s();
         let cal = self.decoder.calibration();
-        let min_off = cal.min_az_off_deg;
+        let (min_off, max_off) = (cal.min_az_off_deg, cal.max_az_off_deg);
         let mut offsets = [0.0f64; LASER_COUNT];
         for (o, l) in offsets.iter_mut().zip(cal.lasers()) {
             *o = l.azimuth_offset_deg;
         }
         let gap = (self.config.gap_threshold_deg * 100.0).round() as i64;
+        let (mut stage_cur, mut stage_next) = (Staging::new(), Staging::new());
         let mut first = 0;
         while first + n <= BLOCKS_PER_PACKET {
             let raw = i64::from(packet.blocks[first].azimuth);
@@ -286,8 +286,7 @@ impl ScanAssembler {
             self.last_azimuth = Some(unwrapped);
             let az_deg = unwrapped as f64 * 0.01 - self.cut_deg;
             let turn = |off: f64| ((az_deg + off) / 360.0).floor() as i64;
-            let r_min = turn(min_off);
-            self.advance_to(r_min);
+            self.advance_to(turn(min_off), turn(max_off));
             let mut counts = PointCounts::default();
             let mut late = 0u64;
             if let Some((cur, next)) = self.cur.as_mut() {
@@ -304,10 +303,12 @@ impl ScanAssembler {
                 }
                 self.decoder
                     .decode_group(packet, first, t0, &mut counts, |p| match target[p.laser] {
-                        1 => cur.push(serial, p),
-                        2 => next.push(serial, p),
+                        1 => stage_cur.push(p),
+                        2 => stage_next.push(p),
                         _ => late += 1,
                     });
+                cur.take(serial, &mut stage_cur);
+                next.take(serial, &mut stage_next);
             }
             counts.kept -= late;
             self.stats.points.add(&counts);
@@ -317,31 +318,25 @@ impl ScanAssembler {
         self.ready.len()
     }
 
-    /// Makes `index` the current revolution, handing out (or dropping) those it closes.
-    fn advance_to(&mut self, index: i64) {
+    /// Makes `index` (the revolution of the laser with the smallest azimuth offset) the current
+    /// revolution, handing out (or dropping) those it closes. `max_index` is the revolution of
+    /// the laser with the largest offset: a new revolution counts as begun at its cut only if no
+    /// laser is in it yet.
+    fn advance_to(&mut self, index: i64, max_index: i64) {
         let hint = self.capacity_hint;
+        let fresh = |i: i64| Pending::new(i, max_index < i, hint);
         match self.cur.take() {
-            None => {
-                self.cur = Some((
-                    Pending::new(index, false, hint),
-                    Pending::new(index + 1, true, hint),
-                ));
-            }
+            None => self.cur = Some((Pending::new(index, false, hint), fresh(index + 1))),
             Some((cur, next)) if index <= cur.index => self.cur = Some((cur, next)),
             Some((cur, next)) if index == cur.index + 1 => {
                 let complete = cur.started_at_cut;
                 self.emit(cur, complete);
-                let hint = self.capacity_hint;
-                self.cur = Some((next, Pending::new(index + 1, true, hint)));
+                self.cur = Some((next, fresh(index + 1)));
             }
             Some((cur, next)) => {
                 self.emit(cur, false);
                 self.emit(next, false);
-                let hint = self.capacity_hint;
-                self.cur = Some((
-                    Pending::new(index, false, hint),
-                    Pending::new(index + 1, true, hint),
-                ));
+                self.cur = Some((Pending::new(index, false, hint), fresh(index + 1)));
             }
         }
     }

@@ -39,3 +39,33 @@ pub fn block_offset_us(block: usize, mode: ReturnMode) -> f64 {
     let later_firings = later_blocks / mode.returns();
     -(LAST_FIRING_OFFSET_US + FIRING_PERIOD_US * later_firings as f64)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn block_offsets() {
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(block_offset_us(9, ReturnMode::Strongest), -28.58));
+        assert!(close(
+            block_offset_us(0, ReturnMode::Last),
+            -(28.58 + 9.0 * 55.56)
+        ));
+        // Dual: blocks 2k and 2k+1 share a firing.
+        assert!(close(
+            block_offset_us(0, ReturnMode::Dual),
+            -(28.58 + 4.0 * 55.56)
+        ));
+        assert!(close(
+            block_offset_us(1, ReturnMode::Dual),
+            -(28.58 + 4.0 * 55.56)
+        ));
+        assert!(close(block_offset_us(8, ReturnMode::Dual), -28.58));
+        assert!(close(block_offset_us(9, ReturnMode::Dual), -28.58));
+        assert!(close(block_offset_us(42, ReturnMode::Dual), -28.58));
+        assert!(LASER_FIRING_OFFSET_US
+            .iter()
+            .all(|&o| (-55.0..0.0).contains(&o)));
+    }
+}

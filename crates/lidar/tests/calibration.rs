@@ -4,6 +4,9 @@ mod common;
 
 use octopath_lidar::{Calibration, CalibrationError, LASER_COUNT};
 
+/// A predicate on the error a case must produce.
+type Check = fn(&CalibrationError) -> bool;
+
 fn rows(n: usize) -> String {
     (1..=n)
         .map(|i| format!("{i},{:.3},{:.3}\n", 15.0 - i as f64, -1.042))
@@ -49,7 +52,7 @@ fn from_angles_matches_csv() {
 #[test]
 fn errors_name_the_problem() {
     let header = "Laser id,Elevation,Azimuth\n";
-    let cases: Vec<(String, fn(&CalibrationError) -> bool)> = vec![
+    let cases: Vec<(String, Check)> = vec![
         (String::new(), |e| matches!(e, CalibrationError::Empty)),
         (header.to_string(), |e| matches!(e, CalibrationError::Empty)),
         (format!("{header}{}", rows(39)), |e| {
