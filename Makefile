@@ -9,7 +9,7 @@ CARGO ?= cargo
 export PYO3_PYTHON := $(abspath $(PY))
 export VIRTUAL_ENV := $(abspath $(VENV))
 
-.PHONY: demo test test-rust test-python bench lint install clean
+.PHONY: demo test test-rust test-python bench lint install clean wheel-aarch64 test-aarch64
 
 ## demo: install, then run the main job on the built-in defaults (writes out/demo/)
 demo: install
@@ -48,6 +48,17 @@ $(VENV)/.deps: pyproject.toml | $(PY)
 ## install: build the extension (release) and install the package into .venv
 install: $(VENV)/.deps
 	$(VENV)/bin/maturin develop --release --quiet
+
+## wheel-aarch64: cross-build the abi3 manylinux2014_aarch64 wheel (Jetson, JetPack 5) into
+## dist/aarch64/; installs Debian's Rust, qemu and mmdebstrap with apt-get (root) when missing
+wheel-aarch64: $(VENV)/.deps
+	scripts/aarch64/deps.sh
+	scripts/aarch64/wheel.sh $(VENV)
+
+## test-aarch64: run scripts/aarch64/smoke.py on that wheel in an arm64 bullseye root under qemu
+## and on the x86_64 build, and compare the results
+test-aarch64: install wheel-aarch64
+	scripts/aarch64/test.sh $(VENV)
 
 clean:
 	rm -rf target $(VENV) out
