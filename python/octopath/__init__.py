@@ -12,8 +12,17 @@ from octopath._core import (
     IcrFit,
     Octree,
     OdometryEKF,
+    PandarDecoder,
     SkidSteer,
     __version__,
 )
 
-__all__ = ["FormatError", "IcrFit", "Octree", "OdometryEKF", "SkidSteer", "__version__"]
+__all__ = [
+    "FormatError",
+    "IcrFit",
+    "Octree",
+    "OdometryEKF",
+    "PandarDecoder",
+    "SkidSteer",
+    "__version__",
+]

@@ -1,13 +1,21 @@
 """Typed stubs of the Rust extension module ``octopath._core``."""
 
 import os
-from typing import Sequence, TypedDict, final
+from typing import Any, Sequence, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
-__all__ = ["FormatError", "IcrFit", "Octree", "OdometryEKF", "SkidSteer", "__version__"]
+__all__ = [
+    "FormatError",
+    "IcrFit",
+    "Octree",
+    "OdometryEKF",
+    "PandarDecoder",
+    "SkidSteer",
+    "__version__",
+]
 
 _ArrayLike = float | Sequence[float] | npt.NDArray[np.float64]
 _FloatArray = npt.NDArray[np.float64]
@@ -237,3 +245,46 @@ class Octree:
     def read_bt(path: _Path) -> Octree: ...
     @staticmethod
     def read_ot(path: _Path) -> Octree: ...
+
+class _Cloud(TypedDict):
+    xyz: _F32
+    intensity: npt.NDArray[np.uint8]
+    time: _FloatArray
+    ring: npt.NDArray[np.uint16]
+
+class _Revolution(_Cloud):
+    index: int
+    complete: bool
+    packets: int
+    azimuth_gaps: int
+
+@final
+class PandarDecoder:
+    """Hesai Pandar40 / Pandar40P decoder: UDP payloads in, whole revolutions out.
+
+    ``calibration`` is the vendor's CSV (laser id, elevation, azimuth offset in degrees).
+    Points are in Hesai's sensor frame (y towards azimuth 0, x towards azimuth 90°, z up).
+    """
+
+    def __new__(
+        cls,
+        calibration: _Path,
+        *,
+        min_range: float = 0.3,
+        max_range: float = 200.0,
+        cut_azimuth: float = 0.0,
+        emit_partial: bool = False,
+    ) -> PandarDecoder: ...
+    def decode_packet(self, payload: bytes) -> _Cloud:
+        """One packet on its own; ``ValueError`` says why a packet is rejected."""
+    def push(self, payloads: Sequence[bytes]) -> int:
+        """Feeds packets in order; returns the number of revolutions ready."""
+    def pop(self) -> _Revolution | None: ...
+    def finish(self) -> int: ...
+    def reset(self) -> None: ...
+    @property
+    def stats(self) -> dict[str, Any]: ...
+    @property
+    def elevations(self) -> _FloatArray: ...
+    @property
+    def azimuth_offsets(self) -> _FloatArray: ...

@@ -7,6 +7,7 @@
 mod arrays;
 mod errors;
 mod kinematics;
+mod lidar;
 mod octree;
 
 use pyo3::prelude::*;
@@ -16,6 +17,7 @@ use pyo3::prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     kinematics::register(m)?;
+    lidar::register(m)?;
     octree::register(m)?;
     Ok(())
 }

@@ -1,0 +1,192 @@
+//! Bindings of `octopath-lidar`: `PandarDecoder`, a Pandar40/40P packet decoder and
+//! revolution assembler.
+
+use std::path::PathBuf;
+
+use numpy::PyArrayDyn;
+use octopath_lidar::{
+    AssemblerConfig, Calibration, DecodeStats, Decoder, DecoderConfig, PointCloud, ScanAssembler,
+};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+
+use crate::arrays::into_numpy;
+use crate::errors::value_error;
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyPandarDecoder>()
+}
+
+/// Moves a point cloud into NumPy: `xyz` `(N, 3)` float32 (interleaved once here, so the
+/// octree can take it as it is), `intensity` uint8, `time` float64 (s), `ring` uint16.
+fn cloud_dict(py: Python<'_>, cloud: PointCloud) -> PyResult<Bound<'_, PyDict>> {
+    let n = cloud.len();
+    let mut xyz = Vec::with_capacity(3 * n);
+    for i in 0..n {
+        xyz.extend_from_slice(&[cloud.x[i], cloud.y[i], cloud.z[i]]);
+    }
+    let d = PyDict::new(py);
+    d.set_item("xyz", into_numpy(py, xyz, vec![n, 3])?)?;
+    d.set_item("intensity", into_numpy(py, cloud.intensity, vec![n])?)?;
+    d.set_item("time", into_numpy(py, cloud.time, vec![n])?)?;
+    d.set_item("ring", into_numpy(py, cloud.ring, vec![n])?)?;
+    Ok(d)
+}
+
+fn stats_dict<'py>(py: Python<'py>, s: &DecodeStats) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let rejected = PyDict::new(py);
+    for (name, n) in [
+        ("length", s.rejected_length),
+        ("block_marker", s.rejected_block_marker),
+        ("azimuth", s.rejected_azimuth),
+        ("return_mode", s.rejected_return_mode),
+        ("dual_pair_azimuth", s.rejected_dual_pair_azimuth),
+        ("date_time", s.rejected_date_time),
+        ("timestamp", s.rejected_timestamp),
+    ] {
+        rejected.set_item(name, n)?;
+    }
+    d.set_item("packets_accepted", s.packets_accepted)?;
+    d.set_item("packets_rejected", s.packets_rejected())?;
+    d.set_item("rejected", rejected)?;
+    d.set_item("points_kept", s.points.kept)?;
+    d.set_item("points_zero_distance", s.points.zero_distance)?;
+    d.set_item("points_out_of_range", s.points.out_of_range)?;
+    d.set_item("points_duplicate", s.points.duplicate)?;
+    d.set_item("points_late", s.points_late)?;
+    d.set_item("revolutions_complete", s.revolutions_complete)?;
+    d.set_item("revolutions_partial_dropped", s.revolutions_partial_dropped)?;
+    d.set_item("azimuth_gaps", s.azimuth_gaps)?;
+    Ok(d)
+}
+
+/// Hesai Pandar40 / Pandar40P decoder: UDP payloads in, whole revolutions of points out.
+///
+/// Points are in the sensor's frame as Hesai's drivers give it: y towards azimuth 0, x towards
+/// azimuth 90°, z up (metres). Bad packets never raise from `push`: they are counted in
+/// `stats` by reason and skipped.
+#[pyclass(name = "PandarDecoder", module = "octopath")]
+pub struct PyPandarDecoder {
+    assembler: ScanAssembler,
+}
+
+#[pymethods]
+impl PyPandarDecoder {
+    #[new]
+    #[pyo3(signature = (calibration, *, min_range = 0.3, max_range = 200.0, cut_azimuth = 0.0,
+        emit_partial = false))]
+    fn new(
+        calibration: PathBuf,
+        min_range: f64,
+        max_range: f64,
+        cut_azimuth: f64,
+        emit_partial: bool,
+    ) -> PyResult<Self> {
+        let text = std::fs::read_to_string(&calibration).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", calibration.display()))
+        })?;
+        let cal = Calibration::from_csv(&text)
+            .map_err(|e| value_error(format!("{}: {e}", calibration.display())))?;
+        let decoder = Decoder::new(
+            cal,
+            DecoderConfig {
+                min_range_m: min_range,
+                max_range_m: max_range,
+            },
+        )
+        .map_err(value_error)?;
+        let config = AssemblerConfig {
+            cut_azimuth_deg: cut_azimuth,
+            emit_partial,
+            ..AssemblerConfig::default()
+        };
+        let assembler = ScanAssembler::new(decoder, config).map_err(value_error)?;
+        Ok(Self { assembler })
+    }
+
+    /// Decodes one packet on its own (no assembly); raises `ValueError` saying why a packet
+    /// is rejected. Returns a dict of arrays: `xyz`, `intensity`, `time`, `ring`.
+    fn decode_packet<'py>(
+        &self,
+        py: Python<'py>,
+        payload: &Bound<'py, PyBytes>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mut cloud = PointCloud::new();
+        self.assembler
+            .decoder()
+            .decode_bytes(payload.as_bytes(), &mut cloud)
+            .map_err(value_error)?;
+        cloud_dict(py, cloud)
+    }
+
+    /// Feeds packets in arrival order; returns how many whole revolutions are ready.
+    fn push(&mut self, py: Python<'_>, payloads: Vec<Vec<u8>>) -> usize {
+        let asm = &mut self.assembler;
+        py.detach(|| {
+            for p in &payloads {
+                let _ = asm.push_bytes(p); // rejections are counted in the stats
+            }
+            asm.ready()
+        })
+    }
+
+    /// The next whole revolution as a dict (`xyz`, `intensity`, `time`, `ring`, `index`,
+    /// `complete`, `packets`, `azimuth_gaps`), or None.
+    fn pop<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(rev) = self.assembler.pop_revolution() else {
+            return Ok(None);
+        };
+        let d = cloud_dict(py, rev.points)?;
+        d.set_item("index", rev.index)?;
+        d.set_item("complete", rev.complete)?;
+        d.set_item("packets", rev.packets)?;
+        d.set_item("azimuth_gaps", rev.azimuth_gaps)?;
+        Ok(Some(d))
+    }
+
+    /// Ends the stream: the revolution in progress becomes ready if partial ones are kept.
+    fn finish(&mut self) -> usize {
+        self.assembler.finish()
+    }
+
+    /// Forgets the revolution in progress (after a jump in the stream).
+    fn reset(&mut self) {
+        self.assembler.reset();
+    }
+
+    /// Counts of packets accepted and rejected (by reason), points kept and dropped.
+    #[getter]
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        stats_dict(py, self.assembler.stats())
+    }
+
+    /// Calibration elevations (deg) per laser.
+    #[getter]
+    fn elevations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let lasers = self.assembler.decoder().calibration().lasers();
+        let v: Vec<f64> = lasers.iter().map(|l| l.elevation_deg).collect();
+        let n = v.len();
+        into_numpy(py, v, vec![n])
+    }
+
+    /// Calibration azimuth offsets (deg) per laser.
+    #[getter]
+    fn azimuth_offsets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let lasers = self.assembler.decoder().calibration().lasers();
+        let v: Vec<f64> = lasers.iter().map(|l| l.azimuth_offset_deg).collect();
+        let n = v.len();
+        into_numpy(py, v, vec![n])
+    }
+
+    fn __repr__(&self) -> String {
+        let c = self.assembler.decoder().config();
+        format!(
+            "PandarDecoder(min_range={}, max_range={}, cut_azimuth={})",
+            c.min_range_m,
+            c.max_range_m,
+            self.assembler.config().cut_azimuth_deg
+        )
+    }
+}
+
