@@ -10,6 +10,8 @@ import pytest
 from octopath.data import rosbag
 from octopath.errors import FormatError
 
+from . import bags
+
 
 def test_inspects_the_real_bag(pandar_dir: Path):
     info = rosbag.inspect_bag(pandar_dir / "bag")
@@ -34,60 +36,23 @@ def _write_bag(path: Path, storage: str) -> dict[str, np.ndarray]:
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     store = rosbag.typestore()
-    m = store.types
-    header = lambda t: m["std_msgs/msg/Header"](  # noqa: E731
-        stamp=m["builtin_interfaces/msg/Time"](sec=t // 10**9, nanosec=t % 10**9), frame_id="lidar"
-    )
     rng = np.random.default_rng(0)
     xyz = rng.normal(size=(100, 3)).astype(np.float32)
     xyz[7] = np.nan
     intensity = rng.uniform(0, 255, 100).astype(np.float32)
-    point = np.zeros(100, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("_", "<f4"),
-                                 ("intensity", "<f4")])  # fmt: skip
-    point["x"], point["y"], point["z"], point["intensity"] = *xyz.T, intensity
-    pf = m["sensor_msgs/msg/PointField"]
-    fields = [pf(name=n, offset=o, datatype=7, count=1) for n, o in
-              (("x", 0), ("y", 4), ("z", 8), ("intensity", 16))]  # fmt: skip
-    cloud = m[rosbag.POINTCLOUD2](header=header(10**9), height=1, width=100, fields=fields,
-                                  is_bigendian=False, point_step=20, row_step=2000,
-                                  data=point.view(np.uint8), is_dense=False)  # fmt: skip
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     yaws = np.linspace(-3, 3, 20)
     with Writer(path, version=9, storage_plugin=plugin) as w:
         c_pc = w.add_connection("/points", rosbag.POINTCLOUD2, typestore=store)
         c_od = w.add_connection("/odom", rosbag.ODOMETRY, typestore=store)
         c_imu = w.add_connection("/imu", rosbag.IMU, typestore=store)
+        cloud = bags.pointcloud2(10**9, xyz, intensity)
         w.write(c_pc, 10**9, store.serialize_cdr(cloud, rosbag.POINTCLOUD2))
         for k, yaw in enumerate(yaws):
             t = 10**9 + k * 10**8
-            v3 = m["geometry_msgs/msg/Vector3"]
-            quat = m["geometry_msgs/msg/Quaternion"](
-                x=0.0, y=0.0, z=float(np.sin(yaw / 2)), w=float(np.cos(yaw / 2))
-            )
-            pose = m["geometry_msgs/msg/Pose"](
-                position=m["geometry_msgs/msg/Point"](x=float(k), y=0.0, z=0.0), orientation=quat
-            )
-            twist = m["geometry_msgs/msg/Twist"](linear=v3(x=0.5, y=0.0, z=0.0),
-                                                 angular=v3(x=0.0, y=0.0, z=0.0))  # fmt: skip
-            odom = m[rosbag.ODOMETRY](
-                header=header(t),
-                child_frame_id="base_link",
-                pose=m["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
-                twist=m["geometry_msgs/msg/TwistWithCovariance"](
-                    twist=twist, covariance=np.zeros(36)
-                ),
-            )
+            odom = bags.odometry(t, float(k), 0.0, float(yaw), v=0.5)
             w.write(c_od, t, store.serialize_cdr(odom, rosbag.ODOMETRY))
-            imu = m[rosbag.IMU](
-                header=header(t),
-                orientation=quat,
-                orientation_covariance=np.zeros(9),
-                angular_velocity=v3(x=0.0, y=0.0, z=0.01 * k),
-                angular_velocity_covariance=np.zeros(9),
-                linear_acceleration=v3(x=0.0, y=0.0, z=9.81),
-                linear_acceleration_covariance=np.zeros(9),
-            )
-            w.write(c_imu, t, store.serialize_cdr(imu, rosbag.IMU))
+            w.write(c_imu, t, store.serialize_cdr(bags.imu(t, 0.01 * k), rosbag.IMU))
     return {"xyz": xyz, "intensity": intensity, "yaw": yaws}
 
 
