@@ -122,7 +122,9 @@ impl PyOctree {
         let array = points_f32(points, "points")?;
         let pts = as_points(&array)?;
         if pts.is_empty() {
-            return Err(PyValueError::new_err("`points` is empty: a scan needs at least one point"));
+            return Err(PyValueError::new_err(
+                "`points` is empty: a scan needs at least one point",
+            ));
         }
         let origin = point3(origin, "origin")?;
         if max_range.is_nan() {
