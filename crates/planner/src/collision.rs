@@ -1,0 +1,574 @@
+//! The one collision checker that every planner and the evaluation share.
+//!
+//! The robot is a rectangle ([`Footprint`]: length along the body x-axis, width along y, and
+//! the offset of the rectangle's centre from the rotation centre, i.e. from the pose the
+//! planners move) grown by a safety margin on every side. A pose **collides** when this closed
+//! rectangle overlaps the interior of a *blocked* cell: an occupied cell, an unknown cell when
+//! [`CollisionConfig::unknown_is_occupied`] is set, or — when
+//! [`CollisionConfig::outside_is_occupied`] is set — any area outside the grid.
+//!
+//! [`CollisionChecker::check_pose`] answers in three stages, cheapest first:
+//! 1. the obstacle distance transform at the rectangle's centre against the inscribed circle
+//!    (certainly in collision) and the circumscribed circle (certainly free), O(1);
+//! 2. otherwise the blocked cells among the footprint's precomputed candidate cells for the
+//!    pose's heading bin (a superset valid for every position in the cell and heading in the
+//!    bin) are tested exactly against the rotated rectangle (separating axes).
+//!
+//! The candidate cells are computed once per footprint and resolution with parry2d's `Cuboid`
+//! distance query and are shared through [`FootprintTable`], so building a checker for a new
+//! grid costs only the distance transform.
+
+use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
+
+use nalgebra::{Isometry2, Vector2};
+use parry2d::query;
+use parry2d::shape::Cuboid;
+
+use crate::error::{check_finite, check_non_negative, check_positive, PlannerError};
+use crate::grid::{distance_transform, CellState, GridGeometry, OccupancyGrid};
+
+/// The robot's footprint rectangle, in the body frame of the rotation centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    /// Extent along the body x-axis (m).
+    pub length: f64,
+    /// Extent along the body y-axis (m).
+    pub width: f64,
+    /// Position of the rectangle's centre relative to the rotation centre, body frame (m);
+    /// e.g. `[1.3, 0.0]` for a car whose poses are rear-axle centres.
+    pub center_offset: [f64; 2],
+}
+
+impl Footprint {
+    /// The AgileX Scout 2.0 (0.930 × 0.699 m), rotating about its centre.
+    pub fn scout2() -> Self {
+        Self {
+            length: 0.930,
+            width: 0.699,
+            center_offset: [0.0, 0.0],
+        }
+    }
+
+    fn validate(&self) -> Result<(), PlannerError> {
+        check_positive("footprint.length", self.length)?;
+        check_positive("footprint.width", self.width)?;
+        check_finite("footprint.center_offset", &self.center_offset)
+    }
+}
+
+/// Settings of the collision checker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CollisionConfig {
+    /// The robot rectangle.
+    pub footprint: Footprint,
+    /// Distance added on every side of the footprint (m).
+    pub safety_margin: f64,
+    /// Whether unknown cells block the robot (`true`, the safe default) or count as free.
+    pub unknown_is_occupied: bool,
+    /// Whether the area outside the grid blocks the robot (default `true`).
+    pub outside_is_occupied: bool,
+    /// Heading bins of the precomputed footprint cells (default 72, i.e. 5°).
+    pub heading_bins: usize,
+}
+
+impl Default for CollisionConfig {
+    fn default() -> Self {
+        Self {
+            footprint: Footprint::scout2(),
+            safety_margin: 0.05,
+            unknown_is_occupied: true,
+            outside_is_occupied: true,
+            heading_bins: 72,
+        }
+    }
+}
+
+impl CollisionConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        self.footprint.validate()?;
+        check_non_negative("safety_margin", self.safety_margin)?;
+        if self.heading_bins == 0 || self.heading_bins > 3600 {
+            return Err(PlannerError::InvalidParameter {
+                name: "heading_bins",
+                reason: format!("must be in 1..=3600, got {}", self.heading_bins),
+            });
+        }
+        Ok(())
+    }
+
+    /// Half extents of the rectangle including the margin.
+    pub fn half_extents(&self) -> [f64; 2] {
+        [
+            0.5 * self.footprint.length + self.safety_margin,
+            0.5 * self.footprint.width + self.safety_margin,
+        ]
+    }
+
+    /// Radius of the largest circle about the **rotation centre** inside the grown rectangle
+    /// (0 when the rotation centre lies outside it): any pose whose rotation centre has an
+    /// obstacle this close collides, which makes it the sound inflation of the 2-D heuristic.
+    pub fn inscribed_radius_about_rotation_centre(&self) -> f64 {
+        let [hx, hy] = self.half_extents();
+        let [cx, cy] = self.footprint.center_offset;
+        (hx - cx.abs()).min(hy - cy.abs()).max(0.0)
+    }
+
+    /// Radius of the smallest circle about the rotation centre containing the grown rectangle.
+    pub fn circumscribed_radius_about_rotation_centre(&self) -> f64 {
+        let [hx, hy] = self.half_extents();
+        let [cx, cy] = self.footprint.center_offset;
+        (cx * cx + cy * cy).sqrt() + (hx * hx + hy * hy).sqrt()
+    }
+}
+
+/// Footprint data that depends on the footprint and the grid resolution but not on the grid's
+/// contents: per heading bin, the cell offsets (relative to the cell holding the rotation
+/// centre) that the rectangle can touch. Build once and share between checkers.
+#[derive(Debug, Clone)]
+pub struct FootprintTable {
+    config: CollisionConfig,
+    resolution: f64,
+    /// Per heading bin, candidate `(d_row, d_col)` offsets.
+    offsets: Vec<Vec<(i32, i32)>>,
+}
+
+impl FootprintTable {
+    /// Precomputes the candidate cells for `config` at `resolution` (m).
+    pub fn new(config: CollisionConfig, resolution: f64) -> Result<Self, PlannerError> {
+        config.validate()?;
+        check_positive("resolution", resolution)?;
+        let [hx, hy] = config.half_extents();
+        let n = config.heading_bins;
+        let bin = TAU / n as f64;
+        let r_circ = config.circumscribed_radius_about_rotation_centre();
+        let res = resolution;
+        // Any position in the cell is within res·√2/2 of its centre, any heading in the bin
+        // within bin/2 of the bin centre (moving footprint points by at most r_circ·bin/2).
+        let slack = 0.5 * res * std::f64::consts::SQRT_2 + r_circ * 0.5 * bin + 1e-9;
+        let reach = ((r_circ + slack) / res).ceil() as i32 + 1;
+        // parry2d 0.25 is f32: a small extra slack keeps the candidate set a superset.
+        let tol = (slack + 1e-4 * (1.0 + r_circ)) as f32;
+        let robot = Cuboid::new(Vector2::new(hx as f32, hy as f32));
+        let cell = Cuboid::new(Vector2::new(0.5 * res as f32, 0.5 * res as f32));
+        let [cx, cy] = config.footprint.center_offset;
+        let mut offsets = Vec::with_capacity(n);
+        for b in 0..n {
+            let th = b as f64 * bin;
+            let (s, c) = th.sin_cos();
+            // rotation centre at the centre of cell (0, 0), whose corner is the origin
+            let pc = [0.5 * res + c * cx - s * cy, 0.5 * res + s * cx + c * cy];
+            let iso_robot = Isometry2::new(Vector2::new(pc[0] as f32, pc[1] as f32), th as f32);
+            let mut list = Vec::new();
+            for dr in -reach..=reach {
+                for dc in -reach..=reach {
+                    let iso_cell = Isometry2::translation(
+                        ((dc as f64 + 0.5) * res) as f32,
+                        ((dr as f64 + 0.5) * res) as f32,
+                    );
+                    // `query::contact` within a prediction distance; parry2d 0.25.3's
+                    // Cuboid–Cuboid `query::distance` transforms the second closest point twice
+                    // and overestimates distances, so it is not used here.
+                    let within = query::contact(&iso_robot, &robot, &iso_cell, &cell, tol)
+                        .map_or(true, |c| c.is_some());
+                    if within {
+                        list.push((dr, dc));
+                    }
+                }
+            }
+            offsets.push(list);
+        }
+        Ok(Self {
+            config,
+            resolution,
+            offsets,
+        })
+    }
+
+    /// The configuration it was built for.
+    pub fn config(&self) -> &CollisionConfig {
+        &self.config
+    }
+
+    /// The resolution it was built for (m).
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    /// Candidate cell offsets `(d_row, d_col)` of heading bin `bin`.
+    pub fn offsets(&self, bin: usize) -> &[(i32, i32)] {
+        &self.offsets[bin % self.offsets.len()]
+    }
+}
+
+/// The shared collision checker: a grid, its obstacle distance transform and a
+/// [`FootprintTable`].
+#[derive(Debug, Clone)]
+pub struct CollisionChecker {
+    grid: OccupancyGrid,
+    table: Arc<FootprintTable>,
+    blocked: Vec<bool>,
+    /// Distance (m) from each cell centre to the nearest blocked cell centre.
+    dist: Vec<f32>,
+    half: [f64; 2],
+    r_in: f64,
+    r_circ: f64,
+}
+
+impl CollisionChecker {
+    /// A checker for `grid` with a footprint table built here.
+    pub fn new(grid: OccupancyGrid, config: CollisionConfig) -> Result<Self, PlannerError> {
+        let table = Arc::new(FootprintTable::new(config, grid.geometry().resolution)?);
+        Self::with_table(grid, table)
+    }
+
+    /// A checker for `grid` reusing a precomputed table (its resolution must match the grid's).
+    pub fn with_table(
+        grid: OccupancyGrid,
+        table: Arc<FootprintTable>,
+    ) -> Result<Self, PlannerError> {
+        let g = *grid.geometry();
+        if (table.resolution - g.resolution).abs() > 1e-12 * g.resolution {
+            return Err(PlannerError::InvalidParameter {
+                name: "resolution",
+                reason: format!(
+                    "footprint table built for {} m, grid has {} m",
+                    table.resolution, g.resolution
+                ),
+            });
+        }
+        let cfg = table.config;
+        let blocked: Vec<bool> = grid
+            .cells()
+            .iter()
+            .map(|&c| match c {
+                CellState::Free => false,
+                CellState::Occupied => true,
+                CellState::Unknown => cfg.unknown_is_occupied,
+            })
+            .collect();
+        let dist = distance_transform(&blocked, g.rows, g.cols, cfg.outside_is_occupied)
+            .into_iter()
+            .map(|d| d * g.resolution as f32)
+            .collect();
+        let half = cfg.half_extents();
+        Ok(Self {
+            grid,
+            table,
+            blocked,
+            dist,
+            half,
+            r_in: half[0].min(half[1]),
+            r_circ: (half[0] * half[0] + half[1] * half[1]).sqrt(),
+        })
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &OccupancyGrid {
+        &self.grid
+    }
+
+    /// The grid's geometry.
+    pub fn geometry(&self) -> &GridGeometry {
+        self.grid.geometry()
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &CollisionConfig {
+        &self.table.config
+    }
+
+    /// The shared footprint table.
+    pub fn table(&self) -> &Arc<FootprintTable> {
+        &self.table
+    }
+
+    /// Whether a cell blocks the robot (signed indices; outside by the setting).
+    #[inline]
+    pub fn is_blocked(&self, row: i64, col: i64) -> bool {
+        let g = self.grid.geometry();
+        if g.in_bounds(row, col) {
+            self.blocked[row as usize * g.cols + col as usize]
+        } else {
+            self.table.config.outside_is_occupied
+        }
+    }
+
+    /// Distance (m) from the centre of cell `(row, col)` to the nearest blocked cell's centre
+    /// (the outside counted when it blocks); infinite when nothing blocks.
+    #[inline]
+    pub fn cell_clearance(&self, row: usize, col: usize) -> f64 {
+        let g = self.grid.geometry();
+        if row < g.rows && col < g.cols {
+            self.dist[row * g.cols + col] as f64
+        } else {
+            0.0
+        }
+    }
+
+    /// Approximate obstacle distance (m) at a world point: the distance transform at its cell
+    /// (0 outside the grid). Used by smoothing and by the planners' clearance settings.
+    #[inline]
+    pub fn clearance(&self, x: f64, y: f64) -> f64 {
+        match self.grid.geometry().cell_of(x, y) {
+            Some((r, c)) => self.cell_clearance(r, c),
+            None => 0.0,
+        }
+    }
+
+    /// The raw distance transform (m), row-major like the grid.
+    pub fn distance_field(&self) -> &[f32] {
+        &self.dist
+    }
+
+    /// Whether the pose `(x, y, θ)` of the rotation centre is collision-free.
+    #[inline]
+    pub fn check_pose(&self, x: f64, y: f64, theta: f64) -> bool {
+        !self.collides(x, y, theta)
+    }
+
+    /// Whether the pose `(x, y, θ)` collides (the negation of [`Self::check_pose`]); non-finite
+    /// poses collide.
+    pub fn collides(&self, x: f64, y: f64, theta: f64) -> bool {
+        if !(x.is_finite() && y.is_finite() && theta.is_finite()) {
+            return true;
+        }
+        let g = self.grid.geometry();
+        let res = g.resolution;
+        let (s, c) = theta.sin_cos();
+        let [ox, oy] = self.table.config.footprint.center_offset;
+        let pcx = x + c * ox - s * oy;
+        let pcy = y + s * ox + c * oy;
+        // Stage 1: distance transform at the rectangle's centre.
+        match g.cell_of(pcx, pcy) {
+            Some((r, col)) => {
+                let d = self.dist[r * g.cols + col] as f64;
+                let h = 0.5 * res * std::f64::consts::SQRT_2;
+                if d + h < self.r_in {
+                    return true;
+                }
+                if d - 2.0 * h > self.r_circ {
+                    return false;
+                }
+            }
+            None => {
+                if self.table.config.outside_is_occupied {
+                    return true;
+                }
+            }
+        }
+        // Stage 2: exact test of the blocked candidate cells.
+        let n = self.table.offsets.len();
+        let bin = ((theta.rem_euclid(TAU) / TAU) * n as f64).round() as usize % n;
+        let (r0, c0) = g.cell_signed(x, y);
+        let [hx, hy] = self.half;
+        let (ac, as_) = (c.abs(), s.abs());
+        let ext_x = hx * ac + hy * as_;
+        let ext_y = hx * as_ + hy * ac;
+        let hc = 0.5 * res;
+        let proj = hc * (ac + as_);
+        for &(dr, dc) in &self.table.offsets[bin] {
+            let (r, col) = (r0 + dr as i64, c0 + dc as i64);
+            if !self.is_blocked(r, col) {
+                continue;
+            }
+            let qx = g.origin[0] + (col as f64 + 0.5) * res;
+            let qy = g.origin[1] + (r as f64 + 0.5) * res;
+            let (dx, dy) = (pcx - qx, pcy - qy);
+            if dx.abs() < ext_x + hc
+                && dy.abs() < ext_y + hc
+                && (dx * c + dy * s).abs() < hx + proj
+                && (-dx * s + dy * c).abs() < hy + proj
+            {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Whether every pose of `poses` (`[x, y, θ]`) is free and the straight interpolation
+    /// between neighbours, sampled every `step` metres and every 2° of heading, is free too.
+    ///
+    /// Returns the index of the first pose whose lead-in collides, or `None` when free.
+    pub fn check_path(&self, poses: &[[f64; 3]], step: f64) -> Option<usize> {
+        let step = if step.is_finite() && step > 0.0 {
+            step
+        } else {
+            0.25 * self.grid.geometry().resolution
+        };
+        let ang_step = 2.0f64.to_radians();
+        for (i, p) in poses.iter().enumerate() {
+            if self.collides(p[0], p[1], p[2]) {
+                return Some(i);
+            }
+            if i == 0 {
+                continue;
+            }
+            let q = poses[i - 1];
+            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+            let dth = angle_diff(p[2], q[2]);
+            let n = ((d / step).ceil() as usize).max((dth.abs() / ang_step).ceil() as usize);
+            for k in 1..n {
+                let t = k as f64 / n as f64;
+                if self.collides(
+                    q[0] + t * (p[0] - q[0]),
+                    q[1] + t * (p[1] - q[1]),
+                    q[2] + t * dth,
+                ) {
+                    return Some(i);
+                }
+            }
+        }
+        None
+    }
+
+    /// The nearest free pose to `(x, y)` with heading `theta` or, failing that, any of 16
+    /// headings, searching cell centres by increasing distance up to `max_distance` metres.
+    pub fn nearest_free_pose(
+        &self,
+        x: f64,
+        y: f64,
+        theta: f64,
+        max_distance: f64,
+    ) -> Option<[f64; 3]> {
+        if self.check_pose(x, y, theta) {
+            return Some([x, y, theta]);
+        }
+        let g = self.grid.geometry();
+        let res = g.resolution;
+        let rad = (max_distance / res).ceil().max(0.0) as i64;
+        let mut cands: Vec<(f64, f64, f64)> = Vec::new();
+        for dr in -rad..=rad {
+            for dc in -rad..=rad {
+                let px = x + dc as f64 * res;
+                let py = y + dr as f64 * res;
+                let d2 = (px - x).powi(2) + (py - y).powi(2);
+                if d2.sqrt() <= max_distance {
+                    cands.push((d2, px, py));
+                }
+            }
+        }
+        cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (_, px, py) in cands {
+            if self.check_pose(px, py, theta) {
+                return Some([px, py, theta]);
+            }
+            for k in 1..16 {
+                let th = theta + PI * (k as f64 / 8.0);
+                if self.check_pose(px, py, th) {
+                    return Some([px, py, th]);
+                }
+            }
+        }
+        None
+    }
+}
+
+/// `a − b` wrapped to `(−π, π]`.
+#[inline]
+pub(crate) fn angle_diff(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(TAU);
+    if d > PI {
+        d - TAU
+    } else {
+        d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn checker(cells: &[(usize, usize)], cfg: CollisionConfig) -> CollisionChecker {
+        let g = GridGeometry::new(40, 40, [0.0, 0.0], 0.1).unwrap();
+        let mut grid = OccupancyGrid::new(g, vec![CellState::Free; 1600]).unwrap();
+        for &(r, c) in cells {
+            grid.set(r, c, CellState::Occupied);
+        }
+        CollisionChecker::new(grid, cfg).unwrap()
+    }
+
+    /// Brute force: does the rectangle overlap a blocked cell? (same strict SAT, all cells)
+    fn brute(ch: &CollisionChecker, x: f64, y: f64, th: f64) -> bool {
+        let g = ch.geometry();
+        let cfg = ch.config();
+        let [hx, hy] = cfg.half_extents();
+        let (s, c) = th.sin_cos();
+        let [ox, oy] = cfg.footprint.center_offset;
+        let (pcx, pcy) = (x + c * ox - s * oy, y + s * ox + c * oy);
+        let hc = 0.5 * g.resolution;
+        for r in -30..g.rows as i64 + 30 {
+            for col in -30..g.cols as i64 + 30 {
+                if !ch.is_blocked(r, col) {
+                    continue;
+                }
+                let qx = (col as f64 + 0.5) * g.resolution;
+                let qy = (r as f64 + 0.5) * g.resolution;
+                let (dx, dy) = (pcx - qx, pcy - qy);
+                let (ac, as_) = (c.abs(), s.abs());
+                if dx.abs() < hx * ac + hy * as_ + hc
+                    && dy.abs() < hx * as_ + hy * ac + hc
+                    && (dx * c + dy * s).abs() < hx + hc * (ac + as_)
+                    && (-dx * s + dy * c).abs() < hy + hc * (ac + as_)
+                {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    #[test]
+    fn staged_test_equals_brute_force() {
+        let cfg = CollisionConfig {
+            footprint: Footprint {
+                length: 0.9,
+                width: 0.5,
+                center_offset: [0.2, 0.05],
+            },
+            safety_margin: 0.03,
+            ..CollisionConfig::default()
+        };
+        let obstacles: Vec<(usize, usize)> =
+            (0..60).map(|i| ((i * 17) % 40, (i * 29) % 40)).collect();
+        let ch = checker(&obstacles, cfg);
+        let mut rng = crate::rng::Rng::new(3);
+        let mut n_coll = 0;
+        for _ in 0..20000 {
+            let (x, y, th) = (
+                rng.range(-0.5, 4.5),
+                rng.range(-0.5, 4.5),
+                rng.range(-7.0, 7.0),
+            );
+            let a = ch.collides(x, y, th);
+            assert_eq!(a, brute(&ch, x, y, th), "{x} {y} {th}");
+            n_coll += usize::from(a);
+        }
+        assert!(n_coll > 1000 && n_coll < 19000);
+    }
+
+    #[test]
+    fn unknown_and_outside_settings() {
+        let g = GridGeometry::new(20, 20, [-1.0, -1.0], 0.1).unwrap();
+        let mut grid = OccupancyGrid::new(g, vec![CellState::Free; 400]).unwrap();
+        grid.set(10, 10, CellState::Unknown);
+        let mut cfg = CollisionConfig::default();
+        cfg.footprint = Footprint {
+            length: 0.3,
+            width: 0.3,
+            center_offset: [0.0, 0.0],
+        };
+        cfg.safety_margin = 0.0;
+        let ch = CollisionChecker::new(grid.clone(), cfg).unwrap();
+        assert!(ch.collides(0.05, 0.05, 0.0));
+        cfg.unknown_is_occupied = false;
+        let ch = CollisionChecker::new(grid.clone(), cfg).unwrap();
+        assert!(ch.check_pose(0.05, 0.05, 0.0));
+        assert!(ch.collides(0.95, 0.0, 0.0)); // sticks out of the grid
+        cfg.outside_is_occupied = false;
+        let ch = CollisionChecker::new(grid, cfg).unwrap();
+        assert!(ch.check_pose(0.95, 0.0, 0.0));
+        assert!(ch.check_pose(5.0, 5.0, 0.0));
+    }
+}

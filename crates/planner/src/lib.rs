@@ -1,0 +1,39 @@
+//! Planning core of OctoPath: Reeds-Shepp and Dubins paths, the one shared collision checker,
+//! hybrid A* (Dolgov, Thrun, Montemerlo & Diebel 2008), RRT/RRT* with a pluggable sampler, path
+//! smoothing and time parameterisation, and the local entry point used by the evaluation.
+//!
+//! * [`grid`] — the occupancy-grid view (row-major, rows = y, origin = outer corner of cell
+//!   (0, 0); see its documentation for the value conventions).
+//! * [`CollisionChecker`] — footprint rectangle + margin against the grid, used by every planner.
+//! * [`ReedsShepp`], [`Dubins`] — exact shortest paths, lengths and sampling; [`lut`] — their
+//!   precomputed length tables for the heuristic.
+//! * [`HybridAStar`] — the search; [`ObstacleHeuristic`] — its 2-D Dijkstra term.
+//! * [`smooth`] — gradient-based smoothing that keeps the path collision-free.
+//! * [`timing`] — time parameterisation under velocity and acceleration limits and sampling.
+//! * [`local`] — plan in an ego-centred window towards a goal on a reference route.
+//! * [`rrt`] — RRT and RRT* with uniform or heat-map sampling.
+//!
+//! Frames follow ROS REP-103 (x forward, y left, yaw counter-clockwise), SI units; poses are
+//! `[x, y, θ]` of the robot's rotation centre. Nothing here panics on user data: invalid
+//! inputs give a [`PlannerError`], searches that find nothing give a [`NoPathReason`].
+
+#![deny(missing_docs)]
+
+mod collision;
+pub mod curves;
+mod error;
+pub mod grid;
+mod heuristic;
+mod hybrid_astar;
+pub mod lut;
+pub mod rng;
+
+pub use collision::{CollisionChecker, CollisionConfig, Footprint, FootprintTable};
+pub use curves::{CurvePath, Dubins, PathSample, ReedsShepp, Segment, Steer};
+pub use error::PlannerError;
+pub use grid::{CellState, GridGeometry, OccupancyGrid};
+pub use heuristic::ObstacleHeuristic;
+pub use hybrid_astar::{
+    CostWeights, HybridAStar, HybridAStarConfig, MotionModel, NoPath, NoPathReason, Plan,
+    PlanResult, SearchStats,
+};
