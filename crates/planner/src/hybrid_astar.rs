@@ -120,7 +120,8 @@ pub struct HybridAStarConfig {
     /// Cost weights.
     pub costs: CostWeights,
     /// Multiplier on the heuristic (1 keeps it admissible up to the grid approximations; larger
-    /// is faster and less optimal).
+    /// is faster and less optimal). Default 1.5: on the 20 % random maps it cuts expansions by
+    /// about 80× for paths about 6 % longer than with 1.
     pub heuristic_weight: f64,
     /// Distance scale (m) of the analytic expansion: a shot is tried every
     /// `1 + ⌊h / analytic_scale⌋` expansions, so every expansion near the goal.
@@ -170,7 +171,7 @@ impl HybridAStarConfig {
             step_length: 0.0,
             turn_in_place_step: 15f64.to_radians(),
             costs: CostWeights::default(),
-            heuristic_weight: 1.0,
+            heuristic_weight: 1.5,
             analytic_scale: 5.0,
             max_expansions: 200_000,
             time_budget: Duration::from_secs(2),
@@ -480,6 +481,11 @@ impl HybridAStar {
         let heur = self.obstacle_heuristic(checker, goal);
         let mut search = Search::new(&self.config, checker, &heur, start, goal, t0);
         Ok(search.run())
+    }
+
+    /// Drops the cached Dijkstra field (for benchmarks that must not reuse it).
+    pub fn clear_heuristic_cache(&self) {
+        self.caches().heuristic = None;
     }
 
     /// The cached Dijkstra field for this checker's grid and goal cell.

@@ -26,6 +26,7 @@ pub mod grid;
 mod heuristic;
 mod hybrid_astar;
 pub mod lut;
+pub mod maps;
 pub mod rng;
 
 pub use collision::{CollisionChecker, CollisionConfig, Footprint, FootprintTable};
