@@ -206,11 +206,11 @@ impl FootprintTable {
 /// [`FootprintTable`].
 #[derive(Debug, Clone)]
 pub struct CollisionChecker {
-    grid: OccupancyGrid,
+    grid: Arc<OccupancyGrid>,
     table: Arc<FootprintTable>,
-    blocked: Vec<bool>,
+    blocked: Arc<Vec<bool>>,
     /// Distance (m) from each cell centre to the nearest blocked cell centre.
-    dist: Vec<f32>,
+    dist: Arc<Vec<f32>>,
     half: [f64; 2],
     r_in: f64,
     r_circ: f64,
@@ -254,10 +254,39 @@ impl CollisionChecker {
             .collect();
         let half = cfg.half_extents();
         Ok(Self {
-            grid,
+            grid: Arc::new(grid),
             table,
-            blocked,
-            dist,
+            blocked: Arc::new(blocked),
+            dist: Arc::new(dist),
+            half,
+            r_in: half[0].min(half[1]),
+            r_circ: (half[0] * half[0] + half[1] * half[1]).sqrt(),
+        })
+    }
+
+    /// The same grid with another footprint table (for example one with a larger margin),
+    /// sharing the grid and its distance transform; the unknown/outside settings must match.
+    ///
+    /// The planners check motions at discrete poses with a footprint grown by half the distance
+    /// any footprint point can sweep between two checks, which makes the continuous motion
+    /// free for the nominal footprint; this is how they build that checker cheaply.
+    pub fn with_other_table(&self, table: Arc<FootprintTable>) -> Result<Self, PlannerError> {
+        let (a, b) = (self.table.config, table.config);
+        if a.unknown_is_occupied != b.unknown_is_occupied
+            || a.outside_is_occupied != b.outside_is_occupied
+            || (table.resolution - self.table.resolution).abs() > 1e-12 * self.table.resolution
+        {
+            return Err(PlannerError::InvalidParameter {
+                name: "table",
+                reason: "resolution and unknown/outside settings must match the checker's".into(),
+            });
+        }
+        let half = b.half_extents();
+        Ok(Self {
+            grid: self.grid.clone(),
+            table,
+            blocked: self.blocked.clone(),
+            dist: self.dist.clone(),
             half,
             r_in: half[0].min(half[1]),
             r_circ: (half[0] * half[0] + half[1] * half[1]).sqrt(),

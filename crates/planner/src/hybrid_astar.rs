@@ -321,10 +321,10 @@ struct Primitive {
     kappa: f64,
     /// Translation length (m).
     length: f64,
-    /// Heading change of an on-the-spot turn (rad).
-    turn: f64,
-    /// Intermediate and final relative poses.
+    /// Intermediate and final relative poses at the collision-check spacing.
     sub: Vec<[f64; 3]>,
+    /// Intermediate and final relative poses at the output spacing.
+    out: Vec<[f64; 3]>,
     /// Base cost (length, reverse, steering, turn); switch and steering change are added later.
     cost: f64,
 }
@@ -384,6 +384,7 @@ fn to_frame(p: [f64; 3], frame: [f64; 3]) -> [f64; 3] {
 #[derive(Debug)]
 struct Caches {
     table: Option<Arc<FootprintTable>>,
+    sweep_table: Option<Arc<FootprintTable>>,
     heuristic: Option<(u64, [u64; 2], Arc<ObstacleHeuristic>)>,
 }
 
@@ -404,6 +405,7 @@ impl HybridAStar {
             config,
             caches: Mutex::new(Caches {
                 table: None,
+                sweep_table: None,
                 heuristic: None,
             }),
         })
@@ -479,8 +481,51 @@ impl HybridAStar {
             }
         }
         let heur = self.obstacle_heuristic(checker, goal);
-        let mut search = Search::new(&self.config, checker, &heur, start, goal, t0);
+        let motion = self.sweep_checker(checker)?;
+        let mut search = Search::new(&self.config, &motion, &heur, start, goal, t0);
         Ok(search.run())
+    }
+
+    /// Spacing (m) and heading step (rad) at which motions are collision-checked.
+    pub fn check_spacing(&self, resolution: f64) -> (f64, f64) {
+        (
+            (0.25 * resolution).min(0.5 * self.config.output_step),
+            2.5f64.to_radians(),
+        )
+    }
+
+    /// The margin added for motion checks: half of what a footprint point can sweep between two
+    /// checked poses (translation plus rotation times the circumscribed radius), plus the
+    /// sagitta of an output step (so that poses interpolated linearly between output poses are
+    /// covered too) and 1 mm. Checking every pose with it makes the
+    /// continuous motion collision-free for the nominal footprint.
+    pub fn sweep_margin(&self, resolution: f64) -> f64 {
+        let (ds, dth) = self.check_spacing(resolution);
+        let mut c = self.config.collision;
+        c.safety_margin += 0.5 * ds;
+        let sagitta = self.config.output_step.powi(2) * self.config.model.max_curvature() / 8.0;
+        0.5 * (ds + c.circumscribed_radius_about_rotation_centre() * dth) + sagitta + 1e-3
+    }
+
+    /// The checker used for motions: `checker`'s grid with the footprint grown by
+    /// [`Self::sweep_margin`].
+    pub fn sweep_checker(
+        &self,
+        checker: &CollisionChecker,
+    ) -> Result<CollisionChecker, PlannerError> {
+        let res = checker.geometry().resolution;
+        let mut cfg = *checker.config();
+        cfg.safety_margin += self.sweep_margin(res);
+        let cached = self.caches().sweep_table.clone();
+        let table = match cached {
+            Some(t) if t.resolution() == res && *t.config() == cfg => t,
+            _ => {
+                let t = Arc::new(FootprintTable::new(cfg, res)?);
+                self.caches().sweep_table = Some(t.clone());
+                t
+            }
+        };
+        checker.with_other_table(table)
     }
 
     /// Drops the cached Dijkstra field (for benchmarks that must not reuse it).
@@ -546,7 +591,7 @@ impl<'a> Search<'a> {
     ) -> Self {
         let res = checker.geometry().resolution;
         let kappa_max = cfg.model.max_curvature();
-        let check_step = (0.5 * res).min(cfg.output_step);
+        let check_step = (0.25 * res).min(0.5 * cfg.output_step);
         let step = if cfg.step_length > 0.0 {
             cfg.step_length
         } else {
@@ -555,28 +600,34 @@ impl<'a> Search<'a> {
         let mut prims = Vec::new();
         let dirs: &[i8] = if cfg.allow_reverse { &[1, -1] } else { &[1] };
         let k = cfg.curvature_steps as i32;
-        let max_dth = 5f64.to_radians();
+        let max_dth = 2.5f64.to_radians();
         for &dir in dirs {
             for i in -k..=k {
                 let kappa = kappa_max * i as f64 / k as f64;
                 let n = ((step / check_step).ceil() as usize)
                     .max((step * kappa.abs() / max_dth).ceil() as usize)
                     .max(1);
-                let sub = (1..=n)
-                    .map(|j| {
-                        let s = step * j as f64 / n as f64 * dir as f64;
-                        if kappa.abs() < 1e-12 {
-                            advance([0.0; 3], Steer::Straight, s, 1.0)
+                let at = |s: f64| {
+                    if kappa.abs() < 1e-12 {
+                        advance([0.0; 3], Steer::Straight, s, 1.0)
+                    } else {
+                        let r = 1.0 / kappa.abs();
+                        let steer = if kappa > 0.0 {
+                            Steer::Left
                         } else {
-                            let r = 1.0 / kappa.abs();
-                            let steer = if kappa > 0.0 {
-                                Steer::Left
-                            } else {
-                                Steer::Right
-                            };
-                            advance([0.0; 3], steer, s, r)
-                        }
-                    })
+                            Steer::Right
+                        };
+                        advance([0.0; 3], steer, s, r)
+                    }
+                };
+                let sub = (1..=n)
+                    .map(|j| at(step * j as f64 / n as f64 * dir as f64))
+                    .collect();
+                let m = ((step / cfg.output_step).ceil() as usize)
+                    .max((step * kappa.abs() / 5f64.to_radians()).ceil() as usize)
+                    .max(1);
+                let out = (1..=m)
+                    .map(|j| at(step * j as f64 / m as f64 * dir as f64))
                     .collect();
                 let mut cost = step * if dir < 0 { cfg.costs.reverse } else { 1.0 };
                 cost += cfg.costs.steering * step * kappa.abs() / kappa_max;
@@ -584,8 +635,8 @@ impl<'a> Search<'a> {
                     dir,
                     kappa,
                     length: step,
-                    turn: 0.0,
                     sub,
+                    out,
                     cost,
                 });
             }
@@ -594,14 +645,14 @@ impl<'a> Search<'a> {
             for sign in [1.0, -1.0] {
                 let turn = sign * cfg.turn_in_place_step;
                 let n = (cfg.turn_in_place_step / max_dth).ceil().max(1.0) as usize;
-                let sub = (1..=n)
+                let sub: Vec<[f64; 3]> = (1..=n)
                     .map(|j| [0.0, 0.0, turn * j as f64 / n as f64])
                     .collect();
                 prims.push(Primitive {
                     dir: 0,
                     kappa: 0.0,
                     length: 0.0,
-                    turn,
+                    out: sub.clone(),
                     sub,
                     cost: cfg.costs.turn_in_place * cfg.turn_in_place_step,
                 });
@@ -736,14 +787,16 @@ impl<'a> Search<'a> {
                 .ok()?
                 .shortest_unchecked(p, self.goal),
         };
-        // collision-check along the path, cheapest rejection first: walk it in order
+        // collision-check along the path in driving order; the goal itself was checked with
+        // the nominal footprint, the poses before it with the swept one
+        let last_seg = path.segments.iter().rposition(|s| s.length.abs() > 1e-12);
         let mut q = p;
-        for seg in &path.segments {
+        for (si, seg) in path.segments.iter().enumerate() {
             let l = seg.length.abs();
             if l <= 1e-12 {
                 continue;
             }
-            let max_dth = 5f64.to_radians();
+            let max_dth = 2.5f64.to_radians();
             let turn = if seg.steer == Steer::Straight {
                 0.0
             } else {
@@ -753,6 +806,9 @@ impl<'a> Search<'a> {
                 .max((turn / max_dth).ceil() as usize)
                 .max(1);
             for k in 1..=n {
+                if Some(si) == last_seg && k == n {
+                    break;
+                }
                 let s = seg.length * k as f64 / n as f64;
                 let r = advance(q, seg.steer, s, self.radius);
                 if self.checker.collides(r[0], r[1], r[2]) {
@@ -857,14 +913,8 @@ impl<'a> Search<'a> {
             let (a, b) = (self.nodes[w[0]], self.nodes[w[1]]);
             let prim = &self.prims[b.prim as usize];
             let base = a.pose;
-            // output every ~out_step along the primitive's sub-poses
-            let n = prim.sub.len();
-            let keep = ((prim.length / out_step).ceil() as usize)
-                .max((prim.turn.abs() / 5f64.to_radians()).ceil() as usize)
-                .clamp(1, n);
-            for j in 1..=keep {
-                let idx = (j * n).div_ceil(keep) - 1;
-                poses.push(compose(base, prim.sub[idx]));
+            for d in &prim.out {
+                poses.push(compose(base, *d));
                 dirs.push(prim.dir);
             }
             length += prim.length;
