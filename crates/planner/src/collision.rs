@@ -582,13 +582,15 @@ mod tests {
         let g = GridGeometry::new(20, 20, [-1.0, -1.0], 0.1).unwrap();
         let mut grid = OccupancyGrid::new(g, vec![CellState::Free; 400]).unwrap();
         grid.set(10, 10, CellState::Unknown);
-        let mut cfg = CollisionConfig::default();
-        cfg.footprint = Footprint {
-            length: 0.3,
-            width: 0.3,
-            center_offset: [0.0, 0.0],
+        let mut cfg = CollisionConfig {
+            footprint: Footprint {
+                length: 0.3,
+                width: 0.3,
+                center_offset: [0.0, 0.0],
+            },
+            safety_margin: 0.0,
+            ..CollisionConfig::default()
         };
-        cfg.safety_margin = 0.0;
         let ch = CollisionChecker::new(grid.clone(), cfg).unwrap();
         assert!(ch.collides(0.05, 0.05, 0.0));
         cfg.unknown_is_occupied = false;

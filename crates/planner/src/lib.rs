@@ -25,9 +25,13 @@ mod error;
 pub mod grid;
 mod heuristic;
 mod hybrid_astar;
+pub mod local;
 pub mod lut;
 pub mod maps;
 pub mod rng;
+pub mod rrt;
+pub mod smooth;
+pub mod timing;
 
 pub use collision::{CollisionChecker, CollisionConfig, Footprint, FootprintTable};
 pub use curves::{CurvePath, Dubins, PathSample, ReedsShepp, Segment, Steer};
