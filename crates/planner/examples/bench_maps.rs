@@ -131,7 +131,7 @@ fn main() {
             5,
         );
     }
-    let ms: Vec<BenchMap> = (0..queries).map(|s| maps::local_window(12, s)).collect();
+    let ms: Vec<BenchMap> = (0..queries).map(|s| maps::local_window(25, s)).collect();
     let mut local = skid.clone();
     local.time_budget = Duration::from_millis(50);
     run("scout2 local 16m@0.25", &local, &ms, 3);

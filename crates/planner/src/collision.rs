@@ -360,12 +360,19 @@ impl CollisionChecker {
     /// Whether the pose `(x, y, θ)` collides (the negation of [`Self::check_pose`]); non-finite
     /// poses collide.
     pub fn collides(&self, x: f64, y: f64, theta: f64) -> bool {
+        let (s, c) = theta.sin_cos();
+        self.collides_sc(x, y, theta, s, c)
+    }
+
+    /// [`Self::collides`] with `sin θ` and `cos θ` already known (the planners get them from
+    /// angle-addition formulas instead of evaluating them per pose).
+    #[inline]
+    pub(crate) fn collides_sc(&self, x: f64, y: f64, theta: f64, s: f64, c: f64) -> bool {
         if !(x.is_finite() && y.is_finite() && theta.is_finite()) {
             return true;
         }
         let g = self.grid.geometry();
         let res = g.resolution;
-        let (s, c) = theta.sin_cos();
         let [ox, oy] = self.table.config.footprint.center_offset;
         let pcx = x + c * ox - s * oy;
         let pcy = y + s * ox + c * oy;

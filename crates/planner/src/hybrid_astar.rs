@@ -323,6 +323,8 @@ struct Primitive {
     length: f64,
     /// Intermediate and final relative poses at the collision-check spacing.
     sub: Vec<[f64; 3]>,
+    /// `(sin, cos)` of each `sub` pose's heading change.
+    sub_sc: Vec<(f64, f64)>,
     /// Intermediate and final relative poses at the output spacing.
     out: Vec<[f64; 3]>,
     /// Base cost (length, reverse, steering, turn); switch and steering change are added later.
@@ -631,10 +633,12 @@ impl<'a> Search<'a> {
                     .collect();
                 let mut cost = step * if dir < 0 { cfg.costs.reverse } else { 1.0 };
                 cost += cfg.costs.steering * step * kappa.abs() / kappa_max;
+                let sub: Vec<[f64; 3]> = sub;
                 prims.push(Primitive {
                     dir,
                     kappa,
                     length: step,
+                    sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
                     sub,
                     out,
                     cost,
@@ -653,6 +657,7 @@ impl<'a> Search<'a> {
                     kappa: 0.0,
                     length: 0.0,
                     out: sub.clone(),
+                    sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
                     sub,
                     cost: cfg.costs.turn_in_place * cfg.turn_in_place_step,
                 });
@@ -820,9 +825,28 @@ impl<'a> Search<'a> {
         Some(path)
     }
 
+    /// Whether every sub-pose of `prim` from `base` (with `(sin, cos)` of its heading) is free.
+    fn motion_free(&self, base: [f64; 3], (s, c): (f64, f64), prim: &Primitive) -> bool {
+        let n = prim.sub.len();
+        let at = |k: usize| {
+            let d = prim.sub[k];
+            let (ds, dc) = prim.sub_sc[k];
+            let x = base[0] + c * d[0] - s * d[1];
+            let y = base[1] + s * d[0] + c * d[1];
+            // sin/cos of base + dθ by angle addition
+            let (ss, cc) = (s * dc + c * ds, c * dc - s * ds);
+            self.checker.collides_sc(x, y, base[2] + d[2], ss, cc)
+        };
+        if n == 0 || at(n - 1) {
+            return n == 0;
+        }
+        !(0..n - 1).any(at)
+    }
+
     fn expand(&mut self, ni: usize) {
         let node = self.nodes[ni];
         let parent_key = self.bin_key(node.pose);
+        let base_sc = node.pose[2].sin_cos();
         for (pi, prim) in self.prims.iter().enumerate() {
             if !self.cfg.allow_reverse && prim.dir < 0 {
                 continue;
@@ -858,16 +882,8 @@ impl<'a> Search<'a> {
                     continue;
                 }
             }
-            // collision
-            let mut free = true;
-            for d in &prim.sub {
-                let q = compose(node.pose, *d);
-                if self.checker.collides(q[0], q[1], q[2]) {
-                    free = false;
-                    break;
-                }
-            }
-            if !free {
+            // collision: the end pose first (most likely to collide), then the rest in order
+            if !self.motion_free(node.pose, base_sc, prim) {
                 continue;
             }
             let h = self.heuristic(end);
