@@ -754,7 +754,8 @@ impl<'a> Search<'a> {
             if self.stats.expansions >= self.cfg.max_expansions {
                 return self.no_path(NoPathReason::ExpansionLimit);
             }
-            if self.stats.expansions % 16 == 0 && self.t0.elapsed() > self.cfg.time_budget {
+            if self.stats.expansions.is_multiple_of(16) && self.t0.elapsed() > self.cfg.time_budget
+            {
                 return self.no_path(NoPathReason::TimeLimit);
             }
             self.stats.expansions += 1;
