@@ -72,6 +72,7 @@ def test_import_pandar_drive(tmp_path: Path, drive, pandar_dir: Path):
         np.testing.assert_allclose(scan.pose, motion(scan.t - t0 * 1e-9), atol=1e-3)
     states = rec.states()
     np.testing.assert_allclose(states["gyro"], 0.3)
+    assert all(s.gyro == pytest.approx(0.3) for s in scans)
     assert rec.route().shape[1] == 2
 
 

@@ -109,11 +109,13 @@ def import_bag(
         "omega": od["omega_z"],
     }  # fmt: skip
     report.odometry_samples = len(od["t"])
+    gyro_at = None
     if imu is not None:
         im = rosbag.read_imu(bag, imu)
         report.imu_samples = len(im["t"])
         if len(im["t"]):
             states["gyro"] = np.interp(od["t"], im["t"], im["yaw_rate"])
+            gyro_at = lambda t: float(np.interp(t, im["t"], im["yaw_rate"]))  # noqa: E731
 
     if lidar_type == rosbag.PANDAR_SCAN and calibration is None:
         raise ValueError("raw Pandar packets need the sensor's calibration CSV (calibration=...)")
@@ -130,7 +132,9 @@ def import_bag(
             report.dropped_outside_odometry += 1
             continue
         pose = interpolate_pose(t, od["t"], od["x"], od["y"], yaw_u)
-        writer.add_scan(Scan(t, pose, points["xyz"], points.get("intensity"), points.get("ring")))
+        gyro = None if gyro_at is None else gyro_at(t)
+        writer.add_scan(Scan(t, pose, points["xyz"], points.get("intensity"), points.get("ring"),
+                             gyro=gyro))  # fmt: skip
         report.scans += 1
     bar.close()
     path_xy = np.column_stack([od["x"], od["y"]])

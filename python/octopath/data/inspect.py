@@ -87,8 +87,11 @@ def _recording(path: Path) -> list[str]:
     route = rec.route()
     length = float(np.sum(np.hypot(*np.diff(route, axis=0).T))) if len(route) > 1 else 0.0
     span = f"{times[-1] - times[0]:.1f} s" if len(times) > 1 else "-"
+    points = int(rec.meta.get("points", 0))
+    per = points / max(rec.num_scans, 1)
     return [f"recording (format {rec.meta['format']} v{rec.meta['version']}): {path}",
-            f"source: {rec.meta.get('source')}", f"scans: {rec.num_scans} over {span}",
+            f"source: {rec.meta.get('source')}, seed: {rec.meta.get('seed')}",
+            f"scans: {rec.num_scans} over {span}, {points} points ({per:.0f} per scan)",
             f"states: {len(states['t'])} samples, columns {', '.join(states)}",
             f"route: {len(route)} points, {length:.1f} m"]  # fmt: skip
 
@@ -98,7 +101,7 @@ def describe(path: str | os.PathLike[str]) -> str:
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"{p}: no such file or folder")
-    if p.is_dir() and (p / "recording.json").exists():
+    if p.is_dir() and (p / "manifest.json").exists():
         lines = _recording(p)
     elif (p.is_dir() and (p / "metadata.yaml").exists()) or p.suffix in (".db3", ".mcap"):
         lines = _bag(p)

@@ -3,18 +3,22 @@
 A recording is a folder::
 
     drive/
-      recording.json          what it is: format, version, source, sensor mount, robot, params
-      scans-00000.parquet     LiDAR scans, ``SHARD_SCANS`` per shard, in time order
-      states.parquet          the robot's state log (estimated pose, speeds, wheel and gyro data,
-                              ground truth when known)
-      route.parquet           the reference route in the world frame
+      manifest.json     what it is: format, version, source, seed, sensor and its mount, every
+                        parameter, counts; written last, so a folder without it is unfinished
+      frames.parquet    one row per LiDAR frame (polars): time ``t`` (s), estimated base pose
+                        ``x, y, yaw`` (world/odometry frame), ground truth ``gt_x, gt_y, gt_yaw``
+                        (null when unknown), ``wheel_l, wheel_r`` (rad/s), ``gyro`` (rad/s),
+                        ``scenario``, ``route_id``, and where its points are: ``offset, count``
+      points.npy        every frame's points, ``(P, 3)`` float32 in the *sensor* frame
+      intensity.npy     ``(P,)`` float32;  ring.npy ``(P,)`` uint16
+      states.parquet    the high-rate state log (``t, x, y, yaw, v, omega`` at least)
+      route.parquet     the reference route ``x, y`` in the world frame
 
-Each scan row holds its time ``t`` (s), the estimated base pose ``x, y, yaw`` in the world
-(odometry) frame at that time, the ground-truth pose ``gt_x, gt_y, gt_yaw`` (null for real
-drives), and its points in the *sensor* frame as flat lists: ``xyz`` (3 N float32),
-``intensity`` (N float32) and ``ring`` (N uint16). ``recording.json`` is written last, so a
-folder without it is an unfinished recording and is refused. Every Parquet file carries the
-same description in its schema metadata (key ``octopath``). Shards are written atomically.
+The point files are NumPy ``.npy`` (NEP 1), appended frame by frame behind a header reserved at
+the start and completed when the recording is finished; they are read memory-mapped, so a
+frame's points come back as a view, without copies. Every Parquet file carries the manifest in
+its schema metadata (key ``octopath``). Interrupted recordings are refused, and never touch
+other recordings: each lives in its own folder.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any, BinaryIO, Iterator, Mapping
 
 import numpy as np
 
@@ -31,9 +35,9 @@ from octopath.errors import FormatError
 
 FORMAT = "octopath-recording"
 VERSION = 1
-SHARD_SCANS = 100
 STATE_COLUMNS = ("t", "x", "y", "yaw", "v", "omega")
 _GT = ("gt_x", "gt_y", "gt_yaw")
+_HEADER_BYTES = 128  # room for any shape up to 10^15 rows
 
 
 def _polars() -> Any:
@@ -46,7 +50,7 @@ def _polars() -> Any:
 
 @dataclass
 class Scan:
-    """One LiDAR scan of a recording."""
+    """One LiDAR frame of a recording."""
 
     t: float
     pose: np.ndarray
@@ -56,6 +60,36 @@ class Scan:
     intensity: np.ndarray | None = None
     ring: np.ndarray | None = None
     true_pose: np.ndarray | None = None
+    wheel_speeds: tuple[float, float] | None = None
+    gyro: float | None = None
+
+
+class _NpyAppender:
+    """Appends rows to a ``.npy`` file whose header is rewritten with the final length."""
+
+    def __init__(self, path: Path, dtype: np.dtype, row: tuple[int, ...]) -> None:
+        self.path, self.dtype, self.row, self.rows = path, np.dtype(dtype), row, 0
+        self.file: BinaryIO = path.open("wb")
+        self.file.write(self._header())
+
+    def _header(self) -> bytes:
+        shape = (self.rows, *self.row)
+        text = f"{{'descr': '{self.dtype.str}', 'fortran_order': False, 'shape': {shape}, }}"
+        pad = _HEADER_BYTES - 10 - len(text) - 1
+        return (
+            b"\x93NUMPY\x01\x00"
+            + (_HEADER_BYTES - 10).to_bytes(2, "little")
+            + (text + " " * pad + "\n").encode("latin1")
+        )
+
+    def append(self, values: np.ndarray) -> None:
+        self.file.write(np.ascontiguousarray(values, dtype=self.dtype).tobytes())
+        self.rows += len(values)
+
+    def close(self) -> None:
+        self.file.seek(0)
+        self.file.write(self._header())
+        self.file.close()
 
 
 def _write_parquet(df: Any, path: Path, meta: Mapping[str, Any]) -> None:
@@ -70,10 +104,7 @@ def _column(values: np.ndarray | None, n: int, dtype: type) -> np.ndarray:
 
 
 class RecordingWriter:
-    """Writes a recording scan by scan (shards of ``SHARD_SCANS``), then states and route.
-
-    Use it as a context manager; leaving the block without an exception finalises the folder.
-    """
+    """Writes a recording frame by frame, then the state log and route, then the manifest."""
 
     def __init__(
         self,
@@ -82,29 +113,36 @@ class RecordingWriter:
         source: str,
         sensor_mount: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
         sensor: str = "Pandar40P",
+        seed: int | None = None,
+        scenario: str = "",
+        route_id: str = "",
         params: Mapping[str, Any] | None = None,
     ) -> None:
         self.path = Path(path)
-        if (self.path / "recording.json").exists():
+        if (self.path / "manifest.json").exists():
             raise FileExistsError(f"{self.path} already holds a recording")
-        self.path.mkdir(parents=True, exist_ok=True)
         if len(sensor_mount) != 6 or not np.all(np.isfinite(sensor_mount)):
             raise ValueError("sensor_mount must be 6 finite numbers: x, y, z, roll, pitch, yaw")
+        self.path.mkdir(parents=True, exist_ok=True)
         self.meta: dict[str, Any] = {
             "format": FORMAT,
             "version": VERSION,
             "source": source,
+            "seed": seed,
             "sensor": sensor,
             "sensor_mount": [float(v) for v in sensor_mount],
+            "scenario": scenario,
+            "route_id": route_id,
             "params": dict(params or {}),
         }
-        self._rows: list[dict[str, Any]] = []
-        self._shards = 0
-        self._scans = 0
+        self._frames: list[dict[str, Any]] = []
+        self._points = _NpyAppender(self.path / "points.npy", np.float32, (3,))
+        self._intensity = _NpyAppender(self.path / "intensity.npy", np.float32, ())
+        self._ring = _NpyAppender(self.path / "ring.npy", np.uint16, ())
         self._last_t = -np.inf
 
     def add_scan(self, scan: Scan) -> None:
-        """Appends a scan; times must increase, points must be finite ``(N, 3)``."""
+        """Appends a frame; times must increase, points must be finite ``(N, 3)``."""
         pts = np.asarray(scan.points, dtype=np.float32)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise ValueError(f"scan points must have shape (N, 3), got {pts.shape}")
@@ -116,98 +154,97 @@ class RecordingWriter:
         for name, a in (("intensity", scan.intensity), ("ring", scan.ring)):
             if a is not None and len(a) != n:
                 raise ValueError(f"scan {name} has {len(a)} values for {n} points")
-        gt = scan.true_pose
-        self._rows.append({
-            "t": float(scan.t),
-            "x": float(scan.pose[0]), "y": float(scan.pose[1]), "yaw": float(scan.pose[2]),
-            "gt_x": None if gt is None else float(gt[0]),
-            "gt_y": None if gt is None else float(gt[1]),
-            "gt_yaw": None if gt is None else float(gt[2]),
-            "xyz": pts.reshape(-1),
-            "intensity": _column(scan.intensity, n, np.float32),
-            "ring": _column(scan.ring, n, np.uint16),
+        gt, wheels = scan.true_pose, scan.wheel_speeds
+        self._frames.append({
+            "t": float(scan.t), "x": float(scan.pose[0]), "y": float(scan.pose[1]),
+            "yaw": float(scan.pose[2]),
+            **{k: None if gt is None else float(gt[i]) for i, k in enumerate(_GT)},
+            "wheel_l": None if wheels is None else float(wheels[0]),
+            "wheel_r": None if wheels is None else float(wheels[1]),
+            "gyro": None if scan.gyro is None else float(scan.gyro),
+            "offset": self._points.rows, "count": n,
         })  # fmt: skip
+        self._points.append(pts)
+        self._intensity.append(_column(scan.intensity, n, np.float32))
+        self._ring.append(_column(scan.ring, n, np.uint16))
         self._last_t = scan.t
-        self._scans += 1
-        if len(self._rows) >= SHARD_SCANS:
-            self._flush()
-
-    def _flush(self) -> None:
-        if not self._rows:
-            return
-        pl = _polars()
-        schema = {
-            "t": pl.Float64, "x": pl.Float64, "y": pl.Float64, "yaw": pl.Float64,
-            "gt_x": pl.Float64, "gt_y": pl.Float64, "gt_yaw": pl.Float64,
-            "xyz": pl.List(pl.Float32), "intensity": pl.List(pl.Float32),
-            "ring": pl.List(pl.UInt16),
-        }  # fmt: skip
-        columns = {k: [r[k] for r in self._rows] for k in schema}
-        df = pl.DataFrame({k: pl.Series(k, v, dtype=schema[k]) for k, v in columns.items()})
-        _write_parquet(df, self.path / f"scans-{self._shards:05d}.parquet", self.meta)
-        self._shards += 1
-        self._rows = []
 
     def finish(self, states: Mapping[str, np.ndarray], route: np.ndarray) -> None:
-        """Writes the state log (columns ``t, x, y, yaw, v, omega`` at least), the reference
-        route ``(K, 2)``, and finally ``recording.json``."""
+        """Writes the state log (``t, x, y, yaw, v, omega`` at least), the reference route
+        ``(K, 2)``, the frame table, and last the manifest."""
         pl = _polars()
-        self._flush()
         missing = [c for c in STATE_COLUMNS if c not in states]
         if missing:
             raise ValueError(f"states lack column(s) {missing}")
-        n = len(states["t"])
         cols = {k: np.asarray(v, dtype=np.float64) for k, v in states.items()}
+        n = len(cols["t"])
         if any(len(v) != n for v in cols.values()):
             raise ValueError("all state columns must have the same length")
         route = np.asarray(route, dtype=np.float64)
         if route.ndim != 2 or route.shape[1] != 2 or not np.isfinite(route).all():
             raise ValueError(f"route must be finite with shape (K, 2), got {route.shape}")
-        _write_parquet(pl.DataFrame(cols), self.path / "states.parquet", self.meta)
-        _write_parquet(
-            pl.DataFrame({"x": route[:, 0], "y": route[:, 1]}),
-            self.path / "route.parquet",
-            self.meta,
+        for f in (self._points, self._intensity, self._ring):
+            f.close()
+        floats = ("t", "x", "y", "yaw", *_GT, "wheel_l", "wheel_r", "gyro")
+        schema = {**dict.fromkeys(floats, pl.Float64), "offset": pl.Int64, "count": pl.Int64}
+        frames = pl.DataFrame(self._frames, schema=schema).with_columns(
+            pl.lit(self.meta["scenario"]).alias("scenario"),
+            pl.lit(self.meta["route_id"]).alias("route_id"),
         )
-        self.meta["scans"] = self._scans
-        self.meta["shards"] = self._shards
-        tmp = self.path / ".recording.json.tmp"
+        self.meta.update(frames=len(self._frames), points=self._points.rows)
+        _write_parquet(frames, self.path / "frames.parquet", self.meta)
+        _write_parquet(pl.DataFrame(cols), self.path / "states.parquet", self.meta)
+        route_df = pl.DataFrame({"x": route[:, 0], "y": route[:, 1]})
+        _write_parquet(route_df, self.path / "route.parquet", self.meta)
+        tmp = self.path / ".manifest.json.tmp"
         tmp.write_text(json.dumps(self.meta, indent=2, sort_keys=True) + "\n")
-        os.replace(tmp, self.path / "recording.json")
+        os.replace(tmp, self.path / "manifest.json")
 
 
 class Recording:
-    """A finished recording, read lazily (scans shard by shard)."""
+    """A finished recording; frames are read lazily and points memory-mapped."""
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
-        meta_path = self.path / "recording.json"
-        if not meta_path.is_file():
-            raise FormatError(f"{self.path}: not a finished recording (no recording.json)")
+        manifest = self.path / "manifest.json"
+        if not manifest.is_file():
+            raise FormatError(f"{self.path}: not a finished recording (no manifest.json)")
         try:
-            self.meta: dict[str, Any] = json.loads(meta_path.read_text())
+            self.meta: dict[str, Any] = json.loads(manifest.read_text())
         except ValueError as e:
-            raise FormatError(f"{meta_path}: not JSON: {e}") from None
+            raise FormatError(f"{manifest}: not JSON: {e}") from None
         if self.meta.get("format") != FORMAT:
-            raise FormatError(f"{meta_path}: format is {self.meta.get('format')!r}, not {FORMAT}")
+            raise FormatError(f"{manifest}: format is {self.meta.get('format')!r}, not {FORMAT}")
         if self.meta.get("version") != VERSION:
-            raise FormatError(f"{meta_path}: version {self.meta.get('version')} is not {VERSION}")
-        self.shards = sorted(self.path.glob("scans-*.parquet"))
-        if len(self.shards) != self.meta.get("shards"):
-            raise FormatError(
-                f"{self.path}: {len(self.shards)} scan shards, recording.json says "
-                f"{self.meta.get('shards')}"
-            )
+            raise FormatError(f"{manifest}: version {self.meta.get('version')} is not {VERSION}")
+        try:
+            self._points = np.load(self.path / "points.npy", mmap_mode="r")
+            self._intensity = np.load(self.path / "intensity.npy", mmap_mode="r")
+            self._ring = np.load(self.path / "ring.npy", mmap_mode="r")
+        except (OSError, ValueError) as e:
+            raise FormatError(f"{self.path}: unreadable point files: {e}") from None
+        if not (len(self._points) == len(self._intensity) == len(self._ring)
+                == self.meta.get("points")):  # fmt: skip
+            raise FormatError(f"{self.path}: point files disagree with the manifest")
+        self._frames: Any = None
 
     @property
     def num_scans(self) -> int:
-        """Number of scans."""
-        return int(self.meta["scans"])
+        """Number of LiDAR frames."""
+        return int(self.meta["frames"])
 
     @property
     def sensor_mount(self) -> np.ndarray:
         """The sensor's pose on the robot: ``x, y, z, roll, pitch, yaw``."""
         return np.asarray(self.meta["sensor_mount"], dtype=np.float64)
+
+    def frames(self) -> Any:
+        """The frame table (a polars DataFrame)."""
+        if self._frames is None:
+            self._frames = _polars().read_parquet(self.path / "frames.parquet")
+            if len(self._frames) != self.num_scans:
+                raise FormatError(f"{self.path}: frames.parquet disagrees with the manifest")
+        return self._frames
 
     def states(self) -> dict[str, np.ndarray]:
         """The state log as float64 columns."""
@@ -220,28 +257,22 @@ class Recording:
         return np.column_stack([df["x"].to_numpy(), df["y"].to_numpy()])
 
     def scan_times(self) -> np.ndarray:
-        """Times of all scans, without reading their points."""
-        pl = _polars()
-        if not self.shards:
-            return np.zeros(0)
-        return pl.concat([pl.read_parquet(s, columns=["t"]) for s in self.shards])["t"].to_numpy()
+        """Times of all frames."""
+        return self.frames()["t"].to_numpy()
+
+    def scan(self, i: int) -> Scan:
+        """Frame ``i``; its point arrays are views of the memory-mapped files."""
+        row = self.frames().row(i, named=True)
+        lo, hi = row["offset"], row["offset"] + row["count"]
+        gt = None if row["gt_x"] is None else np.array([row[k] for k in _GT])
+        wheels = None if row["wheel_l"] is None else (row["wheel_l"], row["wheel_r"])
+        return Scan(
+            t=row["t"], pose=np.array([row["x"], row["y"], row["yaw"]]),
+            points=self._points[lo:hi], intensity=self._intensity[lo:hi],
+            ring=self._ring[lo:hi], true_pose=gt, wheel_speeds=wheels, gyro=row["gyro"],
+        )  # fmt: skip
 
     def scans(self) -> Iterator[Scan]:
-        """Yields the scans in time order."""
-        pl = _polars()
-        for shard in self.shards:
-            df = pl.read_parquet(shard)
-            for row in df.iter_rows(named=True):
-                gt = (
-                    None
-                    if row["gt_x"] is None
-                    else np.array([row["gt_x"], row["gt_y"], row["gt_yaw"]])
-                )
-                yield Scan(
-                    t=row["t"],
-                    pose=np.array([row["x"], row["y"], row["yaw"]]),
-                    points=np.asarray(row["xyz"], dtype=np.float32).reshape(-1, 3),
-                    intensity=np.asarray(row["intensity"], dtype=np.float32),
-                    ring=np.asarray(row["ring"], dtype=np.uint16),
-                    true_pose=gt,
-                )
+        """Yields the frames in time order."""
+        for i in range(self.num_scans):
+            yield self.scan(i)
