@@ -1,0 +1,370 @@
+"""Self-supervised samples from recordings (paper §4.2): no manual labels.
+
+At each sample time t the sample holds
+
+* ``windows`` ``(τi, rows, cols)``: τi octree snapshots ``X^<t−τi,t>``, each the
+  :meth:`~octopath.Octree.dense_window` of the incrementally built octree *right after the frame
+  of its own time*, in the ego frame of that time. That is exactly what a robot has at run time
+  (a ring buffer of its last windows), so training and serving see the same inputs, and every
+  window is computed once instead of re-rendering the past map in the frame at t;
+* ``route`` ``(τi + τo, 2)``: the reference route ``z_ref^<t−τi,t+τo>`` in the ego frame at t —
+  points every ``route_spacing`` metres of arc length, from ``τi − 1`` spacings behind the
+  route point nearest the robot to ``τo`` ahead;
+* ``labels`` ``(τo,)``: the driven future ``Y^<t+1,t+τo>`` (the recorded estimated poses, ``dt``
+  apart) in the ego frame at t, as classes of the local grid (:class:`octopath.grid.GridSpec`);
+  points outside the grid are clamped to its border and counted (``clamped``);
+* ``future`` ``(τo, 2)``: the same future in metres, for RMSE.
+
+One Parquet shard per recording, written atomically (so an interrupted build resumes by skipping
+finished shards), with every parameter in the schema metadata; recordings are processed in
+parallel. The split into train / validation / test (80 / 10 / 10) is by recording — never by
+frame — so no test sample's neighbours are in training.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from octopath.grid import GridSpec, world_to_ego
+
+FORMAT = "octopath-dataset"
+VERSION = 1
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """Every parameter of a dataset build."""
+
+    grid: GridSpec = field(default_factory=GridSpec)
+    resolution: float = 0.1
+    """Octree resolution (m)."""
+    tau_in: int = 5
+    tau_out: int = 10
+    dt: float = 0.5
+    """Time between snapshots and between future points (s)."""
+    z_band: tuple[float, float] = (0.15, 2.0)
+    """Height band above the ground (world z) projected into the 2-D windows (m)."""
+    route_spacing: float = 0.5
+    stride: int = 1
+    """Take a sample at every ``stride``-th snapshot."""
+    use_true_pose: bool = False
+    """Build maps and labels from ground-truth poses instead of the robot's estimate."""
+    splits: tuple[float, float, float] = (0.8, 0.1, 0.1)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.tau_in < 1 or self.tau_out < 1:
+            raise ValueError(f"tau_in and tau_out must be >= 1, got {self.tau_in}, {self.tau_out}")
+        for name in ("resolution", "dt", "route_spacing"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.stride < 1:
+            raise ValueError(f"stride must be >= 1, got {self.stride}")
+        if not self.z_band[0] < self.z_band[1]:
+            raise ValueError(f"z_band must be increasing, got {self.z_band}")
+        if abs(sum(self.splits) - 1.0) > 1e-9 or min(self.splits) < 0:
+            raise ValueError(f"splits must be non-negative and sum to 1, got {self.splits}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values, for metadata."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> DatasetConfig:
+        """Inverse of :meth:`to_dict`."""
+        d = dict(d)
+        d["grid"] = GridSpec(**d["grid"])
+        d["z_band"] = tuple(d["z_band"])
+        d["splits"] = tuple(d["splits"])
+        return cls(**d)
+
+
+def rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """The rotation matrix ``R_z(yaw) R_y(pitch) R_x(roll)``."""
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))  # fmt: skip
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])  # fmt: skip
+
+
+def sensor_to_world(
+    points: np.ndarray, pose: np.ndarray, mount: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sensor-frame points in the world frame, and the sensor's world position.
+
+    ``pose`` is the base pose ``(x, y, yaw)`` on flat ground; ``mount`` the sensor's pose on the
+    base ``(x, y, z, roll, pitch, yaw)``."""
+    base_rot = rotation(0.0, 0.0, float(pose[2]))
+    rot = base_rot @ rotation(*mount[3:])
+    origin = base_rot @ mount[:3] + np.array([pose[0], pose[1], 0.0])
+    world = np.asarray(points, dtype=np.float64) @ rot.T + origin
+    return np.ascontiguousarray(world, dtype=np.float32), origin
+
+
+def route_points(route: np.ndarray, pose: np.ndarray, cfg: DatasetConfig) -> np.ndarray:
+    """The ``τi + τo`` reference points around the robot, ego frame at ``pose``."""
+    seg = np.diff(route, axis=0)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
+    s0 = s[int(np.argmin(np.hypot(*(route - pose[:2]).T)))]
+    at = s0 + cfg.route_spacing * np.arange(-(cfg.tau_in - 1), cfg.tau_out + 1)
+    at = np.clip(at, 0.0, s[-1])
+    xy = np.column_stack([np.interp(at, s, route[:, 0]), np.interp(at, s, route[:, 1])])
+    return world_to_ego(xy, pose)
+
+
+def _pose_at(t: np.ndarray, states: dict[str, np.ndarray], keys: Sequence[str]) -> np.ndarray:
+    yaw = np.unwrap(states[keys[2]])
+    return np.column_stack([np.interp(t, states["t"], states[keys[0]]),
+                            np.interp(t, states["t"], states[keys[1]]),
+                            np.interp(t, states["t"], yaw)])  # fmt: skip
+
+
+def samples_from_recording(
+    path: str | os.PathLike[str], cfg: DatasetConfig
+) -> dict[str, np.ndarray]:
+    """Every sample of one recording, as arrays with a leading sample axis."""
+    import octopath as op
+    from octopath.data.recording import Recording
+
+    rec = Recording(path)
+    states = rec.states()
+    if cfg.use_true_pose and "gt_x" not in states:
+        raise ValueError(f"{path}: use_true_pose needs ground truth (gt_x, gt_y, gt_yaw states)")
+    keys = ("gt_x", "gt_y", "gt_yaw") if cfg.use_true_pose else ("x", "y", "yaw")
+    route = rec.route()
+    mount = rec.sensor_mount
+    tree = op.Octree(cfg.resolution, threads=1)
+    grid = cfg.grid
+    times = rec.scan_times()
+    if len(times) == 0:
+        return _empty(cfg)
+    # Snapshot times dt apart; each is taken right after the last frame at or before it.
+    snap_t = np.arange(times[0], times[-1] + 1e-9, cfg.dt)
+    frame_of = np.searchsorted(times, snap_t + 1e-9, side="right") - 1
+    windows, poses = [], []
+    next_snap = 0
+    for i, scan in enumerate(rec.scans()):
+        pose = _pose_at(np.array([scan.t]), states, keys)[0] if cfg.use_true_pose else scan.pose
+        if len(scan.points):
+            pts, origin = sensor_to_world(scan.points, pose, mount)
+            tree.insert_point_cloud(pts, origin)
+        while next_snap < len(snap_t) and frame_of[next_snap] == i:
+            cx, cy = grid.center
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            centre = (pose[0] + c * cx - s * cy, pose[1] + s * cx + c * cy)
+            windows.append(tree.dense_window(centre, float(pose[2]), (grid.rows, grid.cols),
+                                             grid.cell, cfg.z_band))  # fmt: skip
+            poses.append(np.asarray(pose, dtype=np.float64))
+            next_snap += 1
+    out: dict[str, list] = {k: [] for k in ("t", "pose", "windows", "route", "labels", "future",
+                                            "clamped")}  # fmt: skip
+    t_end = states["t"][-1]
+    for k in range(cfg.tau_in - 1, len(windows), cfg.stride):
+        t = snap_t[k]
+        if t + cfg.tau_out * cfg.dt > t_end + 1e-9:
+            break
+        pose = poses[k]
+        future_world = _pose_at(t + cfg.dt * np.arange(1, cfg.tau_out + 1), states, keys)[:, :2]
+        future = world_to_ego(future_world, pose)
+        labels, clamped = grid.classes(future)
+        out["t"].append(t)
+        out["pose"].append(pose)
+        out["windows"].append(np.stack(windows[k - cfg.tau_in + 1 : k + 1]))
+        out["route"].append(route_points(route, pose, cfg))
+        out["labels"].append(labels)
+        out["future"].append(future)
+        out["clamped"].append(int(clamped.sum()))
+    if not out["t"]:
+        return _empty(cfg)
+    return {
+        "t": np.asarray(out["t"], np.float64),
+        "pose": np.asarray(out["pose"], np.float64),
+        "windows": np.asarray(out["windows"], np.float32),
+        "route": np.asarray(out["route"], np.float32),
+        "labels": np.asarray(out["labels"], np.int32),
+        "future": np.asarray(out["future"], np.float32),
+        "clamped": np.asarray(out["clamped"], np.int32),
+    }
+
+
+def _empty(cfg: DatasetConfig) -> dict[str, np.ndarray]:
+    g = cfg.grid
+    return {"t": np.zeros(0), "pose": np.zeros((0, 3)),
+            "windows": np.zeros((0, cfg.tau_in, g.rows, g.cols), np.float32),
+            "route": np.zeros((0, cfg.tau_in + cfg.tau_out, 2), np.float32),
+            "labels": np.zeros((0, cfg.tau_out), np.int32),
+            "future": np.zeros((0, cfg.tau_out, 2), np.float32),
+            "clamped": np.zeros(0, np.int32)}  # fmt: skip
+
+
+def split_of(name: str, cfg: DatasetConfig) -> str:
+    """``train``, ``val`` or ``test`` for a recording, from a hash of its name and the seed."""
+    h = int.from_bytes(hashlib.sha256(f"{cfg.seed}:{name}".encode()).digest()[:8], "little")
+    u = h / 2**64
+    train, val, _ = cfg.splits
+    return "train" if u < train else "val" if u < train + val else "test"
+
+
+def assign_splits(names: Sequence[str], cfg: DatasetConfig) -> dict[str, str]:
+    """Splits by recording; with few recordings, every non-empty share gets at least one."""
+    names = sorted(names)
+    if len(names) >= 10:
+        return {n: split_of(n, cfg) for n in names}
+    rng = np.random.default_rng(cfg.seed)
+    order = list(rng.permutation(len(names)))
+    want = [s for s, share in zip(("val", "test"), cfg.splits[1:]) if share > 0]
+    out = {}
+    for split in want:
+        if len(order) > len(want):
+            out[names[order.pop()]] = split
+    for i in order:
+        out[names[i]] = "train"
+    return out
+
+
+def _shard(args: tuple[str, str, dict[str, Any], str]) -> tuple[str, int, int]:
+    import polars as pl
+
+    rec_path, shard_path, cfg_dict, split = args
+    cfg = DatasetConfig.from_dict(cfg_dict)
+    s = samples_from_recording(rec_path, cfg)
+    n = len(s["t"])
+    g = cfg.grid
+    df = pl.DataFrame({
+        "recording": [Path(rec_path).name] * n,
+        "split": [split] * n,
+        "t": s["t"],
+        "pose": pl.Series(s["pose"], dtype=pl.Array(pl.Float64, 3)),
+        "windows": pl.Series(s["windows"].reshape(n, -1),
+                             dtype=pl.Array(pl.Float32, cfg.tau_in * g.rows * g.cols)),
+        "route": pl.Series(s["route"].reshape(n, -1),
+                           dtype=pl.Array(pl.Float32, 2 * (cfg.tau_in + cfg.tau_out))),
+        "labels": pl.Series(s["labels"], dtype=pl.Array(pl.Int32, cfg.tau_out)),
+        "future": pl.Series(s["future"].reshape(n, -1),
+                            dtype=pl.Array(pl.Float32, 2 * cfg.tau_out)),
+        "clamped": s["clamped"],
+    })  # fmt: skip
+    meta = {"format": FORMAT, "version": VERSION, "config": cfg_dict, "split": split}
+    tmp = Path(shard_path).with_name(f".{Path(shard_path).name}.tmp")
+    df.write_parquet(tmp, metadata={"octopath": json.dumps(meta, sort_keys=True)})
+    os.replace(tmp, shard_path)
+    return Path(rec_path).name, n, int(s["clamped"].sum())
+
+
+def build_dataset(
+    recordings: Sequence[str | os.PathLike[str]],
+    out: str | os.PathLike[str],
+    cfg: DatasetConfig | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Builds (or resumes building) a dataset folder from recordings; returns its manifest."""
+    from octopath.data.importer import _progress
+    from octopath.data.recording import Recording
+
+    cfg = cfg or DatasetConfig()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    manifest_path = out / "dataset.json"
+    recs = sorted({Path(r).resolve() for r in recordings})
+    for r in recs:
+        Recording(r)  # refuse unfinished or foreign folders before any work
+    names = [r.name for r in recs]
+    if len(set(names)) != len(names):
+        raise ValueError("recordings must have distinct folder names")
+    if manifest_path.exists():
+        old = json.loads(manifest_path.read_text())
+        if old.get("config") != json.loads(json.dumps(cfg.to_dict())):
+            raise ValueError(f"{out} was built with other parameters; use a new folder")
+    splits = assign_splits(names, cfg)
+    todo = [r for r in recs if not (out / f"{r.name}.parquet").exists()]
+    cfg_dict = json.loads(json.dumps(cfg.to_dict()))
+    jobs = [(str(r), str(out / f"{r.name}.parquet"), cfg_dict, splits[r.name]) for r in todo]
+    bar = _progress(len(recs), "dataset", progress)
+    bar.update(len(recs) - len(todo))
+    workers = workers or min(len(jobs), os.cpu_count() or 1) or 1
+    if workers > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            for _ in pool.map(_shard, jobs):
+                bar.update(1)
+    else:
+        for job in jobs:
+            _shard(job)
+            bar.update(1)
+    bar.close()
+    counts = {s: 0 for s in ("train", "val", "test")}
+    clamped = 0
+    import polars as pl
+
+    for r in recs:
+        df = pl.read_parquet(out / f"{r.name}.parquet", columns=["split", "clamped"])
+        counts[splits[r.name]] += len(df)
+        clamped += int(df["clamped"].sum())
+    manifest = {"format": FORMAT, "version": VERSION, "config": cfg_dict, "splits": splits,
+                "samples": counts, "clamped_labels": clamped}  # fmt: skip
+    tmp = out / ".dataset.json.tmp"
+    tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, manifest_path)
+    return manifest
+
+
+@dataclass
+class Samples:
+    """A split of a dataset as NumPy arrays (leading axis: samples)."""
+
+    windows: np.ndarray
+    route: np.ndarray
+    labels: np.ndarray
+    future: np.ndarray
+    pose: np.ndarray
+    t: np.ndarray
+    recording: np.ndarray
+    config: DatasetConfig
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def load_split(dataset: str | os.PathLike[str], split: str) -> Samples:
+    """Loads one split (``train``, ``val``, ``test``) of a built dataset."""
+    import polars as pl
+
+    from octopath.errors import FormatError
+
+    dataset = Path(dataset)
+    try:
+        manifest = json.loads((dataset / "dataset.json").read_text())
+    except (OSError, ValueError) as e:
+        raise FormatError(f"{dataset}: not a finished dataset ({e})") from None
+    if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
+        raise FormatError(f"{dataset}: not an {FORMAT} v{VERSION} dataset")
+    cfg = DatasetConfig.from_dict(manifest["config"])
+    names = [n for n, s in manifest["splits"].items() if s == split]
+    frames = [pl.read_parquet(dataset / f"{n}.parquet") for n in sorted(names)]
+    g = cfg.grid
+    if not frames or sum(len(f) for f in frames) == 0:
+        e = _empty(cfg)
+        return Samples(e["windows"], e["route"], e["labels"], e["future"], e["pose"], e["t"],
+                       np.zeros(0, dtype=object), cfg)  # fmt: skip
+    df = pl.concat(frames)
+    n = len(df)
+    return Samples(
+        windows=df["windows"].to_numpy().reshape(n, cfg.tau_in, g.rows, g.cols),
+        route=df["route"].to_numpy().reshape(n, cfg.tau_in + cfg.tau_out, 2),
+        labels=df["labels"].to_numpy().reshape(n, cfg.tau_out),
+        future=df["future"].to_numpy().reshape(n, cfg.tau_out, 2),
+        pose=df["pose"].to_numpy().reshape(n, 3),
+        t=df["t"].to_numpy(),
+        recording=df["recording"].to_numpy(),
+        config=cfg,
+    )

@@ -1,0 +1,92 @@
+"""The ego-centred local grid: network input windows and output classes share it.
+
+Ego frame: the robot body frame at time t (x forward, y left). The grid covers
+``x ∈ [x_min, x_min + rows·cell)`` and ``y ∈ [y_min, y_min + cols·cell)``; row 0 is its front
+edge and column 0 its left edge, exactly like :meth:`octopath.Octree.dense_window`. A trajectory
+point is the class ``row · cols + col`` of the cell it falls in (paper §3.1: "N classes given by
+the resolution"); points outside are clamped to the border cell and counted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """Extent and resolution of the local grid (defaults: 64 × 64 cells of 0.25 m, 16 × 16 m,
+    from 4 m behind to 12 m ahead and 8 m to each side)."""
+
+    cell: float = 0.25
+    rows: int = 64
+    cols: int = 64
+    x_min: float = -4.0
+    y_min: float = -8.0
+
+    def __post_init__(self) -> None:
+        if not (self.cell > 0 and math.isfinite(self.cell)):
+            raise ValueError(f"grid cell must be positive, got {self.cell}")
+        if self.rows < 1 or self.cols < 1:
+            raise ValueError(f"grid needs at least one row and column, got {self.rows}x{self.cols}")
+        if not (math.isfinite(self.x_min) and math.isfinite(self.y_min)):
+            raise ValueError("grid corners must be finite")
+
+    @property
+    def num_classes(self) -> int:
+        """Number of cells, the network's output classes."""
+        return self.rows * self.cols
+
+    @property
+    def center(self) -> tuple[float, float]:
+        """The grid centre in the ego frame (what ``dense_window`` is centred on)."""
+        return (self.x_min + 0.5 * self.rows * self.cell, self.y_min + 0.5 * self.cols * self.cell)
+
+    def to_dict(self) -> dict[str, float]:
+        """Plain values, for metadata."""
+        return asdict(self)
+
+    def classes(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Class of each ego point ``(..., 2)`` and whether it had to be clamped into the grid."""
+        xy = np.asarray(xy, dtype=np.float64)
+        cx, cy = self.center
+        r = np.floor(self.rows / 2 - (xy[..., 0] - cx) / self.cell).astype(np.int64)
+        c = np.floor(self.cols / 2 - (xy[..., 1] - cy) / self.cell).astype(np.int64)
+        clamped = (r < 0) | (r >= self.rows) | (c < 0) | (c >= self.cols)
+        r, c = np.clip(r, 0, self.rows - 1), np.clip(c, 0, self.cols - 1)
+        return r * self.cols + c, clamped
+
+    def centres(self, classes: np.ndarray) -> np.ndarray:
+        """Ego ``(x, y)`` of the centres of cells ``classes`` (any shape; adds a last axis)."""
+        classes = np.asarray(classes, dtype=np.int64)
+        r, c = np.divmod(classes, self.cols)
+        cx, cy = self.center
+        return np.stack(
+            [
+                cx + (self.rows / 2 - r - 0.5) * self.cell,
+                cy + (self.cols / 2 - c - 0.5) * self.cell,
+            ],
+            axis=-1,
+        )
+
+    def origin_class(self) -> int:
+        """The class of the ego origin (the robot's own cell), the decoder's start token."""
+        return int(self.classes(np.zeros(2))[0])
+
+
+def world_to_ego(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """World points ``(..., 2)`` in the ego frame of ``pose = (x, y, yaw)``."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    d = np.asarray(xy, dtype=np.float64) - np.asarray(pose[:2], dtype=np.float64)
+    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+
+
+def ego_to_world(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Ego points ``(..., 2)`` of ``pose = (x, y, yaw)`` in the world frame."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    p = np.asarray(xy, dtype=np.float64)
+    x = pose[0] + c * p[..., 0] - s * p[..., 1]
+    y = pose[1] + s * p[..., 0] + c * p[..., 1]
+    return np.stack([x, y], axis=-1)

@@ -1,0 +1,1 @@
+"""The networks (PyTorch): OctoPath's encoder-decoder, and its training and ONNX export."""

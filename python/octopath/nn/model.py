@@ -1,0 +1,188 @@
+"""OctoPath's encoder-decoder (paper §4.1 and Fig. 1).
+
+* Encoder: a recurrent network over the τi inputs. Step i reads the flattened octree window
+  ``X^<i>`` (no convolutions, as the paper states) through one linear embedding, concatenated
+  with the reference route ``z_ref`` (all τi + τo ego points, scaled by the grid size). Its final
+  state is the context ("thought vector").
+* Decoder: a recurrent network started from the context; step k reads the embedding of the
+  previous class (the robot's own cell at k = 1) and the context, and a linear layer gives
+  log-probabilities over the N grid cells (log-softmax, trained with NLL).
+
+LSTM by default, as the paper's text says; GRU as an option, since its equations are GRU's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Sizes of the network (defaults: 256 units, the paper's optimum)."""
+
+    rows: int = 64
+    cols: int = 64
+    tau_in: int = 5
+    tau_out: int = 10
+    hidden: int = 256
+    layers: int = 1
+    cell: str = "lstm"
+    window_embed: int = 64
+    class_embed: int = 16
+    route_scale: float = 8.0
+    """Route points are divided by this (m) before entering the network."""
+
+    def __post_init__(self) -> None:
+        if self.cell not in ("lstm", "gru"):
+            raise ValueError(f"cell must be 'lstm' or 'gru', got {self.cell!r}")
+        for name in ("rows", "cols", "tau_in", "tau_out", "hidden", "layers", "window_embed",
+                     "class_embed"):  # fmt: skip
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+
+    @property
+    def num_classes(self) -> int:
+        """Number of output classes (grid cells)."""
+        return self.rows * self.cols
+
+    def to_dict(self) -> dict:
+        """Plain values, for checkpoints and metadata."""
+        return asdict(self)
+
+
+class OctoPathNet(nn.Module):
+    """The encoder-decoder; ``forward`` is teacher-forced training, the rest is decoding."""
+
+    def __init__(self, cfg: ModelConfig, start_class: int) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.start_class = start_class
+        rnn = nn.LSTM if cfg.cell == "lstm" else nn.GRU
+        route_dim = 2 * (cfg.tau_in + cfg.tau_out)
+        self.window_embed = nn.Linear(cfg.rows * cfg.cols, cfg.window_embed)
+        self.encoder = rnn(cfg.window_embed + route_dim, cfg.hidden, cfg.layers, batch_first=True)
+        self.class_embed = nn.Embedding(cfg.num_classes, cfg.class_embed)
+        self.decoder = rnn(cfg.class_embed + cfg.hidden, cfg.hidden, cfg.layers, batch_first=True)
+        self.out = nn.Linear(cfg.hidden, cfg.num_classes)
+
+    def encode(self, windows: torch.Tensor, route: torch.Tensor):
+        """Windows ``(B, τi, rows, cols)`` and route ``(B, τi+τo, 2)`` → (context, state)."""
+        b = windows.shape[0]
+        x = torch.relu(self.window_embed(windows.reshape(b, self.cfg.tau_in, -1)))
+        r = (route.reshape(b, 1, -1) / self.cfg.route_scale).expand(-1, self.cfg.tau_in, -1)
+        _, state = self.encoder(torch.cat([x, r], dim=-1))
+        h = state[0] if isinstance(state, tuple) else state
+        return h[-1], state
+
+    def step(self, prev: torch.Tensor, context: torch.Tensor, state):
+        """One decoder step: previous classes ``(B,)`` → log-probabilities ``(B, N)``, state."""
+        x = torch.cat([self.class_embed(prev), context], dim=-1).unsqueeze(1)
+        y, state = self.decoder(x, state)
+        return torch.log_softmax(self.out(y[:, 0]), dim=-1), state
+
+    def start(self, batch: int, device: torch.device | None = None) -> torch.Tensor:
+        """The start tokens: the robot's own cell."""
+        return torch.full((batch,), self.start_class, dtype=torch.long, device=device)
+
+    def forward(
+        self, windows: torch.Tensor, route: torch.Tensor, labels: torch.Tensor
+    ) -> torch.Tensor:
+        """Teacher forcing: log-probabilities ``(B, τo, N)`` of each step given the true past."""
+        context, state = self.encode(windows, route)
+        b = windows.shape[0]
+        prev = torch.cat([self.start(b, windows.device)[:, None], labels[:, :-1]], dim=1)
+        x = torch.cat([self.class_embed(prev), context[:, None].expand(-1, self.cfg.tau_out, -1)],
+                      dim=-1)  # fmt: skip
+        y, _ = self.decoder(x, state)
+        return torch.log_softmax(self.out(y), dim=-1)
+
+    @torch.no_grad()
+    def greedy(self, windows: torch.Tensor, route: torch.Tensor) -> torch.Tensor:
+        """Most likely class at each step ``(B, τo)``."""
+        context, state = self.encode(windows, route)
+        prev = self.start(windows.shape[0], windows.device)
+        out = []
+        for _ in range(self.cfg.tau_out):
+            logp, state = self.step(prev, context, state)
+            prev = logp.argmax(dim=-1)
+            out.append(prev)
+        return torch.stack(out, dim=1)
+
+    @torch.no_grad()
+    def beam(
+        self,
+        windows: torch.Tensor,
+        route: torch.Tensor,
+        width: int = 5,
+        blocked: torch.Tensor | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Beam search: the ``width`` best class sequences ``(B, width, τo)`` and their total
+        log-probabilities ``(B, width)``, best first. ``blocked`` ``(B, N)`` bool masks cells
+        (for example occupied ones) out of every step."""
+        return beam_search(self, windows, route, width, blocked)
+
+
+NEG = -1.0e9
+"""Score of an impossible hypothesis (finite, so exported graphs need no infinities)."""
+
+
+def beam_search(model: OctoPathNet, windows, route, width: int, blocked=None):
+    """Beam search written with fixed-shape tensor ops only, so tracing unrolls it into one
+    ONNX graph; see :meth:`OctoPathNet.beam`."""
+    b, n, k = windows.shape[0], model.cfg.num_classes, width
+    context, state = model.encode(windows, route)
+
+    def expand(t: torch.Tensor) -> torch.Tensor:  # (L, B, H) -> (L, B*K, H)
+        return t.repeat_interleave(k, dim=1)
+
+    state = tuple(expand(s) for s in state) if isinstance(state, tuple) else expand(state)
+    context = context.repeat_interleave(k, dim=0)
+    penalty = None if blocked is None else blocked.float().repeat_interleave(k, dim=0) * NEG
+    first = torch.full((1, k), NEG, dtype=windows.dtype, device=windows.device)
+    first[0, 0] = 0.0
+    scores = first.expand(b, k)
+    prev = model.start(b * k, windows.device)
+    history = []
+    base = (torch.arange(b, device=windows.device) * k)[:, None]
+    for _ in range(model.cfg.tau_out):
+        logp, state = model.step(prev, context, state)
+        if penalty is not None:
+            logp = logp + penalty
+        total = (scores.reshape(b * k, 1) + logp).reshape(b, k * n)
+        scores, idx = total.topk(k, dim=1)
+        parent = torch.div(idx, n, rounding_mode="floor")
+        prev = (idx - parent * n).reshape(b * k)
+        rows = (base + parent).reshape(b * k)
+        state = (
+            tuple(s.index_select(1, rows) for s in state)
+            if isinstance(state, tuple)
+            else state.index_select(1, rows)
+        )
+        history = [h.index_select(0, rows) for h in history] + [prev]
+    return torch.stack(history, dim=1).reshape(b, k, model.cfg.tau_out), scores
+
+
+class RegressionNet(nn.Module):
+    """The regression baseline (after Altché and de La Fortelle, 2017): OctoPath's encoder with
+    a head that regresses the τo ego positions directly (MSE)."""
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        rnn = nn.LSTM if cfg.cell == "lstm" else nn.GRU
+        route_dim = 2 * (cfg.tau_in + cfg.tau_out)
+        self.window_embed = nn.Linear(cfg.rows * cfg.cols, cfg.window_embed)
+        self.encoder = rnn(cfg.window_embed + route_dim, cfg.hidden, cfg.layers, batch_first=True)
+        self.head = nn.Linear(cfg.hidden, 2 * cfg.tau_out)
+
+    def forward(self, windows: torch.Tensor, route: torch.Tensor) -> torch.Tensor:
+        """Positions ``(B, τo, 2)`` in metres, ego frame."""
+        b = windows.shape[0]
+        x = torch.relu(self.window_embed(windows.reshape(b, self.cfg.tau_in, -1)))
+        r = (route.reshape(b, 1, -1) / self.cfg.route_scale).expand(-1, self.cfg.tau_in, -1)
+        _, state = self.encoder(torch.cat([x, r], dim=-1))
+        h = state[0] if isinstance(state, tuple) else state
+        return self.head(h[-1]).reshape(b, self.cfg.tau_out, 2) * self.cfg.route_scale
