@@ -26,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -269,8 +270,8 @@ def build_dataset(
     progress: bool = True,
 ) -> dict[str, Any]:
     """Builds (or resumes building) a dataset folder from recordings; returns its manifest."""
-    from octopath.data.importer import _progress
     from octopath.data.recording import Recording
+    from octopath.progress import progress as progress_bar
 
     cfg = cfg or DatasetConfig()
     out = Path(out)
@@ -290,11 +291,12 @@ def build_dataset(
     todo = [r for r in recs if not (out / f"{r.name}.parquet").exists()]
     cfg_dict = json.loads(json.dumps(cfg.to_dict()))
     jobs = [(str(r), str(out / f"{r.name}.parquet"), cfg_dict, splits[r.name]) for r in todo]
-    bar = _progress(len(recs), "dataset", progress)
+    bar = progress_bar(len(recs), "dataset", progress, unit="recording")
     bar.update(len(recs) - len(todo))
     workers = workers or min(len(jobs), os.cpu_count() or 1) or 1
     if workers > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(workers) as pool:
+        # Spawned, not forked: polars' and rayon's thread pools do not survive a fork.
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             for _ in pool.map(_shard, jobs):
                 bar.update(1)
     else:

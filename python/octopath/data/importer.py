@@ -25,6 +25,7 @@ import numpy as np
 from octopath import PandarDecoder
 from octopath.data import rosbag
 from octopath.data.recording import RecordingWriter, Scan
+from octopath.progress import progress as progress_bar
 
 HESAI_MOUNT = (0.0, 0.0, 0.0, 0.0, 0.0, -math.pi / 2)
 """Hesai's sensor frame has y towards azimuth 0 (forward) and x to the right: a yaw of −90°
@@ -125,7 +126,7 @@ def import_bag(
     writer = RecordingWriter(out, source="rosbag2", sensor_mount=tuple(mount), params=params)
 
     total = next(t.count for t in info.topics if t.name == lidar)
-    bar = _progress(total, "import", progress)
+    bar = progress_bar(total, "import", progress, unit="msg")
     for t_ns, points in _lidar_scans(bag, str(lidar), str(lidar_type), calibration, bar):
         t = t_ns * 1e-9
         if not (od["t"][0] <= t <= od["t"][-1]):
@@ -164,21 +165,3 @@ def _lidar_scans(bag, topic: str, msgtype: str, calibration, bar) -> Any:
             if ring in fields:
                 scan["ring"] = fields[ring].astype(np.uint16)[keep]
         yield rosbag.stamp_ns(msg.header), scan
-
-
-class _NoBar:
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _progress(total: int, desc: str, enabled: bool) -> Any:
-    if not enabled:
-        return _NoBar()
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return _NoBar()
-    return tqdm(total=total, desc=desc, unit="msg")

@@ -5,7 +5,7 @@
   with the reference route ``z_ref`` (all τi + τo ego points, scaled by the grid size). Its final
   state is the context ("thought vector").
 * Decoder: a recurrent network started from the context; step k reads the embedding of the
-  previous class (the robot's own cell at k = 1) and the context, and a linear layer gives
+  previous class (the robot's own cell at k = 1; see :class:`CellEmbedding`) and the context, and a linear layer gives
   log-probabilities over the N grid cells (log-softmax, trained with NLL).
 
 LSTM by default, as the paper's text says; GRU as an option, since its equations are GRU's.
@@ -53,6 +53,25 @@ class ModelConfig:
         return asdict(self)
 
 
+class CellEmbedding(nn.Module):
+    """Embedding of a class: a learned vector per cell plus a linear map of the cell's position
+    (row and column scaled to [-1, 1]), so that neighbouring cells start out similar."""
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.table = nn.Embedding(cfg.num_classes, cfg.class_embed)
+        rows = torch.arange(cfg.num_classes) // cfg.cols
+        cols = torch.arange(cfg.num_classes) % cfg.cols
+        pos = torch.stack(
+            [2 * rows / max(cfg.rows - 1, 1) - 1, 2 * cols / max(cfg.cols - 1, 1) - 1], 1
+        )
+        self.register_buffer("position", pos.float(), persistent=False)
+        self.from_position = nn.Linear(2, cfg.class_embed)
+
+    def forward(self, classes: torch.Tensor) -> torch.Tensor:
+        return self.table(classes) + self.from_position(self.position[classes])
+
+
 class OctoPathNet(nn.Module):
     """The encoder-decoder; ``forward`` is teacher-forced training, the rest is decoding."""
 
@@ -64,7 +83,7 @@ class OctoPathNet(nn.Module):
         route_dim = 2 * (cfg.tau_in + cfg.tau_out)
         self.window_embed = nn.Linear(cfg.rows * cfg.cols, cfg.window_embed)
         self.encoder = rnn(cfg.window_embed + route_dim, cfg.hidden, cfg.layers, batch_first=True)
-        self.class_embed = nn.Embedding(cfg.num_classes, cfg.class_embed)
+        self.class_embed = CellEmbedding(cfg)
         self.decoder = rnn(cfg.class_embed + cfg.hidden, cfg.hidden, cfg.layers, batch_first=True)
         self.out = nn.Linear(cfg.hidden, cfg.num_classes)
 

@@ -1,0 +1,209 @@
+"""Training (paper §4.2): NLL over the τo classes, Adam with learning rate 3e-4, teacher forcing.
+
+Every epoch reports validation NLL and RMSE in metres (greedy decoding, cell centres against the
+driven future), keeps the best weights, and stops early when validation NLL stops improving. The
+checkpoint (model, optimiser, epoch, history, random states) is written atomically after every
+epoch, so a killed run resumes where it was and loses at most one epoch. ``torchrun`` runs it
+data-parallel (DistributedDataParallel; gloo on the CPU, NCCL on GPUs); rank 0 writes the files.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch import nn
+
+from octopath.data.dataset import Samples, load_split
+from octopath.nn.model import ModelConfig, OctoPathNet
+from octopath.progress import progress as progress_bar
+
+CHECKPOINT = "checkpoint.pt"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Optimisation settings."""
+
+    epochs: int = 30
+    batch_size: int = 64
+    lr: float = 3e-4
+    patience: int = 5
+    seed: int = 0
+    threads: int | None = None
+    model: dict[str, Any] = field(default_factory=dict)
+    """Overrides of :class:`ModelConfig` (hidden, layers, cell, ...)."""
+
+
+def model_config(samples: Samples, overrides: dict[str, Any]) -> ModelConfig:
+    """The model's sizes: grid and horizons from the dataset, the rest from ``overrides``."""
+    cfg = samples.config
+    return ModelConfig(rows=cfg.grid.rows, cols=cfg.grid.cols, tau_in=cfg.tau_in,
+                       tau_out=cfg.tau_out, **overrides)  # fmt: skip
+
+
+def tensors(s: Samples) -> tuple[torch.Tensor, ...]:
+    """A split as torch tensors (windows, route, labels, future)."""
+    return (torch.from_numpy(np.ascontiguousarray(s.windows)),
+            torch.from_numpy(np.ascontiguousarray(s.route)),
+            torch.from_numpy(np.ascontiguousarray(s.labels).astype(np.int64)),
+            torch.from_numpy(np.ascontiguousarray(s.future)))  # fmt: skip
+
+
+def evaluate(model: OctoPathNet, data: tuple[torch.Tensor, ...], centres: torch.Tensor,
+             batch: int = 256) -> tuple[float, float]:  # fmt: skip
+    """Mean NLL per step and RMSE (m) of greedy decoding on a split."""
+    model.eval()
+    nll, sq, n = 0.0, 0.0, 0
+    windows, route, labels, future = data
+    with torch.no_grad():
+        for i in range(0, len(windows), batch):
+            w, r, y, f = windows[i : i + batch], route[i : i + batch], labels[i : i + batch], \
+                future[i : i + batch]  # fmt: skip
+            logp = model(w, r, y)
+            nll += float(nn.functional.nll_loss(logp.flatten(0, 1), y.flatten(), reduction="sum"))
+            pred = centres[model.greedy(w, r)]
+            sq += float(((pred - f) ** 2).sum())
+            n += y.numel()
+    return nll / max(n, 1), math.sqrt(sq / max(n, 1))
+
+
+def _save_atomic(obj: Any, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def save_learning_curve(history: list[dict[str, float]], path: Path) -> None:
+    """Train and validation NLL per epoch, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    epochs = [h["epoch"] for h in history]
+    ax.plot(epochs, [h["train_nll"] for h in history], label="train NLL")
+    ax.plot(epochs, [h["val_nll"] for h in history], label="validation NLL")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("NLL per step")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
+          cfg: TrainConfig | None = None, progress: bool = True) -> dict[str, Any]:  # fmt: skip
+    """Trains (or resumes training) OctoPath on a dataset; returns the summary."""
+    cfg = cfg or TrainConfig()
+    out = Path(out)
+    distributed = int(os.environ.get("WORLD_SIZE", "1")) > 1
+    if distributed and not dist.is_initialized():
+        dist.init_process_group("nccl" if torch.cuda.is_available() else "gloo")
+    rank = dist.get_rank() if distributed else 0
+    world = dist.get_world_size() if distributed else 1
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+
+    train_s, val_s = load_split(dataset, "train"), load_split(dataset, "val")
+    if len(train_s) == 0 or len(val_s) == 0:
+        raise ValueError(f"{dataset}: training needs train and validation samples "
+                         f"(have {len(train_s)} and {len(val_s)})")  # fmt: skip
+    mcfg = model_config(train_s, cfg.model)
+    grid = train_s.config.grid
+    model = OctoPathNet(mcfg, grid.origin_class())
+    optim = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    history: list[dict[str, float]] = []
+    best = {"val_nll": math.inf, "epoch": 0, "state": None}
+    start_epoch = 1
+    ckpt_path = out / CHECKPOINT
+    meta = {"model": mcfg.to_dict(), "train": asdict(cfg), "dataset": train_s.config.to_dict(),
+            "start_class": grid.origin_class()}  # fmt: skip
+    if ckpt_path.exists():
+        ckpt = torch.load(ckpt_path, weights_only=False)
+        if ckpt["meta"] != json.loads(json.dumps(meta)):
+            raise ValueError(f"{out} holds a run with other settings; use a new folder")
+        model.load_state_dict(ckpt["model"])
+        optim.load_state_dict(ckpt["optim"])
+        history, best, start_epoch = ckpt["history"], ckpt["best"], ckpt["epoch"] + 1
+        torch.set_rng_state(ckpt["torch_rng"])
+        rng.bit_generator.state = ckpt["numpy_rng"]
+    net: nn.Module = nn.parallel.DistributedDataParallel(model) if distributed else model
+    train_t, val_t = tensors(train_s), tensors(val_s)
+    centres = torch.from_numpy(grid.centres(np.arange(grid.num_classes)).astype(np.float32))
+    if rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+    n = len(train_t[0])
+    epochs_without = sum(1 for h in history if h["epoch"] > best["epoch"])
+    for epoch in range(start_epoch, cfg.epochs + 1):
+        if epochs_without >= cfg.patience:
+            break
+        model.train()
+        order = torch.from_numpy(rng.permutation(n))
+        order = order[rank::world]  # each rank its share of the same permutation
+        total, count, t0 = 0.0, 0, time.perf_counter()
+        batches = range(0, len(order), cfg.batch_size)
+        bar = progress_bar(len(batches), f"epoch {epoch}", progress and rank == 0, "batch")
+        for i in batches:
+            idx = order[i : i + cfg.batch_size]
+            w, r, y = train_t[0][idx], train_t[1][idx], train_t[2][idx]
+            logp = net(w, r, y)
+            loss = nn.functional.nll_loss(logp.flatten(0, 1), y.flatten())
+            optim.zero_grad()
+            loss.backward()
+            optim.step()
+            total += float(loss) * y.numel()
+            count += y.numel()
+            bar.update(1)
+        bar.close()
+        val_nll, val_rmse = evaluate(model, val_t, centres)
+        seconds = time.perf_counter() - t0
+        history.append({"epoch": epoch, "train_nll": total / max(count, 1), "val_nll": val_nll,
+                        "val_rmse": val_rmse, "seconds": seconds,
+                        "samples_per_s": count / mcfg.tau_out / seconds})  # fmt: skip
+        if val_nll < best["val_nll"]:
+            best = {"val_nll": val_nll, "epoch": epoch,
+                    "state": {k: v.clone() for k, v in model.state_dict().items()}}  # fmt: skip
+            epochs_without = 0
+        else:
+            epochs_without += 1
+        if rank == 0:
+            if progress:
+                h = history[-1]
+                print(f"epoch {epoch}: train NLL {h['train_nll']:.3f}, val NLL {val_nll:.3f}, "
+                      f"val RMSE {val_rmse:.3f} m", flush=True)  # fmt: skip
+            _save_atomic({"meta": meta, "model": model.state_dict(), "optim": optim.state_dict(),
+                          "history": history, "best": best, "epoch": epoch,
+                          "torch_rng": torch.get_rng_state(),
+                          "numpy_rng": rng.bit_generator.state}, ckpt_path)  # fmt: skip
+    summary = {"history": history, "best_epoch": best["epoch"], "best_val_nll": best["val_nll"]}
+    if rank == 0:
+        _save_atomic({"meta": meta, "model": best["state"] or model.state_dict()}, out / "model.pt")
+        (out / "history.json").write_text(json.dumps(summary, indent=2) + "\n")
+        if history:
+            save_learning_curve(history, out / "learning_curve.png")
+    if distributed:
+        dist.barrier()
+    return summary
+
+
+def load_model(path: str | os.PathLike[str]) -> tuple[OctoPathNet, dict[str, Any]]:
+    """The trained network of ``model.pt`` (or a checkpoint) and its metadata, in eval mode."""
+    ckpt = torch.load(path, weights_only=False)
+    meta = ckpt["meta"]
+    model = OctoPathNet(ModelConfig(**meta["model"]), meta["start_class"])
+    model.load_state_dict(ckpt["model"])
+    return model.eval(), meta
