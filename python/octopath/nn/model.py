@@ -5,8 +5,8 @@
   with the reference route ``z_ref`` (all τi + τo ego points, scaled by the grid size). Its final
   state is the context ("thought vector").
 * Decoder: a recurrent network started from the context; step k reads the embedding of the
-  previous class (the robot's own cell at k = 1; see :class:`CellEmbedding`) and the context, and a linear layer gives
-  log-probabilities over the N grid cells (log-softmax, trained with NLL).
+  previous class (the robot's own cell at k = 1; see :class:`CellEmbedding`) and the context,
+  and a linear layer gives log-probabilities over the N grid cells (log-softmax, trained with NLL).
 
 LSTM by default, as the paper's text says; GRU as an option, since its equations are GRU's.
 """
@@ -172,7 +172,7 @@ def beam_search(model: OctoPathNet, windows, route, width: int, blocked=None):
             logp = logp + penalty
         total = (scores.reshape(b * k, 1) + logp).reshape(b, k * n)
         scores, idx = total.topk(k, dim=1)
-        parent = torch.div(idx, n, rounding_mode="floor")
+        parent = torch.div(idx, n, rounding_mode="trunc")  # idx >= 0: trunc is floor, no Xor
         prev = (idx - parent * n).reshape(b * k)
         rows = (base + parent).reshape(b * k)
         state = (

@@ -1,0 +1,191 @@
+"""Serving an exported OctoPath network with onnxruntime: :class:`Predictor`.
+
+It reads what the exported files say about themselves (grid, τi, τo, layout; see
+:mod:`octopath.nn.export`) and refuses inputs that do not match, decodes greedily or with beam
+search, and turns classes into trajectories in metres, in the ego frame and, given the robot's
+pose, in the world frame. Sessions are tuned for batch 1: full graph optimisation, one
+inter-op thread, and no thread spinning.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from octopath.grid import GridSpec, ego_to_world
+
+
+@dataclass
+class Prediction:
+    """A prediction for one sample."""
+
+    trajectory: np.ndarray
+    """``(τo, 2)`` ego-frame points (m), the best hypothesis."""
+    classes: np.ndarray
+    """``(τo,)`` its classes."""
+    hypotheses: np.ndarray
+    """``(K, τo, 2)`` every beam's trajectory, best first (K = 1 for greedy decoding)."""
+    scores: np.ndarray
+    """``(K,)`` their total log-probabilities (NaN for greedy graphs, which give none)."""
+    world: np.ndarray | None = None
+    """``(τo, 2)`` the best trajectory in the world frame, when the pose was given."""
+
+
+def _session(path: Path, threads: int | None) -> Any:
+    import onnxruntime as ort
+
+    opts = ort.SessionOptions()
+    opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    opts.intra_op_num_threads = threads or 0
+    opts.inter_op_num_threads = 1
+    opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
+    return ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+
+
+def _form(path: Path) -> str | None:
+    sidecar = path.with_suffix(".json")
+    if sidecar.is_file():
+        return json.loads(sidecar.read_text()).get("form")
+    return None
+
+
+class Predictor:
+    """OctoPath on onnxruntime. ``path`` is an export folder (``bundle.json``) or one ``.onnx``
+    file of any form (an ``encoder.onnx`` finds its ``step.onnx`` beside it)."""
+
+    def __init__(self, path: str | os.PathLike[str], threads: int | None = None) -> None:
+        from octopath.errors import FormatError
+        from octopath.nn.export import FORMAT, VERSION
+
+        path = Path(path)
+        folder = path if path.is_dir() else path.parent
+        files = sorted(folder.glob("*.onnx")) if path.is_dir() else [path]
+        if path.is_file() and _form(path) == "encoder":
+            files.append(folder / "step.onnx")
+        self.sessions: dict[str, Any] = {}
+        self.metadata: dict[str, str] = {}
+        for f in files:
+            if not f.is_file():
+                raise FileNotFoundError(f"{f}: missing (an encoder needs its step graph)")
+            sess = _session(f, threads)
+            props = sess.get_modelmeta().custom_metadata_map
+            if props.get("format") != FORMAT or props.get("version") != str(VERSION):
+                raise FormatError(f"{f}: not an {FORMAT} v{VERSION} graph")
+            shared = {k: v for k, v in props.items() if k not in ("form", "beam_width")}
+            if self.metadata and shared != self.metadata:
+                raise FormatError(f"{f}: its metadata differs from the other graphs' in {folder}")
+            self.metadata = shared
+            self.sessions[props["form"]] = sess
+        if not self.sessions:
+            raise FileNotFoundError(f"{path}: no .onnx files")
+        m = self.metadata
+        self.grid = GridSpec(**json.loads(m["grid"]))
+        self.tau_in, self.tau_out = int(m["tau_in"]), int(m["tau_out"])
+        self.start_class = int(m["start_class"])
+        self._centres = self.grid.centres(np.arange(self.grid.num_classes)).astype(np.float32)
+
+    @property
+    def forms(self) -> list[str]:
+        """The loaded graph forms (``encoder``, ``step``, ``greedy``, ``beam5``, ...)."""
+        return sorted(self.sessions)
+
+    def _check(self, windows: Any, route: Any) -> tuple[np.ndarray, np.ndarray, bool]:
+        w, r = np.asarray(windows), np.asarray(route)
+        single = w.ndim == 3
+        if single:
+            w, r = w[None], r[None]
+        want_w = (self.tau_in, self.grid.rows, self.grid.cols)
+        want_r = (self.tau_in + self.tau_out, 2)
+        if w.ndim != 4 or w.shape[1:] != want_w:
+            raise ValueError(
+                f"windows must have shape (B, {', '.join(map(str, want_w))}) (this model's "
+                f"tau_in and grid), got {np.shape(windows)}"
+            )
+        if r.ndim != 3 or r.shape[1:] != want_r or len(r) != len(w):
+            raise ValueError(
+                f"reference route must have shape (B, {want_r[0]}, 2), got {np.shape(route)}"
+            )
+        for name, a in (("windows", w), ("route", r)):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} has non-finite values")
+        if np.abs(w).max(initial=0) > 1.0 + 1e-6:
+            raise ValueError("windows must lie in [-1, 1] (Octree.dense_window's scale)")
+        return np.ascontiguousarray(w, np.float32), np.ascontiguousarray(r, np.float32), single
+
+    def decode(
+        self, windows: Any, route: Any, beam_width: int = 5, blocked: Any = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Classes ``(B, K, τo)`` and scores ``(B, K)`` for a batch."""
+        w, r, _ = self._check(windows, route)
+        if beam_width < 1:
+            raise ValueError(f"beam_width must be >= 1, got {beam_width}")
+        feeds = {"windows": w, "route": r}
+        if blocked is None and beam_width == 1 and "greedy" in self.sessions:
+            (classes,) = self.sessions["greedy"].run(None, feeds)
+            return classes[:, None], np.full((len(w), 1), np.nan, np.float32)
+        if blocked is None and f"beam{beam_width}" in self.sessions:
+            classes, scores = self.sessions[f"beam{beam_width}"].run(None, feeds)
+            return classes, scores
+        if not {"encoder", "step"} <= set(self.sessions):
+            what = f"beam width {beam_width}" + (" with a mask" if blocked is not None else "")
+            raise ValueError(f"{what} needs the encoder and step graphs; loaded: {self.forms}")
+        return self._host_beam(w, r, beam_width, blocked)
+
+    def _host_beam(self, w: np.ndarray, r: np.ndarray, k: int, blocked: Any):
+        b, n = len(w), self.grid.num_classes
+        context, h, c = self.sessions["encoder"].run(None, {"windows": w, "route": r})
+        context = np.repeat(context, k, axis=0)
+        h, c = np.repeat(h, k, axis=1), np.repeat(c, k, axis=1)
+        penalty = None
+        if blocked is not None:
+            mask = np.asarray(blocked, bool).reshape(b, n)
+            penalty = np.repeat(np.where(mask, -1e9, 0.0).astype(np.float32), k, axis=0)
+        scores = np.full((b, k), -1e9, np.float32)
+        scores[:, 0] = 0.0
+        prev = np.full(b * k, self.start_class, np.int64)
+        history = np.zeros((b * k, 0), np.int64)
+        step = self.sessions["step"]
+        for _ in range(self.tau_out):
+            logp, h, c = step.run(None, {"prev": prev, "context": context, "h": h, "c": c})
+            if penalty is not None:
+                logp = logp + penalty
+            total = (scores.reshape(b * k, 1) + logp).reshape(b, k * n)
+            idx = np.argsort(-total, axis=1, kind="stable")[:, :k]
+            scores = np.take_along_axis(total, idx, axis=1)
+            parent, cls = np.divmod(idx, n)
+            rows = (np.arange(b)[:, None] * k + parent).reshape(-1)
+            prev = cls.reshape(-1).astype(np.int64)
+            h, c = h[:, rows], c[:, rows]
+            history = np.concatenate([history[rows], prev[:, None]], axis=1)
+        return history.reshape(b, k, self.tau_out), scores
+
+    def predict(
+        self,
+        windows: Any,
+        route: Any,
+        beam_width: int = 5,
+        pose: Any = None,
+        blocked: Any = None,
+    ) -> Any:
+        """The next τo points for one sample (``windows`` ``(τi, rows, cols)``, ``route``
+        ``(τi + τo, 2)``) or a batch (leading axis B): a :class:`Prediction`, or a list of them.
+        ``pose`` ``(x, y, yaw)`` adds world coordinates; ``blocked`` ``(rows, cols)`` bool masks
+        cells (for example occupied ones) out of the search."""
+        w, r, single = self._check(windows, route)
+        if blocked is not None and single:
+            blocked = np.asarray(blocked)[None]
+        classes, scores = self.decode(w, r, beam_width, blocked)
+        out = []
+        for i in range(len(w)):
+            hyps = self._centres[classes[i]]
+            world = None
+            if pose is not None:
+                p = np.asarray(pose, dtype=np.float64)
+                world = ego_to_world(hyps[0], p if p.ndim == 1 else p[i])
+            out.append(Prediction(hyps[0], classes[i, 0], hyps, scores[i], world))
+        return out[0] if single else out
