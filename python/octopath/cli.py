@@ -48,6 +48,42 @@ def _inspect(args: argparse.Namespace) -> int:
     return 0
 
 
+def _dataset(args: argparse.Namespace) -> int:
+    from octopath.data.dataset import DatasetConfig, build_dataset
+    from octopath.grid import GridSpec
+
+    grid = GridSpec(cell=args.cell, rows=args.rows, cols=args.cols, x_min=args.x_min,
+                    y_min=args.y_min)  # fmt: skip
+    cfg = DatasetConfig(grid=grid, resolution=args.resolution, tau_in=args.tau_in,
+                        tau_out=args.tau_out, dt=args.dt, seed=args.seed)  # fmt: skip
+    manifest = build_dataset(args.recordings, args.out, cfg, workers=args.workers)
+    print(f"wrote {args.out}: samples {manifest['samples']}, "
+          f"{manifest['clamped_labels']} labels clamped into the grid")  # fmt: skip
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    from octopath.nn.train import TrainConfig, train
+
+    model = {"hidden": args.hidden, "layers": args.layers, "cell": args.cell}
+    cfg = TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
+                      patience=args.patience, seed=args.seed, threads=args.threads,
+                      model=model)  # fmt: skip
+    summary = train(args.dataset, args.out, cfg)
+    print(f"best epoch {summary['best_epoch']}: validation NLL {summary['best_val_nll']:.3f}; "
+          f"wrote {args.out}/model.pt and learning_curve.png")  # fmt: skip
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from octopath.nn.export import export
+
+    report = export(args.model, args.out, beam_width=args.beam_width)
+    for form, r in report.items():
+        print(f"{form}.onnx: opset {r['opset']}, IR {r['ir_version']}, {r['bytes'] / 1e6:.1f} MB")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``octopath``."""
     parser = argparse.ArgumentParser(
@@ -76,6 +112,42 @@ def build_parser() -> argparse.ArgumentParser:
     )
     imp.add_argument("--route", help="reference route CSV of x,y rows (default: driven path)")
     imp.set_defaults(func=_import)
+
+    ds = sub.add_parser("dataset", help="self-supervised samples from recordings")
+    ds.add_argument("recordings", nargs="+", help="recording folders")
+    ds.add_argument("out", help="dataset folder")
+    ds.add_argument("--resolution", type=float, default=0.1, help="octree resolution (m)")
+    ds.add_argument("--cell", type=float, default=0.25, help="local grid cell (m)")
+    ds.add_argument("--rows", type=int, default=64)
+    ds.add_argument("--cols", type=int, default=64)
+    ds.add_argument("--x-min", type=float, default=-4.0, help="rear edge of the grid (m)")
+    ds.add_argument("--y-min", type=float, default=-8.0, help="right edge of the grid (m)")
+    ds.add_argument("--tau-in", type=int, default=5)
+    ds.add_argument("--tau-out", type=int, default=10)
+    ds.add_argument("--dt", type=float, default=0.5, help="time between points (s)")
+    ds.add_argument("--seed", type=int, default=0, help="seed of the split")
+    ds.add_argument("--workers", type=int, default=None)
+    ds.set_defaults(func=_dataset)
+
+    tr = sub.add_parser("train", help="train OctoPath on a dataset (resumes from a checkpoint)")
+    tr.add_argument("dataset")
+    tr.add_argument("out")
+    tr.add_argument("--epochs", type=int, default=30)
+    tr.add_argument("--batch-size", type=int, default=64)
+    tr.add_argument("--lr", type=float, default=3e-4)
+    tr.add_argument("--patience", type=int, default=5)
+    tr.add_argument("--hidden", type=int, default=256)
+    tr.add_argument("--layers", type=int, default=1)
+    tr.add_argument("--cell", choices=("lstm", "gru"), default="lstm")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--threads", type=int, default=None)
+    tr.set_defaults(func=_train)
+
+    ex = sub.add_parser("export", help="export a trained model to ONNX (all forms)")
+    ex.add_argument("model", help="model.pt written by octopath train")
+    ex.add_argument("out", help="folder for the .onnx files")
+    ex.add_argument("--beam-width", type=int, default=5)
+    ex.set_defaults(func=_export)
 
     insp = sub.add_parser(
         "inspect", help="show what a bag, capture, PCD, octree or recording holds"

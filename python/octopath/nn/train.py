@@ -130,7 +130,9 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
     best = {"val_nll": math.inf, "epoch": 0, "state": None}
     start_epoch = 1
     ckpt_path = out / CHECKPOINT
-    meta = {"model": mcfg.to_dict(), "train": asdict(cfg), "dataset": train_s.config.to_dict(),
+    # What identifies a run; epochs and patience may change when a run is resumed or extended.
+    identity = {k: v for k, v in asdict(cfg).items() if k not in ("epochs", "patience", "threads")}
+    meta = {"model": mcfg.to_dict(), "train": identity, "dataset": train_s.config.to_dict(),
             "start_class": grid.origin_class()}  # fmt: skip
     if ckpt_path.exists():
         ckpt = torch.load(ckpt_path, weights_only=False)
