@@ -15,7 +15,7 @@
 use rayon::prelude::*;
 
 use crate::key::{spread3, KeyCoder, OcTreeKey};
-use crate::ray::{clipped_end, for_each_ray_key, norm_f32, sub};
+use crate::ray::{clipped_end, for_each_ray_key, mark_ray_free, norm_f32, sub};
 use crate::tree::{Brick, Octree};
 use crate::OctreeError;
 
@@ -42,7 +42,7 @@ pub(crate) struct Beam {
     hit: bool,
 }
 
-const LUT3: [u16; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
+pub(crate) const LUT3: [u16; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
 
 /// Open-addressing map from brick code to a brick; consecutive keys of a
 /// ray usually fall into the same brick, which is cached.
@@ -109,9 +109,10 @@ impl BrickMap {
         idx
     }
 
-    /// Mark `key` as free (`hit == false`) or occupied.
+    /// Brick index and brick-local leaf bit of `key` (the brick is created
+    /// if needed and becomes the cached one).
     #[inline]
-    pub(crate) fn set(&mut self, key: OcTreeKey, hit: bool) {
+    pub(crate) fn enter(&mut self, key: OcTreeKey) -> (usize, u16) {
         let k = key.0;
         let hi = ((k[0] >> 3) as u64) | (((k[1] >> 3) as u64) << 16) | (((k[2] >> 3) as u64) << 32);
         if hi != self.last_hi {
@@ -121,15 +122,25 @@ impl BrickMap {
             self.last_idx = self.lookup(code);
             self.last_hi = hi;
         }
-        let b = (LUT3[(k[0] & 7) as usize]
+        let b = LUT3[(k[0] & 7) as usize]
             | (LUT3[(k[1] & 7) as usize] << 1)
-            | (LUT3[(k[2] & 7) as usize] << 2)) as usize;
-        let brick = &mut self.bricks[self.last_idx];
-        if hit {
-            brick.occ[b >> 6] |= 1 << (b & 63);
-        } else {
-            brick.free[b >> 6] |= 1 << (b & 63);
-        }
+            | (LUT3[(k[2] & 7) as usize] << 2);
+        (self.last_idx, b)
+    }
+
+    /// Mark leaf `bit` of brick `brick` (from [`BrickMap::enter`]) free.
+    #[inline(always)]
+    pub(crate) fn mark_free(&mut self, brick: usize, bit: u16) {
+        self.bricks[brick].free[(bit >> 6) as usize] |= 1 << (bit & 63);
+    }
+
+    /// Mark `key` as free (`hit == false`) or occupied.
+    #[inline]
+    pub(crate) fn set(&mut self, key: OcTreeKey, hit: bool) {
+        let (i, b) = self.enter(key);
+        let brick = &mut self.bricks[i];
+        let w = if hit { &mut brick.occ } else { &mut brick.free };
+        w[(b >> 6) as usize] |= 1 << (b & 63);
     }
 }
 
@@ -314,7 +325,7 @@ impl Octree {
         let run = |chunk: &[Beam]| -> Vec<Brick> {
             let mut map = BrickMap::new(1024.max(chunk.len() / 4));
             for b in chunk {
-                for_each_ray_key(&coder, origin, b.end, ko, b.key, |k| map.set(k, false));
+                mark_ray_free(&mut map, &coder, origin, b.end, ko, b.key);
                 if b.hit {
                     map.set(b.key, true);
                 }
@@ -353,9 +364,7 @@ impl Octree {
         let beam = beam_for(&coder, origin, end, mr)
             .map_err(|reason| OctreeError::InvalidPoint { index: 0, reason })?;
         let mut map = BrickMap::new(16);
-        for_each_ray_key(&coder, origin, beam.end, ko, beam.key, |k| {
-            map.set(k, false)
-        });
+        mark_ray_free(&mut map, &coder, origin, beam.end, ko, beam.key);
         if beam.hit {
             map.set(beam.key, true);
         }
