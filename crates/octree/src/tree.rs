@@ -559,6 +559,13 @@ impl Octree {
             self.nodes[n].val = self.model.apply(v, u);
             return true;
         }
+        if created && depth == TREE_DEPTH - 3 {
+            if let Pending::Brick(b) = p {
+                if self.build_brick(n, b, f, lazy) {
+                    return true;
+                }
+            }
+        }
         if self.nodes[n].child == LEAF && !created {
             // known (possibly pruned) leaf: updates at its clamp are no-ops;
             // expand only if something would really change (updateNode + expandNode)
@@ -602,6 +609,129 @@ impl Octree {
             self.prune_or_max(n);
         }
         touched
+    }
+
+    /// Build the whole subtree of a freshly created depth-13 node `n` from
+    /// its brick without recursion. Every node below is new, so each leaf
+    /// gets `apply(0, hit|miss)` and an inner node is pruned exactly when all
+    /// leaves below it exist with one value; otherwise it holds their max.
+    /// Returns false (nothing done) for sensor models where two update
+    /// results compare equal with different bits or are NaN; the general
+    /// path handles those.
+    fn build_brick(&mut self, n: usize, b: &Brick, f: Filt, lazy: bool) -> bool {
+        let vh = self.model.apply(0.0, self.model.hit);
+        let vm = self.model.apply(0.0, self.model.miss);
+        if vh.is_nan() || vm.is_nan() || (vh == vm && vh.to_bits() != vm.to_bits()) {
+            return false;
+        }
+        let uni = vh == vm;
+        let vmax = if vm > vh { vm } else { vh };
+        // value and prunability of a node whose leaves are the bits of (h, m)
+        let val = |h: u64, m: u64| match (h != 0, m != 0) {
+            (true, true) => vmax,
+            (true, false) => vh,
+            _ => vm,
+        };
+        let pruned =
+            |h: u64, m: u64, full: u64| !lazy && (h | m) == full && (h == 0 || m == 0 || uni);
+        let mut occ = [0u64; 8];
+        let mut free = [0u64; 8];
+        for w in 0..8 {
+            occ[w] = if f.hit { b.occ[w] } else { 0 };
+            free[w] = if f.miss { b.free[w] } else { 0 };
+        }
+        let (any_h, any_m) = (occ.iter().any(|&x| x != 0), free.iter().any(|&x| x != 0));
+        if !any_h && !any_m {
+            return false;
+        }
+        let all_full = occ.iter().zip(&free).all(|(h, m)| (h | m) == u64::MAX);
+        let brick_val = match (any_h, any_m) {
+            (true, true) => vmax,
+            (true, false) => vh,
+            _ => vm,
+        };
+        if !lazy && all_full && (!any_h || !any_m || uni) {
+            self.nodes[n].val = brick_val;
+            return true;
+        }
+        if !lazy {
+            self.nodes[n].val = brick_val;
+        }
+        let mut wmask = 0u8;
+        for w in 0..8 {
+            if occ[w] | free[w] != 0 {
+                wmask |= 1 << w;
+            }
+        }
+        let mut added = wmask.count_ones() as usize;
+        let gw = self.alloc_group(wmask);
+        self.nodes[n].child = gw as u32;
+        let mut slot_w = gw + 1;
+        for w in 0..8 {
+            let (h, m) = (occ[w], free[w]);
+            if h | m == 0 {
+                continue;
+            }
+            let node_val = if lazy { 0.0 } else { val(h, m) };
+            if pruned(h, m, u64::MAX) {
+                self.nodes[slot_w] = Node {
+                    val: node_val,
+                    child: LEAF,
+                };
+                slot_w += 1;
+                continue;
+            }
+            let mut bmask = 0u8;
+            for j in 0..8 {
+                if (h | m) >> (8 * j) & 0xff != 0 {
+                    bmask |= 1 << j;
+                }
+            }
+            added += bmask.count_ones() as usize;
+            let gb = self.alloc_group(bmask);
+            self.nodes[slot_w] = Node {
+                val: node_val,
+                child: gb as u32,
+            };
+            slot_w += 1;
+            let mut slot_b = gb + 1;
+            for j in 0..8 {
+                let (hb, mb) = ((h >> (8 * j)) & 0xff, (m >> (8 * j)) & 0xff);
+                if hb | mb == 0 {
+                    continue;
+                }
+                let bval = if lazy { 0.0 } else { val(hb, mb) };
+                if pruned(hb, mb, 0xff) {
+                    self.nodes[slot_b] = Node {
+                        val: bval,
+                        child: LEAF,
+                    };
+                    slot_b += 1;
+                    continue;
+                }
+                let lmask = (hb | mb) as u8;
+                added += lmask.count_ones() as usize;
+                let gl = self.alloc_group(lmask);
+                self.nodes[slot_b] = Node {
+                    val: bval,
+                    child: gl as u32,
+                };
+                slot_b += 1;
+                let mut slot_l = gl + 1;
+                for c in 0..8 {
+                    if (lmask >> c) & 1 == 0 {
+                        continue;
+                    }
+                    self.nodes[slot_l] = Node {
+                        val: if (hb >> c) & 1 == 1 { vh } else { vm },
+                        child: LEAF,
+                    };
+                    slot_l += 1;
+                }
+            }
+        }
+        self.num_nodes += added;
+        true
     }
 
     /// `pruneNode` if collapsible, else `updateOccupancyChildren` (max of children).
