@@ -51,6 +51,9 @@ pub(crate) struct BrickMap {
     slots: Vec<(u64, u32)>,
     shift: u32,
     pub(crate) bricks: Vec<Brick>,
+    /// Per brick, the indices + 1 of its face neighbours (`2 * axis + (step > 0)`),
+    /// 0 while not yet looked up.
+    links: Vec<[u32; 6]>,
     last_hi: u64,
     last_idx: usize,
 }
@@ -62,6 +65,7 @@ impl BrickMap {
             slots: vec![(0, 0); cap],
             shift: 64 - cap.trailing_zeros(),
             bricks: Vec::with_capacity(expected),
+            links: Vec::with_capacity(expected),
             last_hi: u64::MAX,
             last_idx: 0,
         }
@@ -102,6 +106,7 @@ impl BrickMap {
         }
         let idx = self.bricks.len();
         self.bricks.push(Brick::new(code));
+        self.links.push([0; 6]);
         self.slots[h] = (code, idx as u32 + 1);
         if self.bricks.len() * 2 > self.slots.len() {
             self.grow();
@@ -128,10 +133,23 @@ impl BrickMap {
         (self.last_idx, b)
     }
 
-    /// Mark leaf `bit` of brick `brick` (from [`BrickMap::enter`]) free.
-    #[inline(always)]
-    pub(crate) fn mark_free(&mut self, brick: usize, bit: u16) {
-        self.bricks[brick].free[(bit >> 6) as usize] |= 1 << (bit & 63);
+    /// Index of the brick containing `key`, a face neighbour (direction
+    /// `slot` = `2 * axis + (step > 0)`) of brick `from`; the link is
+    /// remembered both ways.
+    #[inline]
+    pub(crate) fn neighbour(&mut self, from: usize, slot: usize, key: OcTreeKey) -> usize {
+        let l = self.links[from][slot];
+        if l != 0 {
+            return l as usize - 1;
+        }
+        let k = key.0;
+        let code = spread3((k[0] >> 3) as u64)
+            | (spread3((k[1] >> 3) as u64) << 1)
+            | (spread3((k[2] >> 3) as u64) << 2);
+        let idx = self.lookup(code);
+        self.links[from][slot] = idx as u32 + 1;
+        self.links[idx][slot ^ 1] = from as u32 + 1;
+        idx
     }
 
     /// Mark `key` as free (`hit == false`) or occupied.

@@ -115,13 +115,30 @@ pub(crate) fn for_each_ray_key<F: FnMut(OcTreeKey)>(
     }
 }
 
-/// Bits of axis `a` in a brick-local leaf index (`x` at bits 0, 3, 6, ...).
-const AXIS_BITS: [u16; 3] = [0b001_001_001, 0b010_010_010, 0b100_100_100];
+/// Bits of axis `a` in a brick-local leaf index (`x` at bits 0, 3, 6).
+const AXIS_BITS: [u32; 3] = [0b001_001_001, 0b010_010_010, 0b100_100_100];
 
-/// [`for_each_ray_key`] fused with marking the keys free in `map`: the
-/// same traversal (identical float/double arithmetic and exit tests), but
-/// the current brick and the leaf's bit inside it are updated incrementally
-/// (one brick lookup per brick entered instead of one per key).
+/// Key packed into 16-bit lanes of a `u64` (x, y, z from the low end).
+#[inline(always)]
+fn pack(k: OcTreeKey) -> u64 {
+    k.0[0] as u64 | ((k.0[1] as u64) << 16) | ((k.0[2] as u64) << 32)
+}
+
+#[inline(always)]
+fn unpack(k: u64) -> OcTreeKey {
+    OcTreeKey([k as u16, (k >> 16) as u16, (k >> 32) as u16])
+}
+
+/// [`for_each_ray_key`] fused with marking the keys free in `map`.
+///
+/// The traversal is the same (identical float/double arithmetic, choice of
+/// axis and exit tests); it is only reorganised: the `tMax` values live in
+/// registers, the key is packed into one `u64` (a step is one add; a
+/// carry out of a lane, i.e. a `u16` wrap, is undone), and the current
+/// brick and the leaf bit inside it are updated incrementally. A brick is
+/// looked up only when the ray crosses into the next one, through links
+/// between face neighbours. Rays whose `tMax`/`tDelta` are not all finite
+/// (only possible for absurd resolutions) take the plain traversal.
 #[inline]
 pub(crate) fn mark_ray_free(
     map: &mut BrickMap,
@@ -156,44 +173,81 @@ pub(crate) fn mark_ray_free(
             t_delta[i] = res / (dir[i].abs() as f64);
         }
     }
+    if !t_max.iter().chain(t_delta.iter()).all(|t| t.is_finite()) {
+        for_each_ray_key(coder, origin, end, ko, ke, |k| map.set(k, false));
+        return;
+    }
     let length = length as f64;
-    let mut cur = ko;
-    let (mut brick, mut bit) = map.enter(cur);
-    map.mark_free(brick, bit);
+    let [mut t0, mut t1, mut t2] = t_max;
+    let [d0, d1, d2] = t_delta;
+    // per axis: packed increment, lane value after a brick crossing (8: never)
+    let inc = |a: usize| ((step[a] as i64) << (16 * a)) as u64;
+    let edge = |a: usize| match step[a] {
+        1 => 0u32,
+        -1 => 7,
+        _ => 8,
+    };
+    let (i0, i1, i2) = (inc(0), inc(1), inc(2));
+    let (e0, e1, e2) = (edge(0), edge(1), edge(2));
+    let kend = pack(ke);
+    let mut k = pack(ko);
+    let (brick0, bit0) = map.enter(ko);
+    let (mut brick, mut bit) = (brick0, bit0 as u32);
+    map.bricks[brick].free[(bit >> 6) as usize & 7] |= 1 << (bit & 63);
     for _ in 0..MAX_STEPS {
-        let dim = if t_max[0] < t_max[1] {
-            if t_max[0] < t_max[2] {
+        let dim = if t0 < t1 {
+            if t0 < t2 {
                 0
             } else {
                 2
             }
-        } else if t_max[1] < t_max[2] {
+        } else if t1 < t2 {
             1
         } else {
             2
         };
-        let old = cur.0[dim];
-        let new = old.wrapping_add_signed(step[dim] as i16);
-        cur.0[dim] = new;
-        t_max[dim] += t_delta[dim];
-        if cur == ke {
+        let (lane, cross) = match dim {
+            0 => {
+                k = k.wrapping_add(i0);
+                t0 += d0;
+                let l = k as u32 & 7;
+                (l, l == e0)
+            }
+            1 => {
+                k = k.wrapping_add(i1);
+                t1 += d1;
+                let l = (k >> 16) as u32 & 7;
+                (l, l == e1)
+            }
+            _ => {
+                k = k.wrapping_add(i2);
+                t2 += d2;
+                let l = (k >> 32) as u32 & 7;
+                (l, l == e2)
+            }
+        };
+        if cross {
+            // a u16 wrap of the lane carried into the next lane: undo it
+            let full = (k >> (16 * dim)) as u16;
+            if step[dim] > 0 && full == 0 {
+                k = k.wrapping_sub(1 << (16 * (dim + 1)));
+            } else if step[dim] < 0 && full == u16::MAX {
+                k = k.wrapping_add(1 << (16 * (dim + 1)));
+            }
+        }
+        if k == kend {
             return;
         }
         // std::min(std::min(a, b), c)
-        let m01 = if t_max[1] < t_max[0] {
-            t_max[1]
-        } else {
-            t_max[0]
-        };
-        let dist = if t_max[2] < m01 { t_max[2] } else { m01 };
+        let m01 = if t1 < t0 { t1 } else { t0 };
+        let dist = if t2 < m01 { t2 } else { m01 };
         if dist > length {
             return;
         }
-        if (old ^ new) & !7 != 0 {
-            (brick, bit) = map.enter(cur);
-        } else {
-            bit = (bit & !AXIS_BITS[dim]) | (crate::insert::LUT3[(new & 7) as usize] << dim);
+        bit = (bit & !AXIS_BITS[dim]) | ((crate::insert::LUT3[lane as usize] as u32) << dim);
+        if cross {
+            brick = map.neighbour(brick, 2 * dim + usize::from(step[dim] > 0), unpack(k));
         }
-        map.mark_free(brick, bit);
+        map.bricks[brick].free[(bit >> 6) as usize & 7] |= 1 << (bit & 63);
     }
 }
