@@ -115,8 +115,11 @@ pub(crate) fn for_each_ray_key<F: FnMut(OcTreeKey)>(
     }
 }
 
-/// Bits of axis `a` in a brick-local leaf index (`x` at bits 0, 3, 6).
-const AXIS_BITS: [u32; 3] = [0b001_001_001, 0b010_010_010, 0b100_100_100];
+/// Bits of the x axis in a brick-local leaf index (y: `<< 1`, z: `<< 2`).
+const X_BITS: u32 = 0b001_001_001;
+
+/// `LUT3` widened: local coordinate 0..8 spread to bits 0, 3, 6.
+const LUT3_32: [u32; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
 
 /// Key packed into 16-bit lanes of a `u64` (x, y, z from the low end).
 #[inline(always)]
@@ -191,63 +194,127 @@ pub(crate) fn mark_ray_free(
     let (e0, e1, e2) = (edge(0), edge(1), edge(2));
     let kend = pack(ke);
     let mut k = pack(ko);
+    let slot = |a: usize| 2 * a + usize::from(step[a] > 0);
+    let (p0, p1, p2) = (slot(0), slot(1), slot(2));
     let (brick0, bit0) = map.enter(ko);
-    let (mut brick, mut bit) = (brick0, bit0 as u32);
-    map.bricks[brick].free[(bit >> 6) as usize & 7] |= 1 << (bit & 63);
+    let mut bit = bit0 as u32;
+    let mut brick = brick0;
+    let mut free = &mut map.bricks[brick].free;
+    free[(bit >> 6) as usize & 7] |= 1 << (bit & 63);
+    // one axis step: the same tests as for_each_ray_key, constants per axis
+    macro_rules! step_axis {
+        ($t:ident, $d:ident, $inc:ident, $edge:ident, $slot:ident, $axis:literal) => {{
+            k = k.wrapping_add($inc);
+            $t += $d;
+            let lane = (k >> (16 * $axis)) as u32 & 7;
+            let cross = lane == $edge;
+            if cross {
+                // a u16 wrap of the lane carried into the next lane: undo it
+                let full = (k >> (16 * $axis)) as u16;
+                if $edge == 0 && full == 0 {
+                    k = k.wrapping_sub(1 << (16 * ($axis + 1)));
+                } else if $edge == 7 && full == u16::MAX {
+                    k = k.wrapping_add(1 << (16 * ($axis + 1)));
+                }
+            }
+            if k == kend {
+                return;
+            }
+            // std::min(std::min(a, b), c)
+            let m01 = if t1 < t0 { t1 } else { t0 };
+            let dist = if t2 < m01 { t2 } else { m01 };
+            if dist > length {
+                return;
+            }
+            bit = (bit & !(X_BITS << $axis)) | (LUT3_32[lane as usize] << $axis);
+            if cross {
+                brick = map.neighbour(brick, $slot, unpack(k));
+                free = &mut map.bricks[brick].free;
+            }
+            free[(bit >> 6) as usize & 7] |= 1 << (bit & 63);
+        }};
+    }
     for _ in 0..MAX_STEPS {
-        let dim = if t0 < t1 {
+        if t0 < t1 {
             if t0 < t2 {
-                0
+                step_axis!(t0, d0, i0, e0, p0, 0)
             } else {
-                2
+                step_axis!(t2, d2, i2, e2, p2, 2)
             }
         } else if t1 < t2 {
-            1
+            step_axis!(t1, d1, i1, e1, p1, 1)
         } else {
-            2
-        };
-        let (lane, cross) = match dim {
-            0 => {
-                k = k.wrapping_add(i0);
-                t0 += d0;
-                let l = k as u32 & 7;
-                (l, l == e0)
-            }
-            1 => {
-                k = k.wrapping_add(i1);
-                t1 += d1;
-                let l = (k >> 16) as u32 & 7;
-                (l, l == e1)
-            }
-            _ => {
-                k = k.wrapping_add(i2);
-                t2 += d2;
-                let l = (k >> 32) as u32 & 7;
-                (l, l == e2)
-            }
-        };
-        if cross {
-            // a u16 wrap of the lane carried into the next lane: undo it
-            let full = (k >> (16 * dim)) as u16;
-            if step[dim] > 0 && full == 0 {
-                k = k.wrapping_sub(1 << (16 * (dim + 1)));
-            } else if step[dim] < 0 && full == u16::MAX {
-                k = k.wrapping_add(1 << (16 * (dim + 1)));
+            step_axis!(t2, d2, i2, e2, p2, 2)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::insert::finish_bricks;
+    use rand::{Rng, SeedableRng};
+
+    /// Bricks marked by the fused walk vs the plain traversal + `set`.
+    fn both(coder: &KeyCoder, o: [f32; 3], e: [f32; 3], ko: OcTreeKey, ke: OcTreeKey) {
+        let mut fused = BrickMap::new(8);
+        mark_ray_free(&mut fused, coder, o, e, ko, ke);
+        let mut plain = BrickMap::new(8);
+        for_each_ray_key(coder, o, e, ko, ke, |k| plain.set(k, false));
+        let (a, b) = (
+            finish_bricks(vec![fused.bricks]),
+            finish_bricks(vec![plain.bricks]),
+        );
+        assert_eq!(a.len(), b.len(), "{o:?} -> {e:?}");
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!((x.code, x.free), (y.code, y.free), "{o:?} -> {e:?}");
+        }
+    }
+
+    #[test]
+    fn fused_walk_equals_plain_walk() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        for res in [0.05, 0.1, 0.3] {
+            let coder = KeyCoder::new(res);
+            for i in 0..3000 {
+                let mut o: [f32; 3] = std::array::from_fn(|_| rng.random_range(-3.0..3.0));
+                let mut e: [f32; 3] = std::array::from_fn(|_| rng.random_range(-40.0..40.0));
+                if i % 5 == 0 {
+                    // axis-aligned components (step 0) and cell-centre origins
+                    let a = rng.random_range(0..3);
+                    e[a] = o[a];
+                    o = coder.key_to_point(coder.point_to_key(o).unwrap());
+                }
+                let ko = coder.point_to_key(o).unwrap();
+                let ke = coder.point_to_key(e).unwrap();
+                both(&coder, o, e, ko, ke);
             }
         }
-        if k == kend {
-            return;
+    }
+
+    #[test]
+    fn fused_walk_wraps_like_u16_keys() {
+        // rays leaving the key range: ke is never met, the walk ends on
+        // `length` after the key wrapped around (65535 -> 0 and 0 -> 65535)
+        let coder = KeyCoder::new(0.1);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let lim = 3276.7f32;
+        let mut wrapped = 0;
+        for _ in 0..500 {
+            let a = rng.random_range(0..3);
+            let s = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let mut o: [f32; 3] = std::array::from_fn(|_| rng.random_range(-2.0..2.0));
+            o[a] = s * (lim - rng.random_range(0.0..1.5));
+            let mut e: [f32; 3] = std::array::from_fn(|i| o[i] + rng.random_range(-3.0..3.0));
+            e[a] = s * (lim + rng.random_range(0.5..4.0));
+            let ko = coder.point_to_key(o).unwrap();
+            let ke = OcTreeKey([ko.0[0] ^ 0x5555, ko.0[1], ko.0[2]]);
+            let far = |k: u16| k.abs_diff(ko.0[a]) > 30000;
+            let mut w = false;
+            for_each_ray_key(&coder, o, e, ko, ke, |k| w |= far(k.0[a]));
+            wrapped += usize::from(w);
+            both(&coder, o, e, ko, ke);
         }
-        // std::min(std::min(a, b), c)
-        let m01 = if t1 < t0 { t1 } else { t0 };
-        let dist = if t2 < m01 { t2 } else { m01 };
-        if dist > length {
-            return;
-        }
-        bit = (bit & !AXIS_BITS[dim]) | ((crate::insert::LUT3[lane as usize] as u32) << dim);
-        if cross {
-            brick = map.neighbour(brick, 2 * dim + usize::from(step[dim] > 0), unpack(k));
-        }
-        map.bricks[brick].free[(bit >> 6) as usize & 7] |= 1 << (bit & 63);
+        assert!(wrapped > 100, "only {wrapped} rays wrapped");
     }
 }
