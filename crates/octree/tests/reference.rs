@@ -300,15 +300,25 @@ proptest! {
         lazy in any::<bool>(),
         discretize in any::<bool>(),
         maxrange in prop::sample::select(vec![-1.0f64, 3.0, 6.5]),
-        strong in any::<bool>(),
+        model_kind in 0u8..4,
     ) {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
         let mut fast = Octree::new(res).unwrap();
-        let model = if strong {
+        let model = match model_kind {
             // saturates after one or two updates: many aborts and prunes
-            SensorModel::from_probabilities(0.97, 0.12, 0.12, 0.97, 0.5).unwrap()
-        } else {
-            SensorModel::default()
+            0 => SensorModel::from_probabilities(0.97, 0.12, 0.12, 0.97, 0.5).unwrap(),
+            // hits and misses both clamp to 0: mixed bricks collapse
+            1 => SensorModel::from_probabilities(0.7, 0.4, 0.5, 0.5, 0.5).unwrap(),
+            // apply(0, hit) = -0.0 and apply(0, miss) = +0.0 compare equal
+            // with different bits: the general path must build fresh nodes
+            2 => SensorModel {
+                hit: 0.85,
+                miss: 0.0,
+                clamp_min: -2.0,
+                clamp_max: -0.0,
+                occ_threshold: -1.0,
+            },
+            _ => SensorModel::default(),
         };
         fast.set_sensor_model(model);
         let mut reference = RefTree { root: None, size: 0, m: model };
