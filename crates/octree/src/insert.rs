@@ -164,23 +164,29 @@ impl BrickMap {
 
 /// Merge brick lists (OR of equal codes), sort by code and remove occupied
 /// cells from the free masks. Deterministic for any split of the input.
-pub(crate) fn finish_bricks(mut parts: Vec<Vec<Brick>>) -> Vec<Brick> {
-    let mut all = if parts.len() == 1 {
-        parts.pop().unwrap_or_default()
-    } else {
-        parts.concat()
-    };
-    all.sort_unstable_by_key(|b| b.code);
-    let mut out: Vec<Brick> = Vec::with_capacity(all.len());
-    for b in all {
+/// Only `(code, part, index)` triples are sorted; each brick moves once.
+pub(crate) fn finish_bricks(parts: Vec<Vec<Brick>>) -> Vec<Brick> {
+    let total: usize = parts.iter().map(|p| p.len()).sum();
+    let mut order: Vec<(u64, u32, u32)> = Vec::with_capacity(total);
+    for (pi, p) in parts.iter().enumerate() {
+        order.extend(
+            p.iter()
+                .enumerate()
+                .map(|(i, b)| (b.code, pi as u32, i as u32)),
+        );
+    }
+    order.sort_unstable();
+    let mut out: Vec<Brick> = Vec::with_capacity(total);
+    for (code, pi, i) in order {
+        let b = &parts[pi as usize][i as usize];
         match out.last_mut() {
-            Some(last) if last.code == b.code => {
+            Some(last) if last.code == code => {
                 for w in 0..8 {
                     last.occ[w] |= b.occ[w];
                     last.free[w] |= b.free[w];
                 }
             }
-            _ => out.push(b),
+            _ => out.push(b.clone()),
         }
     }
     for b in &mut out {
