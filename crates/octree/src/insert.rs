@@ -11,6 +11,15 @@
 //! which point its children are final; so evaluating prune-or-max bottom-up
 //! once per touched node gives the same tree. Pruned leaves are expanded
 //! exactly when at least one effective update lies below them.
+//!
+//! Speed: each beam is traced with the fused walk `ray::mark_ray_free`
+//! (OctoMap's DDA with identical arithmetic, marking the current brick's
+//! bitmap directly and following neighbour links between bricks). The
+//! tree pass splits sorted brick slices down to depth 13; below that each
+//! brick is applied with bit masks (`Octree::update_brick`), and a subtree
+//! that does not exist yet is written directly in its final, pruned form
+//! (every leaf in it gets `apply(0, hit|miss)`, so prune-or-max only
+//! depends on which leaves are present and of which kind).
 
 use rayon::prelude::*;
 

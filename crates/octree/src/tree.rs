@@ -684,8 +684,9 @@ impl Octree {
     ) -> bool {
         if created {
             if let Some(fr) = fresh {
-                self.build_brick(n, b, f, fr);
-                return true;
+                if self.build_brick(n, b, f, fr) {
+                    return true;
+                }
             }
         }
         let any_h = b.occ.iter().any(|&x| x != 0);
@@ -814,7 +815,8 @@ impl Octree {
     /// brick (filtered by `f`). Every node below is new, so each leaf gets
     /// `apply(0, hit|miss)` and an inner node is pruned exactly when all
     /// leaves below it exist with one value; otherwise it holds their max.
-    fn build_brick(&mut self, n: usize, b: &Brick, f: Filt, fr: Fresh) {
+    /// Returns false (nothing done) if no update passes `f`.
+    fn build_brick(&mut self, n: usize, b: &Brick, f: Filt, fr: Fresh) -> bool {
         let mut occ = [0u64; 8];
         let mut free = [0u64; 8];
         for w in 0..8 {
@@ -823,11 +825,14 @@ impl Octree {
         }
         let any_h = occ.iter().any(|&x| x != 0);
         let any_m = free.iter().any(|&x| x != 0);
+        if !any_h && !any_m {
+            return false;
+        }
         let all_full = occ.iter().zip(&free).all(|(h, m)| (h | m) == u64::MAX);
         if !fr.lazy {
             self.nodes[n].val = fr.val(any_h, any_m);
             if all_full && (!any_h || !any_m || fr.uni) {
-                return;
+                return true;
             }
         }
         let mut wmask = 0u8;
@@ -847,6 +852,7 @@ impl Octree {
             }
         }
         self.num_nodes += added;
+        true
     }
 
     /// Fill the fresh depth-14 slot `n` for leaves (`h`, `m`) != 0; returns
