@@ -11,11 +11,20 @@
 //! which point its children are final; so evaluating prune-or-max bottom-up
 //! once per touched node gives the same tree. Pruned leaves are expanded
 //! exactly when at least one effective update lies below them.
+//!
+//! Speed: each beam is traced with the fused walk `ray::mark_ray_free`
+//! (OctoMap's DDA with identical arithmetic, marking the current brick's
+//! bitmap directly and following neighbour links between bricks). The
+//! tree pass splits sorted brick slices down to depth 13; below that each
+//! brick is applied with bit masks (`Octree::update_brick`), and a subtree
+//! that does not exist yet is written directly in its final, pruned form
+//! (every leaf in it gets `apply(0, hit|miss)`, so prune-or-max only
+//! depends on which leaves are present and of which kind).
 
 use rayon::prelude::*;
 
 use crate::key::{spread3, KeyCoder, OcTreeKey};
-use crate::ray::{clipped_end, for_each_ray_key, norm_f32, sub};
+use crate::ray::{clipped_end, for_each_ray_key, mark_ray_free, norm_f32, sub};
 use crate::tree::{Brick, Octree};
 use crate::OctreeError;
 
@@ -42,7 +51,7 @@ pub(crate) struct Beam {
     hit: bool,
 }
 
-const LUT3: [u16; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
+pub(crate) const LUT3: [u16; 8] = [0, 1, 8, 9, 64, 65, 72, 73];
 
 /// Open-addressing map from brick code to a brick; consecutive keys of a
 /// ray usually fall into the same brick, which is cached.
@@ -51,6 +60,9 @@ pub(crate) struct BrickMap {
     slots: Vec<(u64, u32)>,
     shift: u32,
     pub(crate) bricks: Vec<Brick>,
+    /// Per brick, the indices + 1 of its face neighbours (`2 * axis + (step > 0)`),
+    /// 0 while not yet looked up.
+    links: Vec<[u32; 6]>,
     last_hi: u64,
     last_idx: usize,
 }
@@ -62,6 +74,7 @@ impl BrickMap {
             slots: vec![(0, 0); cap],
             shift: 64 - cap.trailing_zeros(),
             bricks: Vec::with_capacity(expected),
+            links: Vec::with_capacity(expected),
             last_hi: u64::MAX,
             last_idx: 0,
         }
@@ -102,6 +115,7 @@ impl BrickMap {
         }
         let idx = self.bricks.len();
         self.bricks.push(Brick::new(code));
+        self.links.push([0; 6]);
         self.slots[h] = (code, idx as u32 + 1);
         if self.bricks.len() * 2 > self.slots.len() {
             self.grow();
@@ -109,9 +123,10 @@ impl BrickMap {
         idx
     }
 
-    /// Mark `key` as free (`hit == false`) or occupied.
+    /// Brick index and brick-local leaf bit of `key` (the brick is created
+    /// if needed and becomes the cached one).
     #[inline]
-    pub(crate) fn set(&mut self, key: OcTreeKey, hit: bool) {
+    pub(crate) fn enter(&mut self, key: OcTreeKey) -> (usize, u16) {
         let k = key.0;
         let hi = ((k[0] >> 3) as u64) | (((k[1] >> 3) as u64) << 16) | (((k[2] >> 3) as u64) << 32);
         if hi != self.last_hi {
@@ -121,37 +136,66 @@ impl BrickMap {
             self.last_idx = self.lookup(code);
             self.last_hi = hi;
         }
-        let b = (LUT3[(k[0] & 7) as usize]
+        let b = LUT3[(k[0] & 7) as usize]
             | (LUT3[(k[1] & 7) as usize] << 1)
-            | (LUT3[(k[2] & 7) as usize] << 2)) as usize;
-        let brick = &mut self.bricks[self.last_idx];
-        if hit {
-            brick.occ[b >> 6] |= 1 << (b & 63);
-        } else {
-            brick.free[b >> 6] |= 1 << (b & 63);
+            | (LUT3[(k[2] & 7) as usize] << 2);
+        (self.last_idx, b)
+    }
+
+    /// Index of the brick containing `key`, a face neighbour (direction
+    /// `slot` = `2 * axis + (step > 0)`) of brick `from`; the link is
+    /// remembered both ways.
+    #[inline]
+    pub(crate) fn neighbour(&mut self, from: usize, slot: usize, key: OcTreeKey) -> usize {
+        let l = self.links[from][slot];
+        if l != 0 {
+            return l as usize - 1;
         }
+        let k = key.0;
+        let code = spread3((k[0] >> 3) as u64)
+            | (spread3((k[1] >> 3) as u64) << 1)
+            | (spread3((k[2] >> 3) as u64) << 2);
+        let idx = self.lookup(code);
+        self.links[from][slot] = idx as u32 + 1;
+        self.links[idx][slot ^ 1] = from as u32 + 1;
+        idx
+    }
+
+    /// Mark `key` as free (`hit == false`) or occupied.
+    #[inline]
+    pub(crate) fn set(&mut self, key: OcTreeKey, hit: bool) {
+        let (i, b) = self.enter(key);
+        let brick = &mut self.bricks[i];
+        let w = if hit { &mut brick.occ } else { &mut brick.free };
+        w[(b >> 6) as usize] |= 1 << (b & 63);
     }
 }
 
 /// Merge brick lists (OR of equal codes), sort by code and remove occupied
 /// cells from the free masks. Deterministic for any split of the input.
-pub(crate) fn finish_bricks(mut parts: Vec<Vec<Brick>>) -> Vec<Brick> {
-    let mut all = if parts.len() == 1 {
-        parts.pop().unwrap_or_default()
-    } else {
-        parts.concat()
-    };
-    all.sort_unstable_by_key(|b| b.code);
-    let mut out: Vec<Brick> = Vec::with_capacity(all.len());
-    for b in all {
+/// Only `(code, part, index)` triples are sorted; each brick moves once.
+pub(crate) fn finish_bricks(parts: Vec<Vec<Brick>>) -> Vec<Brick> {
+    let total: usize = parts.iter().map(|p| p.len()).sum();
+    let mut order: Vec<(u64, u32, u32)> = Vec::with_capacity(total);
+    for (pi, p) in parts.iter().enumerate() {
+        order.extend(
+            p.iter()
+                .enumerate()
+                .map(|(i, b)| (b.code, pi as u32, i as u32)),
+        );
+    }
+    order.sort_unstable();
+    let mut out: Vec<Brick> = Vec::with_capacity(total);
+    for (code, pi, i) in order {
+        let b = &parts[pi as usize][i as usize];
         match out.last_mut() {
-            Some(last) if last.code == b.code => {
+            Some(last) if last.code == code => {
                 for w in 0..8 {
                     last.occ[w] |= b.occ[w];
                     last.free[w] |= b.free[w];
                 }
             }
-            _ => out.push(b),
+            _ => out.push(b.clone()),
         }
     }
     for b in &mut out {
@@ -314,7 +358,7 @@ impl Octree {
         let run = |chunk: &[Beam]| -> Vec<Brick> {
             let mut map = BrickMap::new(1024.max(chunk.len() / 4));
             for b in chunk {
-                for_each_ray_key(&coder, origin, b.end, ko, b.key, |k| map.set(k, false));
+                mark_ray_free(&mut map, &coder, origin, b.end, ko, b.key);
                 if b.hit {
                     map.set(b.key, true);
                 }
@@ -353,9 +397,7 @@ impl Octree {
         let beam = beam_for(&coder, origin, end, mr)
             .map_err(|reason| OctreeError::InvalidPoint { index: 0, reason })?;
         let mut map = BrickMap::new(16);
-        for_each_ray_key(&coder, origin, beam.end, ko, beam.key, |k| {
-            map.set(k, false)
-        });
+        mark_ray_free(&mut map, &coder, origin, beam.end, ko, beam.key);
         if beam.hit {
             map.set(beam.key, true);
         }
