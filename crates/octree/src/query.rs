@@ -313,7 +313,8 @@ impl Octree {
     /// Cell `(r, c)` has local coordinates `x = (rows/2 - r - 0.5) * cell`
     /// (row 0 is the front) and `y = (cols/2 - c - 0.5) * cell` (column 0 is
     /// the left), rotated by `yaw` and shifted by `center_xy`. Heights are
-    /// sampled at the tree resolution. Values are
+    /// sampled at the tree resolution, and so is the cell's area when `cell`
+    /// is wider than a voxel (a sub-grid of `ceil(cell / resolution)²` points). Values are
     /// [`Octree::scaled_log_odds`] of the max known log-odds over the samples;
     /// a cell with no known sample is exactly 0. Output is row-major in
     /// `shape` order.
@@ -370,23 +371,38 @@ impl Octree {
                 })
                 .collect()
         };
+        // A cell wider than the tree's voxels is sampled on a sub-grid at the tree resolution,
+        // so thin obstacles and free rays inside it are not missed.
+        let m = ((cell / res).ceil() as usize).max(1);
+        let offsets: Vec<f32> = (0..m)
+            .map(|i| ((i as f32 + 0.5) / m as f32 - 0.5) * cell)
+            .collect();
         let (sy, cy) = yaw.sin_cos();
         let row = |r: usize| -> Vec<f32> {
             let mut out = Vec::with_capacity(cols * per);
             let lx = (rows as f32 / 2.0 - r as f32 - 0.5) * cell;
+            let mut best = vec![None::<f32>; band.len()];
             for c in 0..cols {
                 let ly = (cols as f32 / 2.0 - c as f32 - 0.5) * cell;
-                let x = center_xy[0] + cy * lx - sy * ly;
-                let y = center_xy[1] + sy * lx + cy * ly;
-                for zs in &band {
-                    let mut best: Option<f32> = None;
-                    for &z in zs {
-                        if let Some(l) = self.log_odds_at([x, y, z]) {
-                            best = Some(best.map_or(l, |b: f32| b.max(l)));
+                best.iter_mut().for_each(|b| *b = None);
+                for &ox in &offsets {
+                    for &oy in &offsets {
+                        let (px, py) = (lx + ox, ly + oy);
+                        let x = center_xy[0] + cy * px - sy * py;
+                        let y = center_xy[1] + sy * px + cy * py;
+                        for (b, zs) in best.iter_mut().zip(&band) {
+                            for &z in zs {
+                                if let Some(l) = self.log_odds_at([x, y, z]) {
+                                    *b = Some(b.map_or(l, |v: f32| v.max(l)));
+                                }
+                            }
                         }
                     }
-                    out.push(best.map_or(0.0, |l| self.scaled_log_odds(l)));
                 }
+                out.extend(
+                    best.iter()
+                        .map(|b| b.map_or(0.0, |l| self.scaled_log_odds(l))),
+                );
             }
             out
         };

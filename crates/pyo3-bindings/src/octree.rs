@@ -283,7 +283,8 @@ impl PyOctree {
     /// `(rows, cols, slices)` (equal height slices). Row 0 is the front, column 0 the left;
     /// cell `(r, c)` sits at ego `x = (rows/2 − r − 0.5)·cell`, `y = (cols/2 − c − 0.5)·cell`
     /// around `center_xy` (world). Values are the clamped log-odds scaled into [−1, 1]
-    /// (`l / clamp_max` above 0, `l / |clamp_min|` below); unknown is exactly 0.
+    /// (`l / clamp_max` above 0, `l / |clamp_min|` below) of the most occupied sample in the
+    /// cell (a sub-grid at the tree resolution when the cell is wider); unknown is exactly 0.
     fn dense_window<'py>(
         &self,
         py: Python<'py>,

@@ -52,10 +52,10 @@ def model_config(samples: Samples, overrides: dict[str, Any]) -> ModelConfig:
 
 def tensors(s: Samples) -> tuple[torch.Tensor, ...]:
     """A split as torch tensors (windows, route, labels, future)."""
-    return (torch.from_numpy(np.ascontiguousarray(s.windows)),
-            torch.from_numpy(np.ascontiguousarray(s.route)),
-            torch.from_numpy(np.ascontiguousarray(s.labels).astype(np.int64)),
-            torch.from_numpy(np.ascontiguousarray(s.future)))  # fmt: skip
+    return (torch.from_numpy(np.array(s.windows, np.float32)),
+            torch.from_numpy(np.array(s.route, np.float32)),
+            torch.from_numpy(np.array(s.labels, np.int64)),
+            torch.from_numpy(np.array(s.future, np.float32)))  # fmt: skip
 
 
 def evaluate(model: OctoPathNet, data: tuple[torch.Tensor, ...], centres: torch.Tensor,
@@ -134,9 +134,10 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
     identity = {k: v for k, v in asdict(cfg).items() if k not in ("epochs", "patience", "threads")}
     meta = {"model": mcfg.to_dict(), "train": identity, "dataset": train_s.config.to_dict(),
             "start_class": grid.origin_class()}  # fmt: skip
+    meta = json.loads(json.dumps(meta))  # plain JSON values, as stored
     if ckpt_path.exists():
         ckpt = torch.load(ckpt_path, weights_only=False)
-        if ckpt["meta"] != json.loads(json.dumps(meta)):
+        if ckpt["meta"] != meta:
             raise ValueError(f"{out} holds a run with other settings; use a new folder")
         model.load_state_dict(ckpt["model"])
         optim.load_state_dict(ckpt["optim"])
@@ -167,7 +168,7 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
             optim.zero_grad()
             loss.backward()
             optim.step()
-            total += float(loss) * y.numel()
+            total += float(loss.detach()) * y.numel()
             count += y.numel()
             bar.update(1)
         bar.close()
