@@ -35,14 +35,15 @@ lint: $(VENV)/.deps
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
-# The virtual environment and the Python dependencies (redone when pyproject.toml changes).
+# The virtual environment and the Python dependencies (redone when pyproject.toml changes; pip
+# keeps what is already installed, so PyTorch, a few GB, is downloaded once).
 $(PY):
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 
 $(VENV)/.deps: pyproject.toml | $(PY)
 	$(PY) -m pip install -q "maturin>=1.9.4,<2"
-	$(PY) -m pip install -q $$($(PY) scripts/extras.py dev plot)
+	$(PY) -m pip install -q $$($(PY) scripts/extras.py dev plot data train serve)
 	touch $@
 
 ## install: build the extension (release) and install the package into .venv
