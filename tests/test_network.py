@@ -43,8 +43,8 @@ def dataset(tmp_path_factory) -> Path:
 
 def test_straight_drive_gives_the_expected_classes(tmp_path: Path):
     write_drive(tmp_path / "straight", 0, speed=1.0, duration=12.0, obstacles=False)
-    build_dataset([tmp_path / "straight"], tmp_path / "ds", DatasetConfig(grid=GRID, splits=(1, 0, 0)),
-                  progress=False)  # fmt: skip
+    only_train = DatasetConfig(grid=GRID, splits=(1, 0, 0))
+    build_dataset([tmp_path / "straight"], tmp_path / "ds", only_train, progress=False)
     s = load_split(tmp_path / "ds", "train")
     assert len(s) > 5
     # Straight ahead at 1 m/s, 0.5 s apart: x = 0.5 k m, y = 0 -> row floor(16 - (x - 4) / 0.5),
@@ -150,8 +150,8 @@ def test_onnx_matches_torch_for_every_form_and_batch(tmp_path: Path, tau_in: int
         np.testing.assert_array_equal(c_h, c_t.numpy())
         np.testing.assert_allclose(s_g, s_t.numpy(), atol=1e-4)
         np.testing.assert_allclose(s_h, s_t.numpy(), atol=1e-4)
-        np.testing.assert_allclose(s_t.numpy()[:, 0], logp.gather(2, c_t[:, 0, :, None]).sum((1, 2)),
-                                   atol=1e-4)  # fmt: skip
+        teacher = logp.gather(2, c_t[:, 0, :, None]).sum((1, 2))
+        np.testing.assert_allclose(s_t.numpy()[:, 0], teacher, atol=1e-4)
         g_o, _ = pred.decode(w, r, 1)
         np.testing.assert_array_equal(g_o[:, 0], g_t.numpy())
 
@@ -200,3 +200,32 @@ def test_ddp_training_with_two_processes(dataset: Path, tmp_path: Path):
     assert out.returncode == 0, out.stderr[-3000:]
     hist = json.loads((tmp_path / "ddp" / "history.json").read_text())["history"]
     assert [h["epoch"] for h in hist] == [1, 2]
+
+
+def test_bench_latency_command(tmp_path: Path):
+    export(_random_model(tmp_path, 5), tmp_path / "onnx")
+    out = subprocess.run([sys.executable, "-m", "octopath.cli", "bench-latency",
+                          str(tmp_path / "onnx"), "--iterations", "2", "--resolution", "0.2"],
+                         capture_output=True, text=True, check=False, timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "CPUExecutionProvider" in out.stdout and "cycle" in out.stdout
+
+
+def test_cli_dataset_train_export(tmp_path: Path):
+    for i in range(3):
+        write_drive(tmp_path / f"d{i}", i, duration=8.0)
+    run = [sys.executable, "-m", "octopath.cli"]
+    ds = subprocess.run([*run, "dataset", *(str(tmp_path / f"d{i}") for i in range(3)),
+                         str(tmp_path / "ds"), "--cell", "0.5", "--rows", "32", "--cols", "32",
+                         "--resolution", "0.2", "--workers", "1"],
+                        capture_output=True, text=True, check=False)  # fmt: skip
+    assert ds.returncode == 0, ds.stderr
+    tr = subprocess.run([*run, "train", str(tmp_path / "ds"), str(tmp_path / "run"), "--epochs",
+                         "2", "--hidden", "32"],
+                        capture_output=True, text=True, check=False)  # fmt: skip
+    assert tr.returncode == 0, tr.stderr
+    model = str(tmp_path / "run" / "model.pt")
+    ex = subprocess.run([*run, "export", model, str(tmp_path / "onnx")],
+                        capture_output=True, text=True, check=False)  # fmt: skip
+    assert ex.returncode == 0, ex.stderr
+    assert "beam5.onnx: opset 17, IR 8" in ex.stdout

@@ -84,6 +84,15 @@ def _export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_latency(args: argparse.Namespace) -> int:
+    from octopath.latency import bench_latency, format_rows
+
+    rows = bench_latency(args.model, args.scan, args.resolution, args.threads, args.iterations,
+                         args.beam_width)  # fmt: skip
+    print(format_rows(rows))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``octopath``."""
     parser = argparse.ArgumentParser(
@@ -148,6 +157,15 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("out", help="folder for the .onnx files")
     ex.add_argument("--beam-width", type=int, default=5)
     ex.set_defaults(func=_export)
+
+    bl = sub.add_parser("bench-latency", help="time the planning cycle with an exported model")
+    bl.add_argument("model", help="export folder or .onnx file")
+    bl.add_argument("--scan", help="a PCD scan to insert (default: a synthetic 72k-point scan)")
+    bl.add_argument("--resolution", type=float, default=None, help="octree resolution (m)")
+    bl.add_argument("--threads", type=int, default=2)
+    bl.add_argument("--iterations", type=int, default=30)
+    bl.add_argument("--beam-width", type=int, default=5)
+    bl.set_defaults(func=_bench_latency)
 
     insp = sub.add_parser(
         "inspect", help="show what a bag, capture, PCD, octree or recording holds"

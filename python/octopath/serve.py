@@ -36,7 +36,7 @@ class Prediction:
     """``(τo, 2)`` the best trajectory in the world frame, when the pose was given."""
 
 
-def _session(path: Path, threads: int | None) -> Any:
+def _session(path: Path, threads: int | None, providers: list[str] | None = None) -> Any:
     import onnxruntime as ort
 
     opts = ort.SessionOptions()
@@ -44,7 +44,7 @@ def _session(path: Path, threads: int | None) -> Any:
     opts.intra_op_num_threads = threads or 0
     opts.inter_op_num_threads = 1
     opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
-    return ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+    return ort.InferenceSession(str(path), opts, providers=providers or ["CPUExecutionProvider"])
 
 
 def _form(path: Path) -> str | None:
@@ -56,9 +56,16 @@ def _form(path: Path) -> str | None:
 
 class Predictor:
     """OctoPath on onnxruntime. ``path`` is an export folder (``bundle.json``) or one ``.onnx``
-    file of any form (an ``encoder.onnx`` finds its ``step.onnx`` beside it)."""
+    file of any form (an ``encoder.onnx`` finds its ``step.onnx`` beside it). ``providers`` are
+    onnxruntime execution providers (default: the CPU; ``TensorrtExecutionProvider`` or
+    ``CUDAExecutionProvider`` on a Jetson or GPU machine)."""
 
-    def __init__(self, path: str | os.PathLike[str], threads: int | None = None) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        threads: int | None = None,
+        providers: list[str] | None = None,
+    ) -> None:
         from octopath.errors import FormatError
         from octopath.nn.export import FORMAT, VERSION
 
@@ -72,7 +79,7 @@ class Predictor:
         for f in files:
             if not f.is_file():
                 raise FileNotFoundError(f"{f}: missing (an encoder needs its step graph)")
-            sess = _session(f, threads)
+            sess = _session(f, threads, providers)
             props = sess.get_modelmeta().custom_metadata_map
             if props.get("format") != FORMAT or props.get("version") != str(VERSION):
                 raise FormatError(f"{f}: not an {FORMAT} v{VERSION} graph")

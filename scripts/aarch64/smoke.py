@@ -150,8 +150,32 @@ def odometry_ekf(ctx: Context) -> dict[str, object]:
     return {"states": states, "covariance": ekf.covariance}
 
 
-# --- later: octree from the Pandar40P capture under ctx.shared / "data/lidar/pandar40p",
-# --- hybrid A* on it. Return SKIP when the capture is absent.
+# --- the octree from the real Pandar40P capture: integer keys and f32 log-odds arithmetic ---
+
+
+@case()
+def octree_real_capture(ctx: Context) -> object:
+    from octopath.data import read_pcd
+
+    pcd = ctx.shared / "data" / "lidar" / "pandar40p" / "1673400149711850138.pcd"
+    if not pcd.is_file():
+        return SKIP
+    points = read_pcd(pcd).xyz()
+    tree = op.Octree(0.1, threads=2)
+    tree.insert_point_cloud(points, (0.0, 0.0, 0.0))
+    probe = np.stack([ctx.uniform(21 + i, 20000, -15.0, 15.0) for i in range(3)], axis=1)
+    probe = np.ascontiguousarray(probe, dtype=np.float32)
+    window = tree.dense_window((2.0, 0.0), 0.0, (64, 64), 0.25, (-0.5, 1.5))
+    grid, origin = tree.projection_2d(-0.5, 1.5)
+    return {
+        "nodes": tree.num_nodes(),
+        "leaves": tree.num_leaves(),
+        "classes": tree.classify(probe),
+        "log_odds": np.nan_to_num(tree.log_odds(probe), nan=-99.0),
+        "window": window,
+        "projection": grid,
+        "projection_origin": np.array(origin),
+    }
 
 
 def encode(value: object) -> dict[str, object]:

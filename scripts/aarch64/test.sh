@@ -44,6 +44,10 @@ mkdir -p "$root/opt/smoke"
   --platform manylinux2014_aarch64 --python-version 3.9 --implementation cp --abi cp39 \
   "$numpy_req" "$wheel"
 cp scripts/aarch64/smoke.py "$root/opt/smoke/"
+# The real Pandar40P revolution (decoded PCD) and its calibration, for the octree case.
+capture=../shared/data/lidar/pandar40p
+mkdir -p "$root/opt/smoke/shared/data/lidar/pandar40p"
+cp "$capture"/*.pcd "$capture/Pandar40P.csv" "$root/opt/smoke/shared/data/lidar/pandar40p/"
 
 mkdir -p "$results"
 echo "test.sh: smoke.py on x86_64 ($venv)"
@@ -53,7 +57,7 @@ echo "test.sh: smoke.py on aarch64 (qemu, bullseye, $(basename "$wheel"))"
 # qemu is called explicitly (no binfmt_misc); a clean environment, the site folder on the path.
 env -i PATH=/usr/bin:/bin PYTHONPATH="$site" PYTHONDONTWRITEBYTECODE=1 \
   "$(command -v chroot)" "$root" /usr/bin/qemu-aarch64-static /usr/bin/python3.9 \
-  /opt/smoke/smoke.py run /opt/smoke/aarch64.json
+  /opt/smoke/smoke.py run /opt/smoke/aarch64.json --shared /opt/smoke/shared
 cp "$root/opt/smoke/aarch64.json" "$results/aarch64.json"
 
 "$venv/bin/python" scripts/aarch64/smoke.py compare "$results/x86_64.json" "$results/aarch64.json"
