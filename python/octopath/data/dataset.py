@@ -13,7 +13,8 @@ At each sample time t the sample holds
 * ``labels`` ``(τo,)``: the driven future ``Y^<t+1,t+τo>`` (the recorded estimated poses, ``dt``
   apart) in the ego frame at t, as classes of the local grid (:class:`octopath.grid.GridSpec`);
   points outside the grid are clamped to its border and counted (``clamped``);
-* ``future`` ``(τo, 2)``: the same future in metres, for RMSE.
+* ``future`` ``(τo, 2)``: the same future in metres, for RMSE;
+* ``motion`` ``(2,)``: the robot's speed and yaw rate at t (for the sanity baselines).
 
 One Parquet shard per recording, written atomically (so an interrupted build resumes by skipping
 finished shards), with every parameter in the schema metadata; recordings are processed in
@@ -168,7 +169,7 @@ def samples_from_recording(
             poses.append(np.asarray(pose, dtype=np.float64))
             next_snap += 1
     out: dict[str, list] = {k: [] for k in ("t", "pose", "windows", "route", "labels", "future",
-                                            "clamped")}  # fmt: skip
+                                            "clamped", "motion")}  # fmt: skip
     t_end = states["t"][-1]
     for k in range(cfg.tau_in - 1, len(windows), cfg.stride):
         t = snap_t[k]
@@ -185,6 +186,8 @@ def samples_from_recording(
         out["labels"].append(labels)
         out["future"].append(future)
         out["clamped"].append(int(clamped.sum()))
+        out["motion"].append([np.interp(t, states["t"], states["v"]),
+                              np.interp(t, states["t"], states["omega"])])  # fmt: skip
     if not out["t"]:
         return _empty(cfg)
     return {
@@ -195,6 +198,7 @@ def samples_from_recording(
         "labels": np.asarray(out["labels"], np.int32),
         "future": np.asarray(out["future"], np.float32),
         "clamped": np.asarray(out["clamped"], np.int32),
+        "motion": np.asarray(out["motion"], np.float64),
     }
 
 
@@ -205,7 +209,7 @@ def _empty(cfg: DatasetConfig) -> dict[str, np.ndarray]:
             "route": np.zeros((0, cfg.tau_in + cfg.tau_out, 2), np.float32),
             "labels": np.zeros((0, cfg.tau_out), np.int32),
             "future": np.zeros((0, cfg.tau_out, 2), np.float32),
-            "clamped": np.zeros(0, np.int32)}  # fmt: skip
+            "clamped": np.zeros(0, np.int32), "motion": np.zeros((0, 2))}  # fmt: skip
 
 
 def split_of(name: str, cfg: DatasetConfig) -> str:
@@ -254,6 +258,7 @@ def _shard(args: tuple[str, str, dict[str, Any], str]) -> tuple[str, int, int]:
         "future": pl.Series(s["future"].reshape(n, -1),
                             dtype=pl.Array(pl.Float32, 2 * cfg.tau_out)),
         "clamped": s["clamped"],
+        "motion": pl.Series(s["motion"], dtype=pl.Array(pl.Float64, 2)),
     })  # fmt: skip
     meta = {"format": FORMAT, "version": VERSION, "config": cfg_dict, "split": split}
     tmp = Path(shard_path).with_name(f".{Path(shard_path).name}.tmp")
@@ -332,6 +337,7 @@ class Samples:
     t: np.ndarray
     recording: np.ndarray
     config: DatasetConfig
+    motion: np.ndarray
 
     def __len__(self) -> int:
         return len(self.t)
@@ -357,7 +363,7 @@ def load_split(dataset: str | os.PathLike[str], split: str) -> Samples:
     if not frames or sum(len(f) for f in frames) == 0:
         e = _empty(cfg)
         return Samples(e["windows"], e["route"], e["labels"], e["future"], e["pose"], e["t"],
-                       np.zeros(0, dtype=object), cfg)  # fmt: skip
+                       np.zeros(0, dtype=object), cfg, e["motion"])  # fmt: skip
     df = pl.concat(frames)
     n = len(df)
     return Samples(
@@ -369,4 +375,5 @@ def load_split(dataset: str | os.PathLike[str], split: str) -> Samples:
         t=df["t"].to_numpy(),
         recording=df["recording"].to_numpy(),
         config=cfg,
+        motion=df["motion"].to_numpy().reshape(n, 2),
     )

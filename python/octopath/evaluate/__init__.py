@@ -1,0 +1,1 @@
+"""The paper's evaluation (§5): metrics, baselines, experiments and reports."""
