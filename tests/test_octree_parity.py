@@ -50,7 +50,7 @@ CASES = {
     "street 0.2 m": (street(0, 900), 0.2, -1.0, False),
     "street 0.1 m, max_range 20": (street(1, 900), 0.1, 20.0, False),
     "street 0.1 m, discretize": (street(2, 600), 0.1, -1.0, True),
-    "random ranges 0.2 m": (lambda: [(random_scan(3), (0.0, 0.0, 0.0))], 0.2, -1.0, False),
+    "random ranges 0.2 m": (lambda: [(random_scan(3, 8000), (0.0, 0.0, 0.0))], 0.2, -1.0, False),
     "random ranges, max_range 15, discretize": (
         lambda: [(random_scan(4, 10_000), (0.0, 0.0, 0.0))], 0.2, 15.0, True),
     "sphere 0.05 m": (lambda: [(sphere_scan(5, 10_000, 2.0), (0.3, -0.2, 0.1))], 0.05, -1.0, False),
