@@ -8,21 +8,35 @@ y left, z up, yaw counter-clockwise) and every quantity is in SI units.
 from __future__ import annotations
 
 from octopath._core import (
+    CollisionChecker,
+    Dubins,
     FormatError,
+    HybridAStar,
     IcrFit,
     Octree,
     OdometryEKF,
     PandarDecoder,
+    ReedsShepp,
+    RRTStar,
     SkidSteer,
     __version__,
+    smooth_path,
+    time_parameterise,
 )
 
 __all__ = [
+    "CollisionChecker",
+    "Dubins",
     "FormatError",
+    "HybridAStar",
     "IcrFit",
     "Octree",
     "OdometryEKF",
     "PandarDecoder",
+    "RRTStar",
+    "ReedsShepp",
     "SkidSteer",
     "__version__",
+    "smooth_path",
+    "time_parameterise",
 ]

@@ -8,13 +8,20 @@ import numpy.typing as npt
 
 __version__: str
 __all__ = [
+    "CollisionChecker",
+    "Dubins",
     "FormatError",
+    "HybridAStar",
     "IcrFit",
     "Octree",
     "OdometryEKF",
     "PandarDecoder",
+    "RRTStar",
+    "ReedsShepp",
     "SkidSteer",
     "__version__",
+    "smooth_path",
+    "time_parameterise",
 ]
 
 _ArrayLike = float | Sequence[float] | npt.NDArray[np.float64]
@@ -288,3 +295,268 @@ class PandarDecoder:
     def elevations(self) -> _FloatArray: ...
     @property
     def azimuth_offsets(self) -> _FloatArray: ...
+
+# ---- planner ---------------------------------------------------------------------------------
+# Grids: 2-D arrays ``grid[row, col]``, rows along y, ``origin`` the world (x, y) of the outer
+# corner of cell (0, 0) (``Octree.projection_2d``'s layout). dtypes: float32 / float64 (< 0
+# unknown, >= occupied_threshold occupied, NaN refused), int8 (1 occupied, 0 free, -1 unknown),
+# uint8 (0 free, 255 unknown, else occupied), bool (True occupied).
+
+_Grid = (
+    npt.NDArray[np.float32]
+    | npt.NDArray[np.float64]
+    | npt.NDArray[np.int8]
+    | npt.NDArray[np.uint8]
+    | npt.NDArray[np.bool_]
+)
+_Origin = tuple[float, float] | Sequence[float] | npt.NDArray[np.float64]
+
+class _PlanSummary(TypedDict):
+    found: bool
+    reason: str | None
+    message: str | None
+    directions: npt.NDArray[np.int8]
+    length: float
+    cost: float
+    expansions: int
+    nodes: int
+    analytic_attempts: int
+    analytic_success: bool
+    elapsed: float
+    goal: tuple[float, float, float] | None
+
+class _PlanDetail(_PlanSummary):
+    poses: _FloatArray | None
+
+@final
+class HybridAStar:
+    """Hybrid A* (Dolgov et al. 2008) on a 2-D occupancy grid.
+
+    Skid-steer mode (``robot`` given): arcs up to ``max_curvature`` (1/m) plus turns on the spot;
+    reverse allowed when the robot's ``v_min < 0``. Car-like mode: ``car_min_turning_radius``
+    (m), reverse allowed by default. ``footprint = (length, width)`` (m, default the Scout 2.0's
+    0.930 x 0.699) with its centre ``center_offset`` (m along x, or (x, y)) from the rotation
+    centre, grown by ``safety_margin`` (m). Costs are in metres; ``time_budget`` in seconds;
+    ``turn_in_place_step`` (default 15 deg) and ``goal_tolerance_theta`` (5 deg) in radians.
+    """
+
+    def __new__(
+        cls,
+        robot: SkidSteer | None = None,
+        *,
+        footprint: tuple[float, float] | None = None,
+        center_offset: float | tuple[float, float] | None = None,
+        safety_margin: float = 0.05,
+        car_min_turning_radius: float | None = None,
+        max_curvature: float = 1.0,
+        turn_in_place: bool = True,
+        allow_reverse: bool | None = None,
+        heading_bins: int = 72,
+        curvature_steps: int = 2,
+        step_length: float = 0.0,
+        turn_in_place_step: float = ...,
+        reverse_cost: float = 2.0,
+        direction_switch_cost: float = 3.0,
+        steering_cost: float = 0.1,
+        steering_change_cost: float = 0.2,
+        turn_in_place_cost: float = 0.5,
+        heuristic_weight: float = 1.5,
+        analytic_scale: float = 5.0,
+        max_expansions: int = 200000,
+        time_budget: float = 2.0,
+        goal_tolerance_xy: float = 0.1,
+        goal_tolerance_theta: float = ...,
+        output_step: float = 0.1,
+        unknown_is_occupied: bool = True,
+        outside_is_occupied: bool = True,
+        occupied_threshold: float = 0.5,
+    ) -> HybridAStar: ...
+    def plan(
+        self,
+        grid: _Grid,
+        origin: _Origin,
+        resolution: float,
+        start: _ArrayLike,
+        goal: _ArrayLike,
+    ) -> _FloatArray | None:
+        """``(M, 3)`` poses ``(x, y, theta)`` from start to goal, or None (see ``last_result``)."""
+    def plan_ex(
+        self,
+        grid: _Grid,
+        origin: _Origin,
+        resolution: float,
+        start: _ArrayLike,
+        goal: _ArrayLike,
+    ) -> _PlanDetail:
+        """Like ``plan``, with directions, length, cost, counters and the no-path reason."""
+    def plan_local(
+        self,
+        grid: _Grid,
+        origin: _Origin,
+        resolution: float,
+        route: npt.ArrayLike,
+        horizon: int = 10,
+        dt: float = 0.5,
+        speed: float | None = None,
+        *,
+        goal_search_radius: float = 2.0,
+    ) -> _FloatArray:
+        """Ego-frame local plan towards the route goal: ``(horizon, 3)`` poses at ``k * dt``."""
+    def checker(self, grid: _Grid, origin: _Origin, resolution: float) -> CollisionChecker:
+        """A checker with this planner's footprint, margin and unknown/outside settings."""
+    def clear_cache(self) -> None: ...
+    @property
+    def last_result(self) -> _PlanSummary | None: ...
+    @property
+    def car_like(self) -> bool: ...
+    @property
+    def max_curvature(self) -> float: ...
+    @property
+    def allow_reverse(self) -> bool: ...
+    @property
+    def footprint(self) -> tuple[float, float]: ...
+    @property
+    def center_offset(self) -> tuple[float, float]: ...
+    @property
+    def safety_margin(self) -> float: ...
+
+@final
+class RRTStar:
+    """RRT* (``star=False``: RRT) with Reeds-Shepp steering; uniform or heat-map sampling.
+
+    ``robot_or_radius``: a turning radius (m), or a SkidSteer (1 m, the hybrid A* default).
+    """
+
+    def __new__(
+        cls,
+        robot_or_radius: SkidSteer | float | None = None,
+        *,
+        footprint: tuple[float, float] | None = None,
+        center_offset: float | tuple[float, float] | None = None,
+        safety_margin: float = 0.05,
+        step_size: float = 2.0,
+        clearance: float = 0.0,
+        goal_bias: float = 0.05,
+        connect_radius: float = 5.0,
+        rewire_radius: float = 4.0,
+        star: bool = True,
+        max_iterations: int = 5000,
+        time_budget: float = 1.0,
+        seed: int = 0,
+        output_step: float = 0.1,
+        uniform_ratio: float = 0.5,
+        unknown_is_occupied: bool = True,
+        outside_is_occupied: bool = True,
+        occupied_threshold: float = 0.5,
+    ) -> RRTStar: ...
+    def plan(
+        self,
+        grid: _Grid,
+        origin: _Origin,
+        resolution: float,
+        start: _ArrayLike,
+        goal: _ArrayLike,
+        heatmap: npt.NDArray[np.float32] | npt.NDArray[np.float64] | None = None,
+    ) -> _FloatArray | None:
+        """``(M, 3)`` poses or None; ``heatmap`` (grid-shaped weights) mixed with uniform."""
+    @property
+    def last_result(self) -> _PlanSummary | None: ...
+    @property
+    def turning_radius(self) -> float: ...
+
+@final
+class CollisionChecker:
+    """The shared checker: footprint rectangle + margin against the grid's blocked cells."""
+
+    def __new__(
+        cls,
+        grid: _Grid,
+        origin: _Origin,
+        resolution: float,
+        footprint: tuple[float, float] | None = None,
+        *,
+        center_offset: float | tuple[float, float] | None = None,
+        safety_margin: float = 0.05,
+        unknown_is_occupied: bool = True,
+        outside_is_occupied: bool = True,
+        occupied_threshold: float = 0.5,
+    ) -> CollisionChecker: ...
+    def check(self, poses: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """True where a pose ``(x, y, theta)`` is collision-free; ``(N,)`` for ``(N, 3)``."""
+    def check_path(self, poses: npt.ArrayLike, step: float | None = None) -> bool:
+        """True when every pose and the interpolation between neighbours is free."""
+    def first_collision(self, poses: npt.ArrayLike, step: float | None = None) -> int | None: ...
+    def clearance(self, points: npt.ArrayLike) -> _FloatArray:
+        """Distance (m) from each point's cell to the nearest blocked cell centre."""
+    def nearest_free_pose(self, pose: _ArrayLike, max_distance: float) -> _FloatArray | None: ...
+    @property
+    def distance_field(self) -> _F32: ...
+    @property
+    def shape(self) -> tuple[int, int]: ...
+    @property
+    def origin(self) -> tuple[float, float]: ...
+    @property
+    def resolution(self) -> float: ...
+    @property
+    def footprint(self) -> tuple[float, float]: ...
+    @property
+    def center_offset(self) -> tuple[float, float]: ...
+    @property
+    def safety_margin(self) -> float: ...
+
+@final
+class ReedsShepp:
+    """Exact shortest Reeds-Shepp paths (forward and reverse) for turning radius ``radius`` (m)."""
+
+    def __new__(cls, radius: float) -> ReedsShepp: ...
+    @property
+    def radius(self) -> float: ...
+    def distance(self, q0: _ArrayLike, q1: _ArrayLike) -> float: ...
+    def distances(self, q0: npt.ArrayLike, q1: npt.ArrayLike) -> _FloatArray:
+        """Lengths for ``(N, 3)`` pose arrays (either may be one pose)."""
+    def path(self, q0: _ArrayLike, q1: _ArrayLike) -> tuple[str, _FloatArray]:
+        """``(word, signed segment lengths)``, e.g. ``("L+S+R-", [...])``."""
+    def sample(self, q0: _ArrayLike, q1: _ArrayLike, step: float) -> _FloatArray: ...
+
+@final
+class Dubins:
+    """Exact shortest forward-only Dubins paths for turning radius ``radius`` (m)."""
+
+    def __new__(cls, radius: float) -> Dubins: ...
+    @property
+    def radius(self) -> float: ...
+    def distance(self, q0: _ArrayLike, q1: _ArrayLike) -> float: ...
+    def distances(self, q0: npt.ArrayLike, q1: npt.ArrayLike) -> _FloatArray: ...
+    def path(self, q0: _ArrayLike, q1: _ArrayLike) -> tuple[str, _FloatArray]: ...
+    def sample(self, q0: _ArrayLike, q1: _ArrayLike, step: float) -> _FloatArray: ...
+
+def smooth_path(
+    checker: CollisionChecker,
+    poses: npt.ArrayLike,
+    directions: npt.ArrayLike | None = None,
+    *,
+    iterations: int = 100,
+    step: float = 0.1,
+    w_smooth: float = 1.0,
+    w_obstacle: float = 0.5,
+    w_curvature: float = 0.5,
+    w_voronoi: float = 0.0,
+    d_max: float = 1.0,
+    voronoi_alpha: float = 1.0,
+    kappa_max: float | None = None,
+) -> _FloatArray:
+    """Gradient smoothing that keeps the path collision-free; ``(N, 3)`` poses."""
+
+def time_parameterise(
+    poses: npt.ArrayLike,
+    robot: SkidSteer | None,
+    times: npt.ArrayLike,
+    *,
+    directions: npt.ArrayLike | None = None,
+    v_max: float | None = None,
+    v_reverse: float | None = None,
+    omega_max: float | None = None,
+    accel_max: float | None = None,
+    alpha_max: float | None = None,
+) -> _FloatArray:
+    """The path's poses at ``times`` (s) under the robot's limits: ``(len(times), 3)``."""

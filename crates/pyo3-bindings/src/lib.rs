@@ -9,6 +9,7 @@ mod errors;
 mod kinematics;
 mod lidar;
 mod octree;
+mod planner;
 
 use pyo3::prelude::*;
 
@@ -19,5 +20,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     kinematics::register(m)?;
     lidar::register(m)?;
     octree::register(m)?;
+    planner::register(m)?;
     Ok(())
 }
