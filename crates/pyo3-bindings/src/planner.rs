@@ -287,6 +287,29 @@ fn footprint(
     })
 }
 
+/// A configuration error naming the Python keyword rather than the crate's field.
+fn config_error(e: PlannerError) -> PyErr {
+    match e {
+        PlannerError::InvalidParameter { name, reason } => {
+            let name = match name {
+                "costs.reverse" => "reverse_cost",
+                "costs.direction_switch" => "direction_switch_cost",
+                "costs.steering" => "steering_cost",
+                "costs.steering_change" => "steering_change_cost",
+                "costs.turn_in_place" => "turn_in_place_cost",
+                "footprint.length" | "footprint.width" => "footprint",
+                other => other,
+            };
+            PyValueError::new_err(format!("invalid parameter `{name}`: {reason}"))
+        }
+        PlannerError::NonFinite {
+            name: "footprint.center_offset",
+            ..
+        } => PyValueError::new_err("`center_offset` must be finite"),
+        e => value_error(e),
+    }
+}
+
 fn duration(seconds: f64, name: &str) -> PyResult<Duration> {
     if seconds.is_nan() || seconds < 0.0 {
         return Err(PyValueError::new_err(format!(
@@ -579,7 +602,7 @@ impl PyHybridAStar {
             goal_tolerance_theta,
             output_step,
         };
-        let inner = HybridAStar::new(config).map_err(value_error)?;
+        let inner = HybridAStar::new(config).map_err(config_error)?;
         Ok(Self {
             inner,
             robot,
@@ -904,7 +927,7 @@ impl PyRrtStar {
             output_step,
         };
         Ok(Self {
-            inner: Rrt::new(config).map_err(value_error)?,
+            inner: Rrt::new(config).map_err(config_error)?,
             threshold: check_threshold(occupied_threshold)?,
             uniform_ratio,
             table: Mutex::new(None),
@@ -1053,12 +1076,12 @@ impl PyCollisionChecker {
         };
         let view = input.array.view()?;
         let geometry = input.geometry;
-        let inner = py
-            .detach(|| {
-                let g = view.grid(geometry, threshold)?;
-                CollisionChecker::new(g, config).map_err(|e| e.to_string())
-            })
-            .map_err(PyValueError::new_err)?;
+        let inner = py.detach(|| {
+            let g = view
+                .grid(geometry, threshold)
+                .map_err(PyValueError::new_err)?;
+            CollisionChecker::new(g, config).map_err(config_error)
+        })?;
         Ok(Self { inner })
     }
 
