@@ -320,6 +320,9 @@ def test_gil_is_released_while_planning():
 # ---- OMPL RRT* reference ---------------------------------------------------------------------
 
 
+_OMPL_SEEDED: list[bool] = []
+
+
 def ompl_rrtstar_length(m: BenchMap, radius: float, checker: op.CollisionChecker, seconds: float):
     """Length of OMPL's RRT* solution (then simplified) over the Reeds-Shepp space, with our
     checker's footprint test as its state validity checker."""
@@ -328,7 +331,9 @@ def ompl_rrtstar_length(m: BenchMap, radius: float, checker: op.CollisionChecker
     from ompl import util as ou
 
     ou.setLogLevel(ou.LogLevel.LOG_WARN)
-    ou.RNG.setSeed(1)
+    if not _OMPL_SEEDED:  # OMPL takes a seed only before its first draw
+        ou.RNG.setSeed(1)
+        _OMPL_SEEDED.append(True)
     space = ob.ReedsSheppStateSpace(radius)
     bounds = ob.RealVectorBounds(2)
     rows, cols = m.grid.shape

@@ -177,6 +177,29 @@ def local_window(count: int, seed: int) -> BenchMap:
     return m
 
 
+def random_boxes(fraction: float, seed: int) -> BenchMap:
+    """100 × 100 m with random 2–6 m boxes (0.5 m steps) over ``fraction`` of the area, 8 × 8 m
+    kept free around start (8, 8, 0) and goal (92, 92, 0): obstacles scaled for a 4.3 × 2 m
+    car (the benchmark's peers' setting), which :func:`random_obstacles`' 0.5–2.5 m squares
+    leave no way through at 20 %. Python only (not in the crate)."""
+    start, goal = (8.0, 8.0, 0.0), (92.0, 92.0, 0.0)
+    m = _empty(f"boxes{round(fraction * 100)}", 200, 200, 0.5, start, goal)
+    rng = Rng(seed)
+    target = int(min(max(fraction, 0.0), 0.6) * 40000.0)
+    occupied = guard = 0
+    while occupied < target and guard < 100_000:
+        guard += 1
+        side = 0.5 * round(rng.range(2.0, 6.0) / 0.5)
+        x = 0.5 * rng.below(200)
+        y = 0.5 * rng.below(200)
+        cx, cy = x + 0.5 * side, y + 0.5 * side
+        if any(abs(cx - p[0]) < 4.0 + 0.5 * side and abs(cy - p[1]) < 4.0 + 0.5 * side
+               for p in (start, goal)):  # fmt: skip
+            continue
+        occupied += fill_rect(m, x, y, x + side, y + side)
+    return m
+
+
 # ---- checks ----------------------------------------------------------------------------------
 
 
@@ -197,6 +220,15 @@ def test_random_maps_have_their_density_and_free_ends():
             assert not m.grid[r - 5 : r + 6, c - 5 : c + 6].any()
     assert not np.array_equal(random_obstacles(0.2, 0).grid, random_obstacles(0.2, 1).grid)
     assert np.array_equal(random_obstacles(0.2, 7).grid, random_obstacles(0.2, 7).grid)
+
+
+def test_box_maps_have_their_density_and_free_ends():
+    for frac in (0.10, 0.15, 0.20):
+        m = random_boxes(frac, 5)
+        assert frac <= m.grid.mean() < frac + 0.01
+        for x, y, _ in (m.start, m.goal):
+            c, r = int(x / 0.5), int(y / 0.5)
+            assert not m.grid[r - 8 : r + 8, c - 8 : c + 8].any()
 
 
 def test_structured_maps():

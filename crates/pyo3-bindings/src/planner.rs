@@ -466,8 +466,24 @@ fn last(py: Python<'_>, slot: &Mutex<Option<Summary>>) -> PyResult<Option<Py<PyD
 // HybridAStar
 // ------------------------------------------------------------------------------------------------
 
-/// Hybrid A* (Dolgov et al. 2008) on a 2-D occupancy grid; see the module documentation of the
-/// grid layout. Poses are `(x, y, θ)` of the robot's rotation centre (m, m, rad).
+/// Hybrid A* (Dolgov et al. 2008) on a 2-D occupancy grid.
+///
+/// Grids are `grid[row, col]` with rows along y; `origin` is the world `(x, y)` of cell
+/// (0, 0)'s outer corner, `resolution` the cell size (m) — `Octree.projection_2d`'s layout.
+/// dtypes: float32/float64 (`< 0` unknown, `>= occupied_threshold` occupied, NaN refused),
+/// int8 (1 occupied, 0 free, −1 unknown), uint8 (0 free, 255 unknown, else occupied), bool.
+/// Poses are `(x, y, θ)` of the robot's rotation centre (m, m, rad), world frame of the grid.
+///
+/// Skid-steer mode (`robot`, a SkidSteer): arcs up to `max_curvature` (1/m) and, with
+/// `turn_in_place`, turns on the spot; reverse when the robot's `v_min < 0`. Car-like mode:
+/// `car_min_turning_radius` (m); reverse allowed unless `allow_reverse=False`.
+/// `footprint = (length, width)` (m; default the Scout 2.0's 0.930 × 0.699) with its centre
+/// `center_offset` (m along x, or `(x, y)`) from the rotation centre, grown by `safety_margin`
+/// (m); unknown cells and the outside of the grid block unless told otherwise. Costs:
+/// `reverse_cost` multiplies reversed length, the others are metre-equivalents per switch,
+/// per metre of full steering, per full steering change and per radian turned on the spot.
+/// Every search ends: `max_expansions`, `time_budget` (s). Angles (`turn_in_place_step`,
+/// default 15°, `goal_tolerance_theta`, default 5°) are in radians.
 #[pyclass(name = "HybridAStar", module = "octopath", frozen)]
 pub struct PyHybridAStar {
     inner: HybridAStar,

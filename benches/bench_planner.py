@@ -1,0 +1,265 @@
+"""Hybrid A* against ``pathplanning`` 0.2.0 (native hybrid A*) and OMPL 2.0.1 (RRTConnect over
+the Reeds-Shepp space) in one run, on the same maps, with the same car.
+
+Car: 4.3 x 2 m, footprint centred on the pose (``pathplanning``'s convention), no margin,
+minimum turning radius 4.39 m (``pathplanning``: wheelbase 2.7 m, steering atan(2.7 / 4.39)).
+Maps (100 x 100 m at 0.5 m): car-sized random boxes at 10 / 15 / 20 % (``random_boxes``,
+seeds 0-9), the S-shaped wall, a 4 m corridor, the closed box (no path). Local: the crate's
+16 x 16 m window at 0.25 m (25 boxes, seeds 0-19), for the Scout 2.0 (skid-steer, turns on
+the spot) and for a 1.2 x 0.8 m car with a 2 m radius, which ``pathplanning`` plans too.
+
+Every query has a time budget (5 s; 60 s for ``pathplanning`` on the S-wall, which needs
+20-40 s and 2.5 M expansions there). Times are wall-clock per call and include all per-grid
+work: ours builds the distance transform and, with the cache cleared, the Dijkstra heuristic
+every query (the process-wide Reeds-Shepp tables and footprint tables are built before
+timing). A success is a path that reaches the goal **and** passes our shared checker at 5 cm;
+lengths are those polylines'. Both hybrid A*s use 72 heading bins; ours (and OMPL) must reach
+the goal within 0.1 m / 5 deg, ``pathplanning`` within its default 0.5 m / 0.35 rad (as
+REFERENCES measured it). Ours runs at its default heuristic weight 1.5 (and at 1.0 for
+comparison), ``pathplanning`` at its 1.0.
+OMPL's validity checker is our checker called from Python (per state), so its times carry
+Python call overhead; its path is simplified (time not included, reported below).
+Targets: 100 % success; median <= 1/6 of ``pathplanning``'s on the 20 % maps; < 50 ms on the
+S-wall; the local window in < 2 ms.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+from pathplanning.core.contracts import ContinuousProblem, GoalState
+from pathplanning.core.params import HybridAStarParams
+from pathplanning.planners.kinodynamic.hybrid_astar import plan_hybrid_astar
+from pathplanning.spaces.ackermann_grid import AckermannGridSpace
+
+import octopath as op
+from tests.test_planner_maps import (
+    BenchMap,
+    dead_end_box,
+    local_window,
+    narrow_corridor,
+    random_boxes,
+    s_wall,
+)
+
+CAR = {"length": 4.3, "width": 2.0, "radius": 4.39, "wheelbase": 2.7}
+SMALL = {"length": 1.2, "width": 0.8, "radius": 2.0, "wheelbase": 1.0}
+BUDGET = 5.0
+GOAL_XY, GOAL_YAW = 0.1, math.radians(5.0)
+SEEDS = range(10)
+
+
+def length_of(path: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(path[:, :2], axis=0).T).sum())
+
+
+class Ours:
+    def __init__(self, car: dict | None, weight: float = 1.5, label: str | None = None):
+        if car is None:  # the Scout 2.0, skid-steer
+            self.planner = op.HybridAStar(op.SkidSteer.scout2(), time_budget=BUDGET,
+                                          heuristic_weight=weight)  # fmt: skip
+        else:
+            self.planner = op.HybridAStar(
+                car_min_turning_radius=car["radius"], footprint=(car["length"], car["width"]),
+                safety_margin=0.0, time_budget=BUDGET, heuristic_weight=weight,
+                goal_tolerance_xy=GOAL_XY, goal_tolerance_theta=GOAL_YAW,
+            )  # fmt: skip
+        self.name = label or f"octopath (w={weight:g})"
+
+    def warm(self, m: BenchMap) -> None:
+        self.planner.plan(*m.args())
+
+    def plan(self, m: BenchMap, budget: float) -> np.ndarray | None:
+        self.planner.clear_cache()
+        return self.planner.plan(*m.args())
+
+
+class PathPlanning:
+    name = "pathplanning"
+    # its own goal tolerance (the defaults REFERENCES measured with): looser than ours
+    goal_xy = 0.5
+
+    def __init__(self, car: dict):
+        self.car = car
+
+    def warm(self, m: BenchMap) -> None:
+        self.plan(m, 1.0)
+
+    def plan(self, m: BenchMap, budget: float) -> np.ndarray | None:
+        c = self.car
+        space = AckermannGridSpace(
+            m.grid.astype(bool), resolution=m.resolution, origin=m.origin,
+            wheelbase=c["wheelbase"], max_steering_angle=math.atan(c["wheelbase"] / c["radius"]),
+            footprint_length=c["length"], footprint_width=c["width"],
+        )  # fmt: skip
+        problem = ContinuousProblem(space=space, start=np.array(m.start),
+                                    goal=GoalState(np.array(m.goal)))  # fmt: skip
+        params = HybridAStarParams(time_budget_s=budget, max_expansions=5_000_000,
+                                   heading_bins=72)  # fmt: skip
+        r = plan_hybrid_astar(problem, params=params)
+        return np.asarray(r.path, float) if r.success and r.path is not None else None
+
+
+class Ompl:
+    name = "OMPL RRTConnect"
+
+    def __init__(self, car: dict):
+        self.car = car
+        self.simplify_s: list[float] = []
+
+    def warm(self, m: BenchMap) -> None:
+        pass
+
+    def plan(self, m: BenchMap, budget: float) -> np.ndarray | None:
+        c = self.car
+        ch = op.CollisionChecker(m.grid, m.origin, m.resolution, (c["length"], c["width"]),
+                                 safety_margin=0.0)  # fmt: skip
+        space = ob.ReedsSheppStateSpace(c["radius"])
+        bounds = ob.RealVectorBounds(2)
+        rows, cols = m.grid.shape
+        bounds.setLow(0, m.origin[0])
+        bounds.setHigh(0, m.origin[0] + cols * m.resolution)
+        bounds.setLow(1, m.origin[1])
+        bounds.setHigh(1, m.origin[1] + rows * m.resolution)
+        space.setBounds(bounds)
+        ss = og.SimpleSetup(space)
+        check = ch.check
+        ss.setStateValidityChecker(lambda s: bool(check((s.getX(), s.getY(), s.getYaw()))))
+        si = ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(0.25 * m.resolution / space.getMaximumExtent())
+        start, goal = space.allocState(), space.allocState()
+        for state, (x, y, th) in ((start, m.start), (goal, m.goal)):
+            state.setX(x)
+            state.setY(y)
+            state.setYaw(th)
+            space.enforceBounds(state)
+        ss.setStartAndGoalStates(start, goal, GOAL_XY)
+        ss.setPlanner(og.RRTConnect(si))
+        ss.solve(budget)
+        if not ss.haveExactSolutionPath():
+            return None
+        t = time.perf_counter()
+        ss.simplifySolution(1.0)
+        self.simplify_s.append(time.perf_counter() - t)
+        path = ss.getSolutionPath()
+        path.interpolate(max(2, int(path.length() / 0.1)))
+        return np.array([[s.getX(), s.getY(), s.getYaw()] for s in path.getStates()])
+
+
+def run(contender, maps: list[BenchMap], repeats: int, budget: float, expect_path: bool = True):
+    times, lengths, ok, n, failures = [], [], 0, 0, {}
+    tol = getattr(contender, "goal_xy", GOAL_XY)
+    for m in maps:
+        fp = contender.footprint
+        checker = op.CollisionChecker(m.grid, m.origin, m.resolution, fp, safety_margin=0.0)
+        for _ in range(repeats):
+            t = time.perf_counter()
+            path = contender.plan(m, budget)
+            times.append(time.perf_counter() - t)
+            n += 1
+            if not expect_path:
+                ok += path is None
+                continue
+            if path is None:
+                why = "no path"
+                if isinstance(contender, Ours):
+                    why = contender.planner.last_result["reason"]
+            elif math.hypot(path[-1, 0] - m.goal[0], path[-1, 1] - m.goal[1]) > tol + 1e-6:
+                why = "misses the goal"
+            elif not checker.check_path(path, step=0.05):
+                why = "collides (our checker)"
+            else:
+                ok += 1
+                lengths.append(length_of(path))
+                continue
+            failures[why] = failures.get(why, 0) + 1
+    return {"n": n, "ok": ok, "times": np.array(times), "lengths": np.array(lengths),
+            "failures": failures}  # fmt: skip
+
+
+def main() -> str:
+    ou.setLogLevel(ou.LogLevel.LOG_ERROR)
+    ou.RNG.setSeed(1)  # once, before OMPL draws anything
+    t_all = time.perf_counter()
+    warm_map = random_boxes(0.05, 99)
+    small_warm = local_window(10, 99)
+    car_fp = (CAR["length"], CAR["width"])
+    ours = Ours(CAR)
+    ours_w1 = Ours(CAR, weight=1.0)
+    pp = PathPlanning(CAR)
+    ompl = Ompl(CAR)
+    for c in (ours, ours_w1, pp, ompl):
+        c.footprint = car_fp
+        c.warm(warm_map)
+    suites = []
+    for frac in (0.10, 0.15, 0.20):
+        maps = [random_boxes(frac, s) for s in SEEDS]
+        suites.append((f"boxes {frac:.0%} (10 maps)", maps, [(ours, 1), (ours_w1, 1), (pp, 1),
+                                                           (ompl, 1)], BUDGET, True))  # fmt: skip
+    suites.append(("S-wall", [s_wall()], [(ours, 5), (ours_w1, 5), (pp, 1), (ompl, 3)],
+                   BUDGET, True))  # fmt: skip
+    suites.append(("corridor 4 m", [narrow_corridor(4.0)], [(ours, 5), (ours_w1, 5), (pp, 1),
+                                                           (ompl, 3)], BUDGET, True))  # fmt: skip
+    suites.append(("closed box (no path)", [dead_end_box()], [(ours, 5), (pp, 1), (ompl, 1)],
+                   2.0, False))  # fmt: skip
+    scout = Ours(None, label="octopath Scout 2.0 skid-steer")
+    scout.footprint = (0.93, 0.699)
+    small = Ours(SMALL, label="octopath 1.2 x 0.8 m car")
+    small.footprint = (SMALL["length"], SMALL["width"])
+    pp_small = PathPlanning(SMALL)
+    pp_small.footprint = small.footprint
+    for c in (scout, small, pp_small):
+        c.warm(small_warm)
+    local = [local_window(25, s) for s in range(20)]
+    suites.append(("local 16 x 16 m @ 0.25 m (20 windows)", local,
+                   [(scout, 5), (small, 5), (pp_small, 1)], 0.5, True))  # fmt: skip
+
+    lines = [
+        "| map | planner | success | median ms | p95 ms | median length m | "
+        "time vs pathplanning | length vs pathplanning |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    notes = []
+    for title, maps, contenders, budget, expect in suites:
+        results = []
+        for c, reps in contenders:
+            b = 60.0 if (c is pp and title == "S-wall") else budget
+            results.append((c, run(c, maps, reps, b, expect)))
+        base = next((r for c, r in results if isinstance(c, PathPlanning)), None)
+        for c, r in results:
+            med = float(np.median(r["times"])) * 1e3
+            p95 = float(np.percentile(r["times"], 95)) * 1e3
+            ln = float(np.median(r["lengths"])) if len(r["lengths"]) else math.nan
+            if base is not None and base["ok"] and r["ok"]:
+                pmed = float(np.median(base["times"])) * 1e3
+                t_ratio = f"{pmed / med:.1f}x faster" if med < pmed else f"{med / pmed:.1f}x slower"
+            else:
+                t_ratio = "—"
+            if base is not None and len(base["lengths"]) and len(r["lengths"]):
+                l_ratio = f"{ln / float(np.median(base['lengths'])):.3f}"
+            else:
+                l_ratio = "—"
+            what = "no path reported" if not expect else "paths"
+            if r["failures"]:
+                what += " (" + ", ".join(f"{k}: {v}" for k, v in r["failures"].items()) + ")"
+            lines.append(f"| {title} | {c.name} | {r['ok']}/{r['n']} {what} | {med:.1f} | "
+                         f"{p95:.1f} | {ln:.1f} | {t_ratio} | {l_ratio} |")  # fmt: skip
+    if ompl.simplify_s:
+        notes.append(f"OMPL simplifySolution (not in its times): median "
+                     f"{np.median(ompl.simplify_s) * 1e3:.0f} ms per solved query")  # fmt: skip
+    notes.append(f"whole benchmark: {time.perf_counter() - t_all:.0f} s")
+    return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes)
+
+
+if __name__ == "__main__":
+    print(main())
