@@ -23,6 +23,7 @@ from octopath._core import (
     smooth_path,
     time_parameterise,
 )
+from octopath.serve import Predictor
 
 __all__ = [
     "CollisionChecker",
@@ -33,6 +34,7 @@ __all__ = [
     "Octree",
     "OdometryEKF",
     "PandarDecoder",
+    "Predictor",
     "RRTStar",
     "ReedsShepp",
     "SkidSteer",

@@ -178,6 +178,28 @@ def octree_real_capture(ctx: Context) -> object:
     }
 
 
+# --- hybrid A* and Reeds-Shepp: trigonometry in the search, so libm's last bit may differ ---
+
+
+@case(tolerance_ulp=64)
+def hybrid_astar(ctx: Context) -> dict[str, object]:
+    grid = np.zeros((160, 160), dtype=np.float32)  # 80 x 80 m at 0.5 m
+    xs, ys = ctx.uniform(31, 40, 10, 150), ctx.uniform(32, 40, 10, 150)
+    for x, y in zip(xs.astype(int), ys.astype(int)):
+        grid[y : y + 4, x : x + 4] = 1.0
+    planner = op.HybridAStar(op.SkidSteer.scout2(), footprint=(0.93, 0.7))
+    result = planner.plan_ex(grid, (0.0, 0.0), 0.5, (2.0, 2.0, 0.0), (76.0, 70.0, 1.5))
+    rs = op.ReedsShepp(2.0)
+    q0 = np.stack([ctx.uniform(33, 50, -5, 5), ctx.uniform(34, 50, -5, 5),
+                   ctx.uniform(35, 50, -3, 3)], axis=1)  # fmt: skip
+    return {
+        "found": int(result["found"]),
+        "poses": result["poses"] if result["found"] else np.zeros((0, 3)),
+        "length": result["length"],
+        "reeds_shepp": rs.distances(q0, np.zeros(3)),
+    }
+
+
 def encode(value: object) -> dict[str, object]:
     """A result as hex floats (exact), with its shape, dtype and a hash of its bytes."""
     if isinstance(value, (bool, int, np.integer)) and not isinstance(value, np.floating):
