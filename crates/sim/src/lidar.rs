@@ -1,0 +1,481 @@
+//! A simulated Hesai Pandar40P: 40 lasers at the calibrated elevations and azimuth offsets,
+//! spinning at 10 Hz with a configurable azimuth step, mounted on the robot.
+//!
+//! # Frames
+//!
+//! Scan points are returned in the **sensor frame in REP-103 convention**: x forward (the
+//! sensor's azimuth 0), y left, z up. Hesai's own frame (that of `octopath-lidar`'s decoder) has
+//! y towards azimuth 0 and x towards azimuth 90°, the azimuth growing clockwise seen from above;
+//! a point `(x, y, z)` here is `(−y, x, z)` in Hesai's frame and Hesai's `(x_h, y_h, z_h)` is
+//! `(y_h, −x_h, z_h)` here. So laser `l` in column `k` points along
+//! `(cos e cos a, −cos e sin a, sin e)` with `e` its elevation and `a = k·step + offset_l` its
+//! Hesai azimuth ([`Lidar::beam_direction`]).
+//!
+//! The sensor frame sits on the robot at [`Mount`]: a translation and roll–pitch–yaw (applied
+//! as `R = Rz(yaw) Ry(pitch) Rx(roll)`) from the robot's base frame (REP-103 `base_link`, at
+//! ground level under the robot's centre). World = robot pose ∘ mount ∘ sensor.
+//!
+//! # Timing
+//!
+//! A revolution starting at `t0` lasts `1 / rate_hz`; column `k` of `n` fires at
+//! `t0 + k / (n · rate_hz)`, each laser `l` at that time plus its firing offset from
+//! `octopath_lidar::timing::LASER_FIRING_OFFSET_US` (point times carry it; the geometry uses the
+//! column time). With [`SweepMotion::Sweep`] the sensor pose and the actors are taken at each
+//! column's time (motion distortion as a real spinning sensor shows it, points still in the
+//! sensor frame *at their own firing time*); with [`SweepMotion::Frozen`] (the default) the
+//! whole revolution sees the world and the robot at `t0`, so one pose per scan is exact.
+//!
+//! # Noise and determinism
+//!
+//! Range noise is Gaussian (σ = `range_noise`), dropouts are independent with probability
+//! `dropout`; both come from a ChaCha8 stream seeded with the scan seed, one stream per column,
+//! so results do not depend on how columns are split between threads: serial and parallel scans
+//! are bit-identical.
+
+use octopath_kinematics::Pose2;
+use octopath_lidar::{timing::LASER_FIRING_OFFSET_US, Calibration, LASER_COUNT};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+
+use crate::error::{check_positive, check_range, SimError};
+use crate::geometry::Shape;
+use crate::scene::Scene;
+
+/// Where the sensor sits on the robot: translation (m) and roll, pitch, yaw (rad) of the sensor
+/// frame in the robot's base frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mount {
+    /// Sensor origin in the base frame (m): forward, left, up.
+    pub translation: [f64; 3],
+    /// Roll, pitch, yaw (rad), `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    pub rpy: [f64; 3],
+}
+
+impl Default for Mount {
+    /// On top of a Scout 2.0: centred, 0.9 m above the ground, level, facing forward.
+    fn default() -> Self {
+        Self {
+            translation: [0.0, 0.0, 0.9],
+            rpy: [0.0; 3],
+        }
+    }
+}
+
+impl Mount {
+    /// The rotation matrix (row-major) of the sensor frame in the base frame.
+    pub fn rotation(&self) -> [[f64; 3]; 3] {
+        let (sr, cr) = self.rpy[0].sin_cos();
+        let (sp, cp) = self.rpy[1].sin_cos();
+        let (sy, cy) = self.rpy[2].sin_cos();
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    }
+}
+
+/// Whether the world moves during a revolution (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepMotion {
+    /// Robot and actors at the revolution's start time for every beam.
+    Frozen,
+    /// Robot and actors at each column's firing time.
+    Sweep,
+}
+
+/// Settings of the simulated LiDAR.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LidarConfig {
+    /// Per-laser elevations and azimuth offsets.
+    pub calibration: Calibration,
+    /// Revolutions per second (Hz).
+    pub rate_hz: f64,
+    /// Azimuth step between columns (deg); `360 / step` must be a whole number.
+    pub azimuth_step_deg: f64,
+    /// Sensor pose on the robot.
+    pub mount: Mount,
+    /// Standard deviation of the Gaussian range noise (m); 0 switches it off.
+    pub range_noise: f64,
+    /// Probability that a beam returns nothing.
+    pub dropout: f64,
+    /// Returns nearer than this are dropped (m).
+    pub min_range: f64,
+    /// Returns farther than this are dropped (m).
+    pub max_range: f64,
+    /// Moving or frozen world during a revolution.
+    pub motion: SweepMotion,
+    /// Cast columns in parallel with rayon (results are identical either way).
+    pub parallel: bool,
+}
+
+impl LidarConfig {
+    /// The Pandar40P's defaults for a calibration: 10 Hz, 0.2° step (1800 × 40 = 72 000 beams),
+    /// default mount, 2 cm range noise, no dropouts, 0.3–200 m, frozen world, parallel.
+    pub fn pandar40p(calibration: Calibration) -> Self {
+        Self {
+            calibration,
+            rate_hz: 10.0,
+            azimuth_step_deg: 0.2,
+            mount: Mount::default(),
+            range_noise: 0.02,
+            dropout: 0.0,
+            min_range: 0.3,
+            max_range: 200.0,
+            motion: SweepMotion::Frozen,
+            parallel: true,
+        }
+    }
+}
+
+/// One revolution's returns, struct of arrays (one entry per return).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Scan {
+    /// Revolution start time (s).
+    pub t0: f64,
+    /// Points in the sensor frame (REP-103: x forward, y left, z up), metres.
+    pub points: Vec<[f32; 3]>,
+    /// Laser (ring) index 0..39, the calibration's row order.
+    pub ring: Vec<u8>,
+    /// Column (azimuth step) index.
+    pub column: Vec<u16>,
+    /// Firing time of each return (s).
+    pub time: Vec<f64>,
+}
+
+impl Scan {
+    /// Number of returns.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether there are no returns.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+}
+
+/// Something that gives the robot's ground-truth pose at a time: a fixed [`Pose2`] or a track.
+pub trait PoseAt: Sync {
+    /// The pose at time `t` (s).
+    fn pose_at(&self, t: f64) -> Pose2;
+}
+
+impl PoseAt for Pose2 {
+    fn pose_at(&self, _t: f64) -> Pose2 {
+        *self
+    }
+}
+
+/// Poses at increasing times, linearly interpolated (clamped at the ends).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PoseTrack {
+    /// Times (s), increasing.
+    pub times: Vec<f64>,
+    /// Poses at those times.
+    pub poses: Vec<Pose2>,
+}
+
+impl PoseAt for PoseTrack {
+    fn pose_at(&self, t: f64) -> Pose2 {
+        let n = self.times.len().min(self.poses.len());
+        if n == 0 {
+            return Pose2::default();
+        }
+        if t <= self.times[0] {
+            return self.poses[0];
+        }
+        if t >= self.times[n - 1] {
+            return self.poses[n - 1];
+        }
+        let i = self.times[..n].partition_point(|&v| v <= t).saturating_sub(1);
+        let (t0, t1) = (self.times[i], self.times[i + 1]);
+        let u = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+        let (a, b) = (self.poses[i], self.poses[i + 1]);
+        Pose2::new(
+            a.x + u * (b.x - a.x),
+            a.y + u * (b.y - a.y),
+            a.theta + u * (b.theta - a.theta),
+        )
+    }
+}
+
+/// The simulated sensor: validated settings with the beam directions precomputed.
+#[derive(Debug, Clone)]
+pub struct Lidar {
+    config: LidarConfig,
+    columns: usize,
+    /// Sensor-frame unit directions, column-major: `dirs[k * 40 + l]`.
+    dirs_sensor: Vec<[f64; 3]>,
+    /// The same directions in the base frame's orientation.
+    dirs_base: Vec<[f64; 3]>,
+    mount_t: [f64; 3],
+}
+
+impl Lidar {
+    /// Validates the settings and precomputes the beams.
+    pub fn new(config: LidarConfig) -> Result<Self, SimError> {
+        check_positive("rate_hz", config.rate_hz)?;
+        check_range("rate_hz", config.rate_hz, 0.1, 100.0)?;
+        check_range("azimuth_step_deg", config.azimuth_step_deg, 0.01, 10.0)?;
+        let columns_f = 360.0 / config.azimuth_step_deg;
+        if (columns_f - columns_f.round()).abs() > 1e-6 {
+            return Err(SimError::InvalidParameter {
+                name: "azimuth_step_deg",
+                reason: format!(
+                    "360 / step must be a whole number, got {}",
+                    config.azimuth_step_deg
+                ),
+            });
+        }
+        check_range("range_noise", config.range_noise, 0.0, 10.0)?;
+        check_range("dropout", config.dropout, 0.0, 1.0)?;
+        check_range("min_range", config.min_range, 0.0, 1e4)?;
+        check_positive("max_range", config.max_range)?;
+        if config.max_range <= config.min_range {
+            return Err(SimError::InvalidParameter {
+                name: "max_range",
+                reason: format!(
+                    "must exceed min_range ({}), got {}",
+                    config.min_range, config.max_range
+                ),
+            });
+        }
+        let m = config.mount;
+        if m.translation.iter().chain(m.rpy.iter()).any(|v| !v.is_finite()) {
+            return Err(SimError::NonFinite("mount"));
+        }
+        let columns = columns_f.round() as usize;
+        let r = m.rotation();
+        let mut dirs_sensor = Vec::with_capacity(columns * LASER_COUNT);
+        let mut dirs_base = Vec::with_capacity(columns * LASER_COUNT);
+        let lasers = config.calibration.lasers();
+        for k in 0..columns {
+            for laser in lasers.iter() {
+                let d = direction(
+                    laser.elevation_deg,
+                    k as f64 * config.azimuth_step_deg + laser.azimuth_offset_deg,
+                );
+                dirs_sensor.push(d);
+                dirs_base.push([
+                    r[0][0] * d[0] + r[0][1] * d[1] + r[0][2] * d[2],
+                    r[1][0] * d[0] + r[1][1] * d[1] + r[1][2] * d[2],
+                    r[2][0] * d[0] + r[2][1] * d[1] + r[2][2] * d[2],
+                ]);
+            }
+        }
+        Ok(Self {
+            mount_t: m.translation,
+            config,
+            columns,
+            dirs_sensor,
+            dirs_base,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &LidarConfig {
+        &self.config
+    }
+
+    /// Columns per revolution (`360 / azimuth_step_deg`).
+    pub fn columns(&self) -> usize {
+        self.columns
+    }
+
+    /// Beams per revolution (columns × 40).
+    pub fn beams(&self) -> usize {
+        self.columns * LASER_COUNT
+    }
+
+    /// Duration of one revolution (s).
+    pub fn period(&self) -> f64 {
+        1.0 / self.config.rate_hz
+    }
+
+    /// Unit direction of laser `laser` in column `column`, sensor frame (REP-103); `None` out of
+    /// range.
+    pub fn beam_direction(&self, column: usize, laser: usize) -> Option<[f64; 3]> {
+        (column < self.columns && laser < LASER_COUNT)
+            .then(|| self.dirs_sensor[column * LASER_COUNT + laser])
+    }
+
+    /// The sensor's world position and the rotation base→world for a robot pose (planar).
+    fn origin(&self, pose: Pose2) -> ([f64; 3], f64, f64) {
+        let (s, c) = pose.theta.sin_cos();
+        let t = self.mount_t;
+        (
+            [pose.x + c * t[0] - s * t[1], pose.y + s * t[0] + c * t[1], t[2]],
+            s,
+            c,
+        )
+    }
+
+    /// Scans `scene` for one revolution starting at `t0`, the robot following `trajectory`;
+    /// `seed` drives the noise. Deterministic for given inputs, serial or parallel.
+    pub fn scan(&self, scene: &Scene, trajectory: &dyn PoseAt, t0: f64, seed: u64) -> Scan {
+        let period = self.period();
+        let n = self.columns;
+        let sweep = self.config.motion == SweepMotion::Sweep;
+        // Actors near enough to be seen, with their angular extent from the sensor, so that each
+        // column tests only those it can hit. Sweep mode widens by the motion in a revolution.
+        let mid = if sweep { t0 + 0.5 * period } else { t0 };
+        let pose0 = trajectory.pose_at(mid);
+        let (o0, _, _) = self.origin(pose0);
+        let slack = if sweep {
+            0.5 * period * (scene.max_actor_speed() + 3.0)
+        } else {
+            0.0
+        };
+        let mut culled: Vec<(usize, f64, f64)> = Vec::new(); // (actor, centre azimuth, half width)
+        for (i, a) in scene.actors.iter().enumerate() {
+            let p = a.pose_at(mid);
+            let (dx, dy) = (p.x - o0[0], p.y - o0[1]);
+            let dist = dx.hypot(dy);
+            let rad = a.bounding_radius() + slack;
+            if dist - rad > self.config.max_range {
+                continue;
+            }
+            let half = if dist <= rad + 1e-6 {
+                std::f64::consts::PI
+            } else {
+                (rad / dist).asin()
+            };
+            culled.push((i, dy.atan2(dx), half));
+        }
+        let frozen_shapes: Vec<Shape> = if sweep {
+            Vec::new()
+        } else {
+            culled.iter().map(|&(i, _, _)| scene.actors[i].shape_at(t0)).collect()
+        };
+        let (off_lo, off_hi) = self.config.calibration.lasers().iter().fold(
+            (f64::INFINITY, f64::NEG_INFINITY),
+            |(lo, hi), l| (lo.min(l.azimuth_offset_deg), hi.max(l.azimuth_offset_deg)),
+        );
+        let spread = 0.5 * (off_hi - off_lo).to_radians() + 1e-3;
+        let mid_off = 0.5 * (off_hi + off_lo);
+        // A tilted sensor's beams leave their column's azimuth: no angular culling then.
+        let tilted = self.config.mount.rpy[0] != 0.0 || self.config.mount.rpy[1] != 0.0;
+        let noisy = self.config.range_noise > 0.0 || self.config.dropout > 0.0;
+
+        let column = |k: usize, out: &mut Vec<([f32; 3], u8, u16, f64)>| {
+            let tk = t0 + k as f64 * period / n as f64;
+            let pose = if sweep { trajectory.pose_at(tk) } else { pose0 };
+            let (o, s, c) = self.origin(pose);
+            // World azimuth of the column's centre beam (REP yaw = −Hesai azimuth).
+            let yaw = pose.theta + self.config.mount.rpy[2]
+                - (k as f64 * self.config.azimuth_step_deg + mid_off).to_radians();
+            let mut local: [Shape; 32] = [Shape::Cylinder(crate::geometry::Cylinder {
+                center: [0.0; 2],
+                radius: 0.0,
+                z_min: 0.0,
+                z_max: 0.0,
+            }); 32];
+            let mut n_local = 0;
+            let mut overflow: Vec<Shape> = Vec::new();
+            for (j, &(i, az, half)) in culled.iter().enumerate() {
+                let diff = octopath_kinematics::integrate::wrap_angle(az - yaw).abs();
+                if tilted || diff <= half + spread + 0.02 {
+                    let sh = if sweep {
+                        scene.actors[i].shape_at(tk)
+                    } else {
+                        frozen_shapes[j]
+                    };
+                    if n_local < local.len() {
+                        local[n_local] = sh;
+                        n_local += 1;
+                    } else {
+                        overflow.push(sh);
+                    }
+                }
+            }
+            let actors: &[Shape] = if overflow.is_empty() {
+                &local[..n_local]
+            } else {
+                overflow.extend_from_slice(&local[..n_local]);
+                &overflow
+            };
+            let mut rng = noisy.then(|| {
+                let mut r = ChaCha8Rng::seed_from_u64(seed);
+                r.set_stream(k as u64);
+                r
+            });
+            for l in 0..LASER_COUNT {
+                let idx = k * LASER_COUNT + l;
+                let db = self.dirs_base[idx];
+                let d = [c * db[0] - s * db[1], s * db[0] + c * db[1], db[2]];
+                let hit = scene.cast_ray(o, d, self.config.max_range + 1.0, actors);
+                let (noise, dropped) = match rng.as_mut() {
+                    Some(r) => {
+                        let z: f64 = r.sample(StandardNormal);
+                        let u: f64 = r.random();
+                        (z * self.config.range_noise, u < self.config.dropout)
+                    }
+                    None => (0.0, false),
+                };
+                let Some(t) = hit else { continue };
+                let range = t + noise;
+                if dropped || range < self.config.min_range || range > self.config.max_range {
+                    continue;
+                }
+                let ds = self.dirs_sensor[idx];
+                out.push((
+                    [
+                        (range * ds[0]) as f32,
+                        (range * ds[1]) as f32,
+                        (range * ds[2]) as f32,
+                    ],
+                    l as u8,
+                    k as u16,
+                    tk + LASER_FIRING_OFFSET_US[l] * 1e-6,
+                ));
+            }
+        };
+
+        let chunk = 50usize;
+        let chunks: Vec<Vec<([f32; 3], u8, u16, f64)>> = if self.config.parallel {
+            (0..n.div_ceil(chunk))
+                .into_par_iter()
+                .map(|ci| {
+                    let mut out = Vec::with_capacity(chunk * LASER_COUNT);
+                    for k in ci * chunk..((ci + 1) * chunk).min(n) {
+                        column(k, &mut out);
+                    }
+                    out
+                })
+                .collect()
+        } else {
+            let mut out = Vec::with_capacity(n * LASER_COUNT);
+            for k in 0..n {
+                column(k, &mut out);
+            }
+            vec![out]
+        };
+        let total: usize = chunks.iter().map(Vec::len).sum();
+        let mut scan = Scan {
+            t0,
+            points: Vec::with_capacity(total),
+            ring: Vec::with_capacity(total),
+            column: Vec::with_capacity(total),
+            time: Vec::with_capacity(total),
+        };
+        for ch in chunks {
+            for (p, r, k, t) in ch {
+                scan.points.push(p);
+                scan.ring.push(r);
+                scan.column.push(k);
+                scan.time.push(t);
+            }
+        }
+        scan
+    }
+}
+
+/// Unit direction in the REP-103 sensor frame for an elevation and a Hesai azimuth (deg).
+fn direction(elevation_deg: f64, azimuth_deg: f64) -> [f64; 3] {
+    let (se, ce) = elevation_deg.to_radians().sin_cos();
+    let (sa, ca) = azimuth_deg.to_radians().sin_cos();
+    [ce * ca, -ce * sa, se]
+}
