@@ -58,9 +58,9 @@ pub struct ExpertConfig {
 impl Default for ExpertConfig {
     fn default() -> Self {
         Self {
-            horizon: 3.5,
-            rollout_dt: 0.1,
-            replan_period: 0.1,
+            horizon: 3.6,
+            rollout_dt: 0.2,
+            replan_period: 0.2,
             offset_step: 0.25,
             speed_fractions: [1.0, 0.6, 0.3, 0.0],
             terminal_hold: 2.0,
@@ -167,7 +167,7 @@ struct Progress {
 }
 
 fn track(route: &Route, prev_s: f64, p: [f64; 2]) -> Progress {
-    let pr = route.project(p, Some(prev_s), 2.0);
+    let pr = route.project(p, Some(prev_s), 1.0);
     let len = route.length();
     let mut delta = pr.s - route.normalize_s(prev_s);
     if route.closed && len > 0.0 {
@@ -177,7 +177,7 @@ fn track(route: &Route, prev_s: f64, p: [f64; 2]) -> Progress {
         s: prev_s + delta,
         d: pr.d,
         heading: pr.heading,
-        curvature: route.curvature_at(pr.s),
+        curvature: pr.curvature,
     }
 }
 
@@ -321,7 +321,7 @@ impl Expert {
         let mut ac = f64::INFINITY;
         for a in actors {
             let (c, br) = a.bounding_circle();
-            let far = (c[0] - pose.x).hypot(c[1] - pose.y) - br - r - 0.5 * self.footprint[0];
+            let far = crate::geometry::norm2(c[0] - pose.x, c[1] - pose.y) - br - r - 0.5 * self.footprint[0];
             if far > 3.0 {
                 ac = ac.min(far);
                 continue;

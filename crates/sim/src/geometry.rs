@@ -74,6 +74,12 @@ fn dot2(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[0] + a[1] * b[1]
 }
 
+/// `sqrt(x² + y²)` without `hypot`'s overflow care (slow, and not needed at scene scales).
+#[inline]
+pub(crate) fn norm2(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
+}
+
 /// Distance from `p` to the segment `a → b`.
 #[inline]
 pub fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -85,7 +91,7 @@ pub fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     } else {
         0.0
     };
-    (w[0] - u * e[0]).hypot(w[1] - u * e[1])
+    norm2(w[0] - u * e[0], w[1] - u * e[1])
 }
 
 /// Signed distance from `p` to an axis-aligned rectangle `[-h, h]` centred at the origin.
@@ -93,7 +99,7 @@ pub fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 fn rect_signed_distance(p: [f64; 2], h: [f64; 2]) -> f64 {
     let qx = p[0].abs() - h[0];
     let qy = p[1].abs() - h[1];
-    let outside = qx.max(0.0).hypot(qy.max(0.0));
+    let outside = norm2(qx.max(0.0), qy.max(0.0));
     outside + qx.max(qy).min(0.0)
 }
 
@@ -248,7 +254,7 @@ impl Shape {
                 };
                 rect_signed_distance(r.to_local(p), b.half_extents)
             }
-            Shape::Cylinder(c) => (p[0] - c.center[0]).hypot(p[1] - c.center[1]) - c.radius,
+            Shape::Cylinder(c) => norm2(p[0] - c.center[0], p[1] - c.center[1]) - c.radius,
         }
     }
 

@@ -42,6 +42,8 @@ pub struct Projection {
     pub heading: f64,
     /// Index of the sample at or before `s`.
     pub index: usize,
+    /// Curvature of the route there (1/m, positive turning left).
+    pub curvature: f64,
 }
 
 impl Route {
@@ -209,30 +211,45 @@ impl Route {
     /// around `hint` (an arc length), or the whole route when `hint` is `None`.
     pub fn project(&self, p: [f64; 2], hint: Option<f64>, window: f64) -> Projection {
         let n = self.points.len();
-        let (lo, hi) = match hint {
-            Some(h) => {
-                let k = (window / ROUTE_DS).ceil() as isize;
-                let c = (self.normalize_s(h) / ROUTE_DS).round() as isize;
-                (c - k, c + k)
-            }
-            None => (0, n as isize - 1),
-        };
-        let mut best = (f64::INFINITY, 0usize);
-        for k in lo..=hi {
-            let i = if self.closed {
-                k.rem_euclid(n as isize) as usize
-            } else if k < 0 || k >= n as isize {
-                continue;
-            } else {
-                k as usize
-            };
+        let dist2 = |i: usize| {
             let q = self.points[i];
-            let dd = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
-            if dd < best.0 {
-                best = (dd, i);
+            (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1])
+        };
+        let wrap = |k: isize| -> Option<usize> {
+            if self.closed {
+                Some(k.rem_euclid(n as isize) as usize)
+            } else if k < 0 || k >= n as isize {
+                None
+            } else {
+                Some(k as usize)
             }
-        }
-        let i = best.1;
+        };
+        let i = match hint {
+            Some(h) => {
+                // Descend from the hint's sample towards the nearest one, at most `window` away.
+                let max_steps = (window / ROUTE_DS).ceil() as isize;
+                let c = ((self.normalize_s(h) / ROUTE_DS).round() as isize).min(n as isize - 1);
+                let mut best_k = c;
+                let mut best = wrap(c).map_or(f64::INFINITY, dist2);
+                for dir in [1isize, -1] {
+                    let mut k = best_k;
+                    while (k + dir - c).abs() <= max_steps {
+                        match wrap(k + dir) {
+                            Some(j) if dist2(j) < best => {
+                                best = dist2(j);
+                                k += dir;
+                            }
+                            _ => break,
+                        }
+                    }
+                    best_k = k;
+                }
+                wrap(best_k).unwrap_or(0)
+            }
+            None => (0..n)
+                .min_by(|&a, &b| dist2(a).total_cmp(&dist2(b)))
+                .unwrap_or(0),
+        };
         // Refine on the segment after (or before) the nearest sample.
         let mut out = self.refine(p, i);
         if i > 0 || self.closed {
@@ -264,7 +281,9 @@ impl Route {
             0.0
         };
         let q = [a[0] + u * e[0], a[1] + u * e[1]];
-        let h = self.headings[i] + u * wrap_angle(self.headings[j] - self.headings[i]);
+        let dh = wrap_angle(self.headings[j] - self.headings[i]);
+        let h = self.headings[i] + u * dh;
+        let curvature = if len2 > 0.0 { dh / len2.sqrt() } else { 0.0 };
         let (sh, ch) = h.sin_cos();
         let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
         let d = -sh * dx + ch * dy;
@@ -275,6 +294,7 @@ impl Route {
                 d,
                 heading: h,
                 index: i,
+                curvature,
             },
             dist2,
         )

@@ -540,6 +540,7 @@ struct Gen {
     ceiling: Option<f64>,
     corridor: [f64; 2],
     start_s: f64,
+    crossings: Vec<f64>,
 }
 
 /// How a family makes one route obstacle.
@@ -563,6 +564,7 @@ impl Gen {
             ceiling: None,
             corridor: [-1.5, 1.5],
             start_s: 0.0,
+            crossings: Vec::new(),
         }
     }
 
@@ -671,7 +673,27 @@ impl Gen {
         } else {
             (12.0, (len - 5.0).max(12.5))
         };
-        let s = self.uniform(lo, hi);
+        // Crossings at least 6 m apart, so the robot can always wait between two of them.
+        let mut s = f64::NAN;
+        for _ in 0..30 {
+            let c = self.uniform(lo, hi);
+            let far = self.crossings.iter().all(|&o| {
+                let mut gap = (c - o).abs();
+                if closed {
+                    gap = gap.min(len - gap);
+                }
+                gap >= 6.0
+            });
+            if far {
+                s = c;
+                break;
+            }
+        }
+        if s.is_nan() {
+            // No room for another crossing: walk along the route instead.
+            return self.walker(if d1 > 0.0 { 0.8 * d1 } else { 0.8 * d0 }, [8.0, 30.0]);
+        }
+        self.crossings.push(s);
         let a = self.route().offset_point(s, d0);
         let b = self.route().offset_point(s, d1);
         let v = self.uniform(0.8, 1.4) * self.speed();
