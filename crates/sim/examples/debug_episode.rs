@@ -20,9 +20,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("{c:?}");
     let scene = ep.scene().clone();
     for (i, a) in scene.actors.iter().enumerate() {
-        println!("actor {i}: {:?} {:?} v {:.2} path {:?}", a.kind, a.mode, a.speed, &a.path[..a.path.len().min(3)]);
+        println!(
+            "actor {i}: {:?} {:?} v {:.2} path {:?}",
+            a.kind,
+            a.mode,
+            a.speed,
+            &a.path[..a.path.len().min(3)]
+        );
     }
-    for s in ep.log().iter().filter(|s| s.time > c.time - 4.0 && s.time < c.time + 0.5).step_by(20) {
+    for s in ep
+        .log()
+        .iter()
+        .filter(|s| s.time > c.time - 4.0 && s.time < c.time + 0.5)
+        .step_by(20)
+    {
         let pr = scene.route.project([s.pose.x, s.pose.y], None, 0.0);
         let mut near = String::new();
         for (i, a) in scene.actors.iter().enumerate() {

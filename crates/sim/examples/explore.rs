@@ -30,7 +30,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let st = ep.stats();
             if !st.collisions.is_empty() {
                 coll += 1;
-                println!("  seed {seed}: {:?} style {:?}", st.collisions[0], ep.style());
+                println!(
+                    "  seed {seed}: {:?} style {:?}",
+                    st.collisions[0],
+                    ep.style()
+                );
             }
             dist += st.distance;
             infeas += st.infeasible_plans;

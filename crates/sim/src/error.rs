@@ -19,7 +19,9 @@ pub enum SimError {
     #[error("unknown route shape {0:?} (expected one of: default, straight, s-curve, circle, loop, city, highway)")]
     UnknownRouteShape(String),
     /// A route shape that the chosen family cannot build.
-    #[error("route shape `{shape}` is not available for family `{family}` (available: {available})")]
+    #[error(
+        "route shape `{shape}` is not available for family `{family}` (available: {available})"
+    )]
     ShapeNotInFamily {
         /// The family.
         family: &'static str,
@@ -55,7 +57,12 @@ pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<(), SimEr
 }
 
 /// Returns an error unless `value` is finite and within `[lo, hi]`.
-pub(crate) fn check_range(name: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), SimError> {
+pub(crate) fn check_range(
+    name: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<(), SimError> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {

@@ -317,11 +317,17 @@ impl Expert {
 
     fn clearance(&self, scene: &Scene, pose: &Pose2, actors: &[Shape]) -> (f64, f64) {
         let (cs, r) = self.circles(pose);
-        let st = scene.static_clearance(cs[0]).min(scene.static_clearance(cs[1])) - r;
+        let st = scene
+            .static_clearance(cs[0])
+            .min(scene.static_clearance(cs[1]))
+            - r;
         let mut ac = f64::INFINITY;
         for a in actors {
             let (c, br) = a.bounding_circle();
-            let far = crate::geometry::norm2(c[0] - pose.x, c[1] - pose.y) - br - r - 0.5 * self.footprint[0];
+            let far = crate::geometry::norm2(c[0] - pose.x, c[1] - pose.y)
+                - br
+                - r
+                - 0.5 * self.footprint[0];
             if far > 3.0 {
                 ac = ac.min(far);
                 continue;
@@ -333,7 +339,13 @@ impl Expert {
 
     /// The command for the physics step at time `t` from the robot's true pose and applied
     /// control; replans when due.
-    pub fn command(&mut self, scene: &Scene, t: f64, pose: Pose2, control: (f64, f64)) -> (f64, f64) {
+    pub fn command(
+        &mut self,
+        scene: &Scene,
+        t: f64,
+        pose: Pose2,
+        control: (f64, f64),
+    ) -> (f64, f64) {
         let route = &scene.route;
         let prog = track(route, self.s, [pose.x, pose.y]);
         self.s = prog.s;
@@ -376,9 +388,13 @@ impl Expert {
             .collect();
         let total = delay_steps + steps;
         let shapes_at = |tt: f64| -> Vec<Shape> {
-            relevant.iter().map(|&i| scene.actors[i].shape_at(tt)).collect()
+            relevant
+                .iter()
+                .map(|&i| scene.actors[i].shape_at(tt))
+                .collect()
         };
-        let predicted: Vec<Vec<Shape>> = (0..=total).map(|k| shapes_at(t + k as f64 * dt)).collect();
+        let predicted: Vec<Vec<Shape>> =
+            (0..=total).map(|k| shapes_at(t + k as f64 * dt)).collect();
         let terminal: Vec<Vec<Shape>> = (1..=hold_steps)
             .map(|k| shapes_at(t + total as f64 * dt + 0.5 * k as f64))
             .collect();
@@ -397,7 +413,9 @@ impl Expert {
         let (d_now, _) = current.offset(st.prog.s);
         let [lo, hi] = scene.corridor;
         let n_off = ((hi - lo) / cfg.offset_step).floor() as i64;
-        let mut targets: Vec<f64> = (0..=n_off).map(|i| lo + i as f64 * cfg.offset_step).collect();
+        let mut targets: Vec<f64> = (0..=n_off)
+            .map(|i| lo + i as f64 * cfg.offset_step)
+            .collect();
         targets.push(0.0);
         targets.push(current.d1);
         let v_now = st.control.0;
@@ -427,9 +445,7 @@ impl Expert {
                     current.d1,
                 );
                 let min_clear = min_clear.min(delay_clear);
-                if min_clear >= cfg.hard_margin
-                    && best.as_ref().is_none_or(|(c, _)| cost < *c)
-                {
+                if min_clear >= cfg.hard_margin && best.as_ref().is_none_or(|(c, _)| cost < *c) {
                     best = Some((cost, plan));
                 }
                 // Fallback when nothing is feasible: the most clearance, slower preferred.

@@ -174,10 +174,11 @@ impl Rect2 {
             let (s, c) = yaw.sin_cos();
             for axis in [[c, s], [-s, c]] {
                 let proj = |cs: &[[f64; 2]; 4]| {
-                    cs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                        let v = dot2(*p, axis);
-                        (lo.min(v), hi.max(v))
-                    })
+                    cs.iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                            let v = dot2(*p, axis);
+                            (lo.min(v), hi.max(v))
+                        })
                 };
                 let (alo, ahi) = proj(&ca);
                 let (blo, bhi) = proj(&cb);

@@ -11,16 +11,21 @@
 
 use crate::geometry::Shape;
 
+/// Shapes remembered per ray as already tested (a power of two).
+const MAILBOX: usize = 8;
+
 /// Uniform grid of cells, each listing the indices of the shapes whose (expanded) bounding
 /// rectangle overlaps it.
 #[derive(Debug, Clone)]
 pub struct Grid {
     origin: [f64; 2],
     cell: f64,
+    inv_cell: f64,
     nx: usize,
     ny: usize,
     offsets: Vec<u32>,
     items: Vec<u32>,
+    skip: Vec<u8>,
 }
 
 impl Grid {
@@ -65,21 +70,24 @@ impl Grid {
                 }
             }
         }
+        let skip = chebyshev_skip(&counts, nx, ny);
         Self {
             origin,
             cell,
+            inv_cell: 1.0 / cell,
             nx,
             ny,
             offsets: counts,
             items,
+            skip,
         }
     }
 
     /// The shapes listed in the cell holding `p` (empty outside the grid).
     #[inline]
     pub fn items_at(&self, p: [f64; 2]) -> &[u32] {
-        let fx = (p[0] - self.origin[0]) / self.cell;
-        let fy = (p[1] - self.origin[1]) / self.cell;
+        let fx = (p[0] - self.origin[0]) * self.inv_cell;
+        let fy = (p[1] - self.origin[1]) * self.inv_cell;
         if !(fx >= 0.0 && fy >= 0.0) {
             return &[];
         }
@@ -95,8 +103,24 @@ impl Grid {
         &self.items[self.offsets[c] as usize..self.offsets[c + 1] as usize]
     }
 
+    /// The cell holding the ray point at `t` and the ray parameters of its next x and y
+    /// boundaries.
+    #[inline]
+    fn enter(&self, o: [f64; 3], d: [f64; 3], inv: [f64; 2], t: f64) -> (usize, usize, f64, f64) {
+        let px = o[0] + t * d[0];
+        let py = o[1] + t * d[1];
+        // Truncation is floor for the non-negative values kept (and avoids a libm call).
+        let ix = (((px - self.origin[0]) * self.inv_cell).max(0.0) as usize).min(self.nx - 1);
+        let iy = (((py - self.origin[1]) * self.inv_cell).max(0.0) as usize).min(self.ny - 1);
+        self.cell_times(o, d, inv, ix, iy)
+    }
+
     /// Nearest hit of the ray `o + t d`, `t < t_max`, among `shapes` (the ones the grid was built
     /// from): `(t, shape index)`.
+    ///
+    /// Empty space is skipped: in an empty cell whose Chebyshev distance to the nearest
+    /// non-empty cell is `k ≥ 2`, the ray jumps to the exit of the empty `(2k − 1)²` block
+    /// around it. The result is the same as visiting every cell.
     pub fn cast(
         &self,
         shapes: &[Shape],
@@ -104,20 +128,27 @@ impl Grid {
         d: [f64; 3],
         t_max: f64,
     ) -> Option<(f64, u32)> {
+        // Near-zero horizontal components count as zero (no boundary crossed that way).
+        let dz = |v: f64| if v.abs() < 1e-15 { 0.0 } else { v };
+        let d = [dz(d[0]), dz(d[1]), d[2]];
+        let inv = [
+            if d[0] == 0.0 { 0.0 } else { 1.0 / d[0] },
+            if d[1] == 0.0 { 0.0 } else { 1.0 / d[1] },
+        ];
         let x_max = self.origin[0] + self.nx as f64 * self.cell;
         let y_max = self.origin[1] + self.ny as f64 * self.cell;
         // Clip the horizontal projection to the grid.
         let (mut t0, mut t1) = (0.0_f64, t_max);
-        for (oi, di, lo, hi) in [
-            (o[0], d[0], self.origin[0], x_max),
-            (o[1], d[1], self.origin[1], y_max),
+        for (oi, di, inv_di, lo, hi) in [
+            (o[0], d[0], inv[0], self.origin[0], x_max),
+            (o[1], d[1], inv[1], self.origin[1], y_max),
         ] {
-            if di.abs() < 1e-15 {
+            if di == 0.0 {
                 if oi < lo || oi >= hi {
                     return None;
                 }
             } else {
-                let (ta, tb) = ((lo - oi) / di, (hi - oi) / di);
+                let (ta, tb) = ((lo - oi) * inv_di, (hi - oi) * inv_di);
                 t0 = t0.max(ta.min(tb));
                 t1 = t1.min(ta.max(tb));
             }
@@ -125,38 +156,74 @@ impl Grid {
         if t0 > t1 {
             return None;
         }
-        let px = o[0] + t0 * d[0];
-        let py = o[1] + t0 * d[1];
-        let mut ix = (((px - self.origin[0]) / self.cell).floor().max(0.0) as usize).min(self.nx - 1);
-        let mut iy = (((py - self.origin[1]) / self.cell).floor().max(0.0) as usize).min(self.ny - 1);
-        let step = |di: f64| if di > 0.0 { 1isize } else { -1isize };
-        let (sx, sy) = (step(d[0]), step(d[1]));
-        let next_boundary = |i: usize, s: isize, org: f64| {
-            org + (i as f64 + if s > 0 { 1.0 } else { 0.0 }) * self.cell
-        };
-        let (mut tx, dtx) = if d[0].abs() < 1e-15 {
-            (f64::INFINITY, f64::INFINITY)
+        let (sx, sy) = (d[0] > 0.0, d[1] > 0.0);
+        let dtx = if d[0] == 0.0 {
+            f64::INFINITY
         } else {
-            (
-                (next_boundary(ix, sx, self.origin[0]) - o[0]) / d[0],
-                self.cell / d[0].abs(),
-            )
+            self.cell * inv[0].abs()
         };
-        let (mut ty, dty) = if d[1].abs() < 1e-15 {
-            (f64::INFINITY, f64::INFINITY)
+        let dty = if d[1] == 0.0 {
+            f64::INFINITY
         } else {
-            (
-                (next_boundary(iy, sy, self.origin[1]) - o[1]) / d[1],
-                self.cell / d[1].abs(),
-            )
+            self.cell * inv[1].abs()
         };
+        let (mut ix, mut iy, mut tx, mut ty) = self.enter(o, d, inv, t0);
         let mut best: Option<(f64, u32)> = None;
         let mut limit = t1;
+        let mut mailbox = [u32::MAX; MAILBOX];
+        let mut slot = 0usize;
         loop {
-            for &k in self.cell_items(iy * self.nx + ix) {
-                if let Some(t) = shapes[k as usize].ray(o, d, limit) {
-                    limit = t;
-                    best = Some((t, k));
+            let c = iy * self.nx + ix;
+            let (lo, hi) = (self.offsets[c] as usize, self.offsets[c + 1] as usize);
+            if lo == hi {
+                let k = self.skip[c] as usize;
+                if k >= 2 {
+                    // Exit of the empty block [ix − k + 1, ix + k − 1] × [iy − k + 1, iy + k − 1].
+                    let bx = if sx { ix + k } else { ix + 1 - k.min(ix + 1) };
+                    let by = if sy { iy + k } else { iy + 1 - k.min(iy + 1) };
+                    let ex = if d[0] != 0.0 {
+                        (self.origin[0] + bx as f64 * self.cell - o[0]) * inv[0]
+                    } else {
+                        f64::INFINITY
+                    };
+                    let ey = if d[1] != 0.0 {
+                        (self.origin[1] + by as f64 * self.cell - o[1]) * inv[1]
+                    } else {
+                        f64::INFINITY
+                    };
+                    let exit = ex.min(ey);
+                    if exit >= limit {
+                        break;
+                    }
+                    if exit > tx.min(ty) {
+                        // The cell beyond the block boundary reached first (both at a corner);
+                        // the other index from the position there.
+                        let (mut jx, mut jy, _, _) = self.enter(o, d, inv, exit);
+                        if ex <= ey {
+                            jx = if sx { bx } else { bx.wrapping_sub(1) };
+                        }
+                        if ey <= ex {
+                            jy = if sy { by } else { by.wrapping_sub(1) };
+                        }
+                        if jx >= self.nx || jy >= self.ny {
+                            break;
+                        }
+                        (ix, iy, tx, ty) = self.cell_times(o, d, inv, jx, jy);
+                        continue;
+                    }
+                }
+            } else {
+                for &k in &self.items[lo..hi] {
+                    // Large shapes span many cells: skip those this ray tested lately.
+                    if mailbox.contains(&k) {
+                        continue;
+                    }
+                    mailbox[slot] = k;
+                    slot = (slot + 1) & (MAILBOX - 1);
+                    if let Some(t) = shapes[k as usize].ray(o, d, limit) {
+                        limit = t;
+                        best = Some((t, k));
+                    }
                 }
             }
             let cell_exit = tx.min(ty);
@@ -165,7 +232,7 @@ impl Grid {
             }
             if tx < ty {
                 tx += dtx;
-                if sx > 0 {
+                if sx {
                     ix += 1;
                     if ix >= self.nx {
                         break;
@@ -178,7 +245,7 @@ impl Grid {
                 }
             } else {
                 ty += dty;
-                if sy > 0 {
+                if sy {
                     iy += 1;
                     if iy >= self.ny {
                         break;
@@ -193,6 +260,70 @@ impl Grid {
         }
         best
     }
+
+    /// For cell `(ix, iy)`, the ray parameters of its next x and y boundaries.
+    #[inline]
+    fn cell_times(
+        &self,
+        o: [f64; 3],
+        d: [f64; 3],
+        inv: [f64; 2],
+        ix: usize,
+        iy: usize,
+    ) -> (usize, usize, f64, f64) {
+        let boundary = |i: usize, di: f64, inv_di: f64, org: f64, oi: f64| {
+            if di == 0.0 {
+                f64::INFINITY
+            } else {
+                let b = org + (i as f64 + if di > 0.0 { 1.0 } else { 0.0 }) * self.cell;
+                (b - oi) * inv_di
+            }
+        };
+        (
+            ix,
+            iy,
+            boundary(ix, d[0], inv[0], self.origin[0], o[0]),
+            boundary(iy, d[1], inv[1], self.origin[1], o[1]),
+        )
+    }
+}
+
+/// Chebyshev distance (in cells, capped at 255) from every cell to the nearest non-empty one,
+/// by the exact two-pass 8-neighbour transform.
+fn chebyshev_skip(offsets: &[u32], nx: usize, ny: usize) -> Vec<u8> {
+    let inf = u16::MAX;
+    let mut dist = vec![inf; nx * ny];
+    for c in 0..nx * ny {
+        if offsets[c + 1] > offsets[c] {
+            dist[c] = 0;
+        }
+    }
+    let get = |dist: &Vec<u16>, x: isize, y: isize| -> u16 {
+        if x < 0 || y < 0 || x >= nx as isize || y >= ny as isize {
+            inf
+        } else {
+            dist[y as usize * nx + x as usize]
+        }
+    };
+    for y in 0..ny as isize {
+        for x in 0..nx as isize {
+            let mut v = dist[y as usize * nx + x as usize];
+            for (dx, dy) in [(-1, 0), (-1, -1), (0, -1), (1, -1)] {
+                v = v.min(get(&dist, x + dx, y + dy).saturating_add(1));
+            }
+            dist[y as usize * nx + x as usize] = v;
+        }
+    }
+    for y in (0..ny as isize).rev() {
+        for x in (0..nx as isize).rev() {
+            let mut v = dist[y as usize * nx + x as usize];
+            for (dx, dy) in [(1, 0), (1, 1), (0, 1), (-1, 1)] {
+                v = v.min(get(&dist, x + dx, y + dy).saturating_add(1));
+            }
+            dist[y as usize * nx + x as usize] = v;
+        }
+    }
+    dist.into_iter().map(|v| v.min(255) as u8).collect()
 }
 
 #[cfg(test)]
@@ -227,6 +358,57 @@ mod tests {
                 .filter_map(|(i, s)| s.ray(o, d, 60.0).map(|t| (t, i as u32)))
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             assert_eq!(grid.cast(&shapes, o, d, 60.0), brute, "ray {k}");
+        }
+    }
+
+    #[test]
+    fn empty_space_skipping_matches_brute_force() {
+        use crate::geometry::{OrientedBox, Wall};
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut shapes = Vec::new();
+        for _ in 0..30 {
+            let c = [
+                rng.random_range(-100.0..100.0),
+                rng.random_range(-60.0..60.0),
+            ];
+            shapes.push(Shape::Box(OrientedBox {
+                center: c,
+                half_extents: [rng.random_range(0.2..3.0), rng.random_range(0.2..3.0)],
+                yaw: rng.random_range(0.0..3.0),
+                z_min: 0.0,
+                z_max: 3.0,
+            }));
+        }
+        shapes.push(Shape::Wall(Wall {
+            a: [-90.0, 50.0],
+            b: [80.0, 55.0],
+            z_min: 0.0,
+            z_max: 3.0,
+        }));
+        let grid = Grid::build(&shapes, [-110.0, -70.0, 110.0, 70.0], 2.0, 0.0);
+        for k in 0..20000 {
+            let o = [
+                rng.random_range(-105.0..105.0),
+                rng.random_range(-65.0..65.0),
+                1.0,
+            ];
+            let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let d = match k % 50 {
+                0 => [1.0, 0.0, 0.0],
+                1 => [0.0, -1.0, 0.0],
+                _ => [a.cos(), a.sin(), 0.0],
+            };
+            let brute = shapes
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| s.ray(o, d, 300.0).map(|t| (t, i as u32)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            assert_eq!(
+                grid.cast(&shapes, o, d, 300.0),
+                brute,
+                "ray {k}: {o:?} {d:?}"
+            );
         }
     }
 }

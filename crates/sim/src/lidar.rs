@@ -190,7 +190,9 @@ impl PoseAt for PoseTrack {
         if t >= self.times[n - 1] {
             return self.poses[n - 1];
         }
-        let i = self.times[..n].partition_point(|&v| v <= t).saturating_sub(1);
+        let i = self.times[..n]
+            .partition_point(|&v| v <= t)
+            .saturating_sub(1);
         let (t0, t1) = (self.times[i], self.times[i + 1]);
         let u = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
         let (a, b) = (self.poses[i], self.poses[i + 1]);
@@ -244,7 +246,11 @@ impl Lidar {
             });
         }
         let m = config.mount;
-        if m.translation.iter().chain(m.rpy.iter()).any(|v| !v.is_finite()) {
+        if m.translation
+            .iter()
+            .chain(m.rpy.iter())
+            .any(|v| !v.is_finite())
+        {
             return Err(SimError::NonFinite("mount"));
         }
         let columns = columns_f.round() as usize;
@@ -307,7 +313,11 @@ impl Lidar {
         let (s, c) = pose.theta.sin_cos();
         let t = self.mount_t;
         (
-            [pose.x + c * t[0] - s * t[1], pose.y + s * t[0] + c * t[1], t[2]],
+            [
+                pose.x + c * t[0] - s * t[1],
+                pose.y + s * t[0] + c * t[1],
+                t[2],
+            ],
             s,
             c,
         )
@@ -348,12 +358,19 @@ impl Lidar {
         let frozen_shapes: Vec<Shape> = if sweep {
             Vec::new()
         } else {
-            culled.iter().map(|&(i, _, _)| scene.actors[i].shape_at(t0)).collect()
+            culled
+                .iter()
+                .map(|&(i, _, _)| scene.actors[i].shape_at(t0))
+                .collect()
         };
-        let (off_lo, off_hi) = self.config.calibration.lasers().iter().fold(
-            (f64::INFINITY, f64::NEG_INFINITY),
-            |(lo, hi), l| (lo.min(l.azimuth_offset_deg), hi.max(l.azimuth_offset_deg)),
-        );
+        let (off_lo, off_hi) = self
+            .config
+            .calibration
+            .lasers()
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), l| {
+                (lo.min(l.azimuth_offset_deg), hi.max(l.azimuth_offset_deg))
+            });
         let spread = 0.5 * (off_hi - off_lo).to_radians() + 1e-3;
         let mid_off = 0.5 * (off_hi + off_lo);
         // A tilted sensor's beams leave their column's azimuth: no angular culling then.

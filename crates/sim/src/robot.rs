@@ -189,7 +189,12 @@ impl Robot {
     }
 
     /// One physics step of `dt` seconds under the command `(v, ω)`.
-    pub fn step(&mut self, command: (f64, f64), dt: f64, rng: &mut impl Rng) -> Result<(), SimError> {
+    pub fn step(
+        &mut self,
+        command: (f64, f64),
+        dt: f64,
+        rng: &mut impl Rng,
+    ) -> Result<(), SimError> {
         if !(command.0.is_finite() && command.1.is_finite()) {
             return Err(SimError::NonFinite("command"));
         }
@@ -217,7 +222,8 @@ impl Robot {
         };
         self.readings = readings;
         self.ekf.predict(dt)?;
-        self.ekf.update_wheels(readings.wheels[0], readings.wheels[1])?;
+        self.ekf
+            .update_wheels(readings.wheels[0], readings.wheels[1])?;
         self.ekf.update_gyro(readings.gyro)?;
         Ok(())
     }

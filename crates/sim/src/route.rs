@@ -173,7 +173,11 @@ impl Route {
         if n < 2 {
             return 0.0;
         }
-        let i = self.s.partition_point(|&v| v <= s).saturating_sub(1).min(n - 1);
+        let i = self
+            .s
+            .partition_point(|&v| v <= s)
+            .saturating_sub(1)
+            .min(n - 1);
         let (j, seg) = if i + 1 < n {
             (i + 1, self.s[i + 1] - self.s[i])
         } else if self.closed {

@@ -516,7 +516,8 @@ impl Scene {
         let reach = rect.half_extents[0].hypot(rect.half_extents[1]);
         self.actors.iter().position(|a| {
             let p = a.pose_at(t);
-            let far = (p.x - rect.center[0]).hypot(p.y - rect.center[1]) > reach + a.bounding_radius();
+            let far =
+                (p.x - rect.center[0]).hypot(p.y - rect.center[1]) > reach + a.bounding_radius();
             !far && a.shape_from_pose(&p).overlaps_rect(rect)
         })
     }
@@ -616,7 +617,12 @@ impl Gen {
             f64::NEG_INFINITY,
         ];
         for p in &self.route().points {
-            b = [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])];
+            b = [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ];
         }
         b
     }
@@ -633,7 +639,10 @@ impl Gen {
             .windows(2)
             .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
             .sum();
-        let s0 = self.uniform(0.0, len.max(1e-3) * if mode == PathMode::PingPong { 2.0 } else { 1.0 });
+        let s0 = self.uniform(
+            0.0,
+            len.max(1e-3) * if mode == PathMode::PingPong { 2.0 } else { 1.0 },
+        );
         let size = match kind {
             ActorKind::Pedestrian => [PED_WIDTH, PED_WIDTH, self.uniform(1.55, 1.9)],
             ActorKind::Car => [
@@ -653,11 +662,7 @@ impl Gen {
         let closed = self.route().closed;
         let span = self.uniform(stretch[0], stretch[1]).min(len * 0.9);
         let s0 = self.uniform(0.0, (len - span).max(0.0));
-        let s0 = if closed {
-            self.uniform(0.0, len)
-        } else {
-            s0
-        };
+        let s0 = if closed { self.uniform(0.0, len) } else { s0 };
         let path = self.route().offset_polyline(s0, s0 + span, d, 1.0);
         let v = self.uniform(0.8, 1.4) * self.speed();
         self.actor_on(ActorKind::Pedestrian, path, PathMode::PingPong, v);
@@ -788,11 +793,16 @@ impl Gen {
         let boundary = |s: &Shape| -> Vec<[f64; 2]> {
             match s {
                 Shape::Wall(w) => {
-                    let n = ((w.b[0] - w.a[0]).hypot(w.b[1] - w.a[1]) / 0.1).ceil().max(1.0) as usize;
+                    let n = ((w.b[0] - w.a[0]).hypot(w.b[1] - w.a[1]) / 0.1)
+                        .ceil()
+                        .max(1.0) as usize;
                     (0..=n)
                         .map(|i| {
                             let u = i as f64 / n as f64;
-                            [w.a[0] + u * (w.b[0] - w.a[0]), w.a[1] + u * (w.b[1] - w.a[1])]
+                            [
+                                w.a[0] + u * (w.b[0] - w.a[0]),
+                                w.a[1] + u * (w.b[1] - w.a[1]),
+                            ]
                         })
                         .collect()
                 }
@@ -843,7 +853,12 @@ impl Gen {
         let (c, r) = shape.bounding_circle();
         let mut best = f64::INFINITY;
         for a in &self.actors {
-            let half = 0.5 * a.size[1].max(if a.kind == ActorKind::Car { a.size[0] } else { 0.0 });
+            let half = 0.5
+                * a.size[1].max(if a.kind == ActorKind::Car {
+                    a.size[0]
+                } else {
+                    0.0
+                });
             let n = a.path.len();
             let segs = if a.mode == PathMode::Loop { n } else { n - 1 };
             for i in 0..segs {
@@ -950,15 +965,19 @@ impl Gen {
                 })
                 .map(|o| o.shape)
                 .collect();
-            let crowded = self.obstacles.iter().filter(|o| near.contains(&o.shape)).any(|o| {
-                let gap = Self::footprint_gap(&o.shape, &shape);
-                let wall_like = matches!(
-                    o.kind,
-                    ObstacleKind::Wall | ObstacleKind::Building | ObstacleKind::Barrier
-                );
-                // Touching a wall is fine (nothing passes there); a narrow slit is not.
-                gap < if wall_like { 0.3 } else { min_gap }
-            });
+            let crowded = self
+                .obstacles
+                .iter()
+                .filter(|o| near.contains(&o.shape))
+                .any(|o| {
+                    let gap = Self::footprint_gap(&o.shape, &shape);
+                    let wall_like = matches!(
+                        o.kind,
+                        ObstacleKind::Wall | ObstacleKind::Building | ObstacleKind::Barrier
+                    );
+                    // Touching a wall is fine (nothing passes there); a narrow slit is not.
+                    gap < if wall_like { 0.3 } else { min_gap }
+                });
             if crowded || self.path_gap(&shape) < 0.6 || !self.passable(&near, &shape, s) {
                 continue;
             }
@@ -1124,9 +1143,19 @@ impl Gen {
                 let path = match lane {
                     0 | 1 => {
                         let y = 5.0 + 3.5 * lane as f64;
-                        vec![[x0 - 200.0, y], [x1 + 200.0, y], [x1 + 200.0, 16.5], [x0 - 200.0, 16.5]]
+                        vec![
+                            [x0 - 200.0, y],
+                            [x1 + 200.0, y],
+                            [x1 + 200.0, 16.5],
+                            [x0 - 200.0, 16.5],
+                        ]
                     }
-                    _ => vec![[x1 + 200.0, 12.0], [x0 - 200.0, 12.0], [x0 - 200.0, 16.5], [x1 + 200.0, 16.5]],
+                    _ => vec![
+                        [x1 + 200.0, 12.0],
+                        [x0 - 200.0, 12.0],
+                        [x0 - 200.0, 16.5],
+                        [x1 + 200.0, 16.5],
+                    ],
                 };
                 self.actor_on(ActorKind::Car, path, PathMode::Loop, v);
             }
@@ -1166,15 +1195,29 @@ impl Gen {
         for i in 0..n_cars {
             let v = self.uniform(6.0, 12.0) * self.speed();
             let path = if i % 2 == 0 {
-                vec![[x0 - 60.0, 5.25], [x1 + 60.0, 5.25], [x1 + 60.0, 8.75], [x0 - 60.0, 8.75]]
+                vec![
+                    [x0 - 60.0, 5.25],
+                    [x1 + 60.0, 5.25],
+                    [x1 + 60.0, 8.75],
+                    [x0 - 60.0, 8.75],
+                ]
             } else {
-                vec![[x1 + 60.0, 8.75], [x0 - 60.0, 8.75], [x0 - 60.0, 5.25], [x1 + 60.0, 5.25]]
+                vec![
+                    [x1 + 60.0, 8.75],
+                    [x0 - 60.0, 8.75],
+                    [x0 - 60.0, 5.25],
+                    [x1 + 60.0, 5.25],
+                ]
             };
             self.actor_on(ActorKind::Car, path, PathMode::Loop, v);
         }
         for i in 0..(n - n_cars) {
             if i % 2 == 0 {
-                let d = if self.rng.random_bool(0.5) { -5.8 } else { 13.8 };
+                let d = if self.rng.random_bool(0.5) {
+                    -5.8
+                } else {
+                    13.8
+                };
                 self.walker(d, [15.0, 60.0]);
             } else {
                 self.crosser(-6.0, 14.0);
@@ -1268,7 +1311,11 @@ impl Gen {
         let n_cars = n / 3;
         for i in 0..n_cars {
             let v = self.uniform(4.0, 8.0) * self.speed();
-            let (d, rev) = if i % 2 == 0 { (-6.5, false) } else { (-10.0, true) };
+            let (d, rev) = if i % 2 == 0 {
+                (-6.5, false)
+            } else {
+                (-10.0, true)
+            };
             let mut path = self.route().offset_polyline(0.0, len, d, 1.0);
             path.pop();
             if rev {

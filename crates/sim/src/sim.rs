@@ -127,7 +127,12 @@ impl Simulator {
     }
 
     /// Starts an episode in a given (for example hand-built) scene.
-    pub fn episode_in(&self, scene: Arc<Scene>, seed: u64, mode: Mode) -> Result<Episode, SimError> {
+    pub fn episode_in(
+        &self,
+        scene: Arc<Scene>,
+        seed: u64,
+        mode: Mode,
+    ) -> Result<Episode, SimError> {
         let (p, h) = scene.route.at(scene.start_s);
         let start = Pose2::new(p[0], p[1], h);
         let mut robot_rng = ChaCha8Rng::seed_from_u64(seed);
