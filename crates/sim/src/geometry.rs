@@ -117,7 +117,7 @@ pub struct Rect2 {
 impl Rect2 {
     /// `p` in the rectangle's own frame.
     #[inline]
-    fn to_local(&self, p: [f64; 2]) -> [f64; 2] {
+    fn local(&self, p: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.yaw.sin_cos();
         let dx = p[0] - self.center[0];
         let dy = p[1] - self.center[1];
@@ -144,8 +144,8 @@ impl Rect2 {
 
     /// Whether the segment `a → b` touches the rectangle (Liang–Barsky clip in its frame).
     fn hits_segment(&self, a: [f64; 2], b: [f64; 2]) -> bool {
-        let p = self.to_local(a);
-        let q = self.to_local(b);
+        let p = self.local(a);
+        let q = self.local(b);
         let d = [q[0] - p[0], q[1] - p[1]];
         let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
         for i in 0..2 {
@@ -253,7 +253,7 @@ impl Shape {
                     half_extents: b.half_extents,
                     yaw: b.yaw,
                 };
-                rect_signed_distance(r.to_local(p), b.half_extents)
+                rect_signed_distance(r.local(p), b.half_extents)
             }
             Shape::Cylinder(c) => norm2(p[0] - c.center[0], p[1] - c.center[1]) - c.radius,
         }
@@ -269,7 +269,7 @@ impl Shape {
                 yaw: b.yaw,
             }),
             Shape::Cylinder(c) => {
-                rect_signed_distance(rect.to_local(c.center), rect.half_extents) <= c.radius
+                rect_signed_distance(rect.local(c.center), rect.half_extents) <= c.radius
             }
         }
     }

@@ -377,7 +377,7 @@ impl Lidar {
         let tilted = self.config.mount.rpy[0] != 0.0 || self.config.mount.rpy[1] != 0.0;
         let noisy = self.config.range_noise > 0.0 || self.config.dropout > 0.0;
 
-        let column = |k: usize, out: &mut Vec<([f32; 3], u8, u16, f64)>| {
+        let column = |k: usize, out: &mut Vec<Return>| {
             let tk = t0 + k as f64 * period / n as f64;
             let pose = if sweep { trajectory.pose_at(tk) } else { pose0 };
             let (o, s, c) = self.origin(pose);
@@ -419,7 +419,7 @@ impl Lidar {
                 r.set_stream(k as u64);
                 r
             });
-            for l in 0..LASER_COUNT {
+            for (l, firing_offset) in LASER_FIRING_OFFSET_US.iter().enumerate() {
                 let idx = k * LASER_COUNT + l;
                 let db = self.dirs_base[idx];
                 let d = [c * db[0] - s * db[1], s * db[0] + c * db[1], db[2]];
@@ -446,13 +446,13 @@ impl Lidar {
                     ],
                     l as u8,
                     k as u16,
-                    tk + LASER_FIRING_OFFSET_US[l] * 1e-6,
+                    tk + firing_offset * 1e-6,
                 ));
             }
         };
 
         let chunk = 50usize;
-        let chunks: Vec<Vec<([f32; 3], u8, u16, f64)>> = if self.config.parallel {
+        let chunks: Vec<Vec<Return>> = if self.config.parallel {
             (0..n.div_ceil(chunk))
                 .into_par_iter()
                 .map(|ci| {
@@ -489,6 +489,9 @@ impl Lidar {
         scan
     }
 }
+
+/// One return before it is split into the scan's arrays: point, ring, column, time.
+type Return = ([f32; 3], u8, u16, f64);
 
 /// Unit direction in the REP-103 sensor frame for an elevation and a Hesai azimuth (deg).
 fn direction(elevation_deg: f64, azimuth_deg: f64) -> [f64; 3] {

@@ -412,7 +412,7 @@ impl Episode {
         self.stats.distance += (p.x - before.x).hypot(p.y - before.y);
         self.record_sample(cmd);
         let spf = self.sim.steps_per_frame;
-        if self.step % spf != 0 {
+        if !self.step.is_multiple_of(spf) {
             return Ok(None);
         }
         // The revolution [t0, t0 + T) is complete.

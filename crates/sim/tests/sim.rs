@@ -143,12 +143,11 @@ fn box_face_at_known_distance() {
     for (p, &k) in scan.points.iter().zip(&scan.column) {
         let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
         // Beams well inside the face's angular extent and above the ground hit x = 10 exactly.
-        if (k as usize) < 50 || (k as usize) > lidar.columns() - 50 {
-            if z > -0.99 {
-                assert!((x - 10.0).abs() < 1e-4, "column {k}: x = {x}");
-                assert!(y.abs() < 20.0);
-                on_face += 1;
-            }
+        let near_forward = (k as usize) < 50 || (k as usize) > lidar.columns() - 50;
+        if near_forward && z > -0.99 {
+            assert!((x - 10.0).abs() < 1e-4, "column {k}: x = {x}");
+            assert!(y.abs() < 20.0);
+            on_face += 1;
         }
     }
     assert!(on_face > 2000, "{on_face} face points");
