@@ -3,9 +3,10 @@ use octopath_sim::{Family, Mode, RouteShape, SceneParams, SimConfig, Simulator};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a: Vec<String> = std::env::args().collect();
-    let fam: Family = a[1].parse()?;
-    let shape: RouteShape = a[2].parse()?;
-    let seed: u64 = a[3].parse()?;
+    let usage = "usage: debug_episode FAMILY SHAPE SEED [DURATION]";
+    let fam: Family = a.get(1).ok_or(usage)?.parse()?;
+    let shape: RouteShape = a.get(2).ok_or(usage)?.parse()?;
+    let seed: u64 = a.get(3).ok_or(usage)?.parse()?;
     let mut p = SceneParams::new(fam);
     p.route_shape = shape;
     let mut cfg = SimConfig::new(p, None);

@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let cal = Calibration::from_csv(&std::fs::read_to_string(path)?)?;
     let mut cfg = LidarConfig::pandar40p(cal);
-    cfg.parallel = false;
+    cfg.parallel = std::env::var("PAR").is_ok();
     let lidar = Lidar::new(cfg)?;
     for fam in [Family::Streets, Family::Indoor, Family::Outdoor] {
         let scene = Scene::generate(&SceneParams::new(fam), 1)?;

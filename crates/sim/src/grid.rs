@@ -117,10 +117,6 @@ impl Grid {
 
     /// Nearest hit of the ray `o + t d`, `t < t_max`, among `shapes` (the ones the grid was built
     /// from): `(t, shape index)`.
-    ///
-    /// Empty space is skipped: in an empty cell whose Chebyshev distance to the nearest
-    /// non-empty cell is `k ≥ 2`, the ray jumps to the exit of the empty `(2k − 1)²` block
-    /// around it. The result is the same as visiting every cell.
     pub fn cast(
         &self,
         shapes: &[Shape],
@@ -128,6 +124,100 @@ impl Grid {
         d: [f64; 3],
         t_max: f64,
     ) -> Option<(f64, u32)> {
+        let mut best: Option<(f64, u32)> = None;
+        let mut limit = t_max;
+        let mut mailbox = [u32::MAX; MAILBOX];
+        let mut slot = 0usize;
+        self.traverse(o, d, t_max, |items, _, _| {
+            for &k in items {
+                // Large shapes span many cells: skip those this ray tested lately.
+                if mailbox.contains(&k) {
+                    continue;
+                }
+                mailbox[slot] = k;
+                slot = (slot + 1) & (MAILBOX - 1);
+                if let Some(t) = shapes[k as usize].ray(o, d, limit) {
+                    limit = t;
+                    best = Some((t, k));
+                }
+            }
+            limit
+        });
+        best
+    }
+
+    /// Casts a group of rays from `o` that share the unit horizontal direction `u`: ray `i` is
+    /// `o + t (c_i u, s_i)` with `c_i = cos e_i > 0`, `s_i = sin e_i`, sought for
+    /// `t < limits[i]`. One traversal serves them all (the beams of one LiDAR column with the
+    /// same azimuth offset). Writes each ray's nearest hit parameter into `hits` (`None` if
+    /// none), exactly as [`Self::cast`] would find it ray by ray.
+    pub fn cast_group(
+        &self,
+        shapes: &[Shape],
+        o: [f64; 3],
+        u: [f64; 2],
+        slopes: &[(f64, f64)],
+        limits: &mut [f64],
+        hits: &mut [Option<f64>],
+    ) {
+        // Traverse in horizontal distance r = t c_i.
+        let mut r_lim = [0.0f64; 64];
+        let n = slopes.len().min(64);
+        let mut r_max = 0.0f64;
+        for i in 0..n {
+            r_lim[i] = limits[i] * slopes[i].0;
+            r_max = r_max.max(r_lim[i]);
+            hits[i] = None;
+        }
+        if r_max <= 0.0 {
+            return;
+        }
+        let mut mailbox = [u32::MAX; MAILBOX];
+        let mut slot = 0usize;
+        self.traverse(o, [u[0], u[1], 0.0], r_max, |items, r_in, _| {
+            for &k in items {
+                if mailbox.contains(&k) {
+                    continue;
+                }
+                mailbox[slot] = k;
+                slot = (slot + 1) & (MAILBOX - 1);
+                let shape = &shapes[k as usize];
+                for i in 0..n {
+                    if r_lim[i] <= r_in {
+                        continue;
+                    }
+                    let (c, s) = slopes[i];
+                    let d = [c * u[0], c * u[1], s];
+                    if let Some(t) = shape.ray(o, d, limits[i]) {
+                        limits[i] = t;
+                        r_lim[i] = t * c;
+                        hits[i] = Some(t);
+                    }
+                }
+            }
+            let mut m = 0.0f64;
+            for &r in &r_lim[..n] {
+                m = m.max(r);
+            }
+            m
+        });
+    }
+
+    /// Visits, front to back, the non-empty cells that the horizontal projection of `o + t d`
+    /// crosses for `t < t_max`: `visit(items, t_in, t_out)` gets a cell's shape indices and the
+    /// ray parameters where the ray enters and leaves it, and returns the parameter beyond which
+    /// nothing more is wanted (the traversal stops at the first cell starting past it).
+    ///
+    /// Empty space is skipped: in an empty cell whose Chebyshev distance to the nearest
+    /// non-empty cell is `k ≥ 2`, the ray jumps to the exit of the empty `(2k − 1)²` block
+    /// around it. The result is the same as visiting every cell.
+    pub fn traverse(
+        &self,
+        o: [f64; 3],
+        d: [f64; 3],
+        t_max: f64,
+        mut visit: impl FnMut(&[u32], f64, f64) -> f64,
+    ) {
         // Near-zero horizontal components count as zero (no boundary crossed that way).
         let dz = |v: f64| if v.abs() < 1e-15 { 0.0 } else { v };
         let d = [dz(d[0]), dz(d[1]), d[2]];
@@ -145,7 +235,7 @@ impl Grid {
         ] {
             if di == 0.0 {
                 if oi < lo || oi >= hi {
-                    return None;
+                    return;
                 }
             } else {
                 let (ta, tb) = ((lo - oi) * inv_di, (hi - oi) * inv_di);
@@ -154,7 +244,7 @@ impl Grid {
             }
         }
         if t0 > t1 {
-            return None;
+            return;
         }
         let (sx, sy) = (d[0] > 0.0, d[1] > 0.0);
         let dtx = if d[0] == 0.0 {
@@ -168,10 +258,8 @@ impl Grid {
             self.cell * inv[1].abs()
         };
         let (mut ix, mut iy, mut tx, mut ty) = self.enter(o, d, inv, t0);
-        let mut best: Option<(f64, u32)> = None;
         let mut limit = t1;
-        let mut mailbox = [u32::MAX; MAILBOX];
-        let mut slot = 0usize;
+        let mut t_in = t0;
         loop {
             let c = iy * self.nx + ix;
             let (lo, hi) = (self.offsets[c] as usize, self.offsets[c + 1] as usize);
@@ -209,27 +297,18 @@ impl Grid {
                             break;
                         }
                         (ix, iy, tx, ty) = self.cell_times(o, d, inv, jx, jy);
+                        t_in = exit;
                         continue;
                     }
                 }
             } else {
-                for &k in &self.items[lo..hi] {
-                    // Large shapes span many cells: skip those this ray tested lately.
-                    if mailbox.contains(&k) {
-                        continue;
-                    }
-                    mailbox[slot] = k;
-                    slot = (slot + 1) & (MAILBOX - 1);
-                    if let Some(t) = shapes[k as usize].ray(o, d, limit) {
-                        limit = t;
-                        best = Some((t, k));
-                    }
-                }
+                limit = limit.min(visit(&self.items[lo..hi], t_in, tx.min(ty)));
             }
             let cell_exit = tx.min(ty);
             if cell_exit >= limit {
                 break;
             }
+            t_in = cell_exit;
             if tx < ty {
                 tx += dtx;
                 if sx {
@@ -258,7 +337,6 @@ impl Grid {
                 }
             }
         }
-        best
     }
 
     /// For cell `(ix, iy)`, the ray parameters of its next x and y boundaries.

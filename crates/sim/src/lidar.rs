@@ -25,6 +25,13 @@
 //! sensor frame *at their own firing time*); with [`SweepMotion::Frozen`] (the default) the
 //! whole revolution sees the world and the robot at `t0`, so one pose per scan is exact.
 //!
+//! # Casting
+//!
+//! With a level mount (no roll or pitch) the lasers of one column that share an azimuth offset
+//! (the Pandar40P has three offsets) point along one horizontal direction, so one grid
+//! traversal serves each such group ([`crate::Scene::cast_group`]); a tilted mount casts beam by
+//! beam. Either way the intersections are exact and analytic.
+//!
 //! # Noise and determinism
 //!
 //! Range noise is Gaussian (σ = `range_noise`), dropouts are independent with probability
@@ -214,6 +221,8 @@ pub struct Lidar {
     /// The same directions in the base frame's orientation.
     dirs_base: Vec<[f64; 3]>,
     mount_t: [f64; 3],
+    /// Lasers sharing an azimuth offset: (offset in deg, lasers, their (cos e, sin e)).
+    groups: Vec<LaserGroup>,
 }
 
 impl Lidar {
@@ -272,7 +281,19 @@ impl Lidar {
                 ]);
             }
         }
+        let mut groups: Vec<LaserGroup> = Vec::new();
+        for (l, laser) in lasers.iter().enumerate() {
+            let (se, ce) = laser.elevation_deg.to_radians().sin_cos();
+            match groups.iter_mut().find(|g| g.0 == laser.azimuth_offset_deg) {
+                Some(g) => {
+                    g.1.push(l);
+                    g.2.push((ce, se));
+                }
+                None => groups.push((laser.azimuth_offset_deg, vec![l], vec![(ce, se)])),
+            }
+        }
         Ok(Self {
+            groups,
             mount_t: m.translation,
             config,
             columns,
@@ -419,11 +440,36 @@ impl Lidar {
                 r.set_stream(k as u64);
                 r
             });
+            let mut hits = [None; LASER_COUNT];
+            if tilted {
+                for (l, hit) in hits.iter_mut().enumerate() {
+                    let db = self.dirs_base[k * LASER_COUNT + l];
+                    let d = [c * db[0] - s * db[1], s * db[0] + c * db[1], db[2]];
+                    *hit = scene.cast_ray(o, d, self.config.max_range + 1.0, actors);
+                }
+            } else {
+                // Level sensor: the lasers of one azimuth offset share a horizontal direction.
+                let mut group_hits = [None; LASER_COUNT];
+                for (offset, lasers, slopes) in &self.groups {
+                    let yaw = pose.theta + self.config.mount.rpy[2]
+                        - (k as f64 * self.config.azimuth_step_deg + offset).to_radians();
+                    let (sy, cy) = yaw.sin_cos();
+                    scene.cast_group(
+                        o,
+                        [cy, sy],
+                        slopes,
+                        self.config.max_range + 1.0,
+                        actors,
+                        &mut group_hits[..lasers.len()],
+                    );
+                    for (j, &l) in lasers.iter().enumerate() {
+                        hits[l] = group_hits[j];
+                    }
+                }
+            }
             for (l, firing_offset) in LASER_FIRING_OFFSET_US.iter().enumerate() {
                 let idx = k * LASER_COUNT + l;
-                let db = self.dirs_base[idx];
-                let d = [c * db[0] - s * db[1], s * db[0] + c * db[1], db[2]];
-                let hit = scene.cast_ray(o, d, self.config.max_range + 1.0, actors);
+                let hit = hits[l];
                 let (noise, dropped) = match rng.as_mut() {
                     Some(r) => {
                         let z: f64 = r.sample(StandardNormal);
@@ -489,6 +535,9 @@ impl Lidar {
         scan
     }
 }
+
+/// Lasers sharing one azimuth offset: the offset (deg), their indices, their `(cos e, sin e)`.
+type LaserGroup = (f64, Vec<usize>, Vec<(f64, f64)>);
 
 /// One return before it is split into the scan's arrays: point, ring, column, time.
 type Return = ([f32; 3], u8, u16, f64);

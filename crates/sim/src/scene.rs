@@ -491,6 +491,76 @@ impl Scene {
         hit.then_some(limit)
     }
 
+    /// [`Self::cast_ray`] for a group of rays from `o` sharing the unit horizontal direction
+    /// `u`: ray `i` has direction `(c_i u, s_i)` (`slopes[i] = (c_i, s_i)`, `c_i > 0`). Writes
+    /// each ray's hit parameter into `hits`. One grid traversal serves the whole group.
+    pub fn cast_group(
+        &self,
+        o: [f64; 3],
+        u: [f64; 2],
+        slopes: &[(f64, f64)],
+        t_max: f64,
+        actors: &[Shape],
+        hits: &mut [Option<f64>],
+    ) {
+        let n = slopes.len().min(64).min(hits.len());
+        let mut limit = [t_max; 64];
+        let mut grid_limit = [0.0f64; 64];
+        for i in 0..n {
+            let s = slopes[i].1;
+            hits[i] = None;
+            if self.ground && s < 0.0 && o[2] > 0.0 {
+                let t = -o[2] / s;
+                if t < limit[i] {
+                    limit[i] = t;
+                    hits[i] = Some(t);
+                }
+            }
+            if let Some(c) = self.ceiling {
+                if s > 0.0 && o[2] < c {
+                    let t = (c - o[2]) / s;
+                    if t < limit[i] {
+                        limit[i] = t;
+                        hits[i] = Some(t);
+                    }
+                }
+            }
+            grid_limit[i] = limit[i];
+            if s > 0.0 {
+                grid_limit[i] = if o[2] >= self.z_top {
+                    0.0
+                } else {
+                    grid_limit[i].min((self.z_top - o[2]) / s)
+                };
+            }
+        }
+        let mut grid_hits = [None; 64];
+        self.ray_grid.cast_group(
+            &self.shapes,
+            o,
+            u,
+            &slopes[..n],
+            &mut grid_limit[..n],
+            &mut grid_hits[..n],
+        );
+        for i in 0..n {
+            if let Some(t) = grid_hits[i] {
+                limit[i] = t;
+                hits[i] = Some(t);
+            }
+            if !actors.is_empty() {
+                let (c, s) = slopes[i];
+                let d = [c * u[0], c * u[1], s];
+                for a in actors {
+                    if let Some(t) = a.ray(o, d, limit[i]) {
+                        limit[i] = t;
+                        hits[i] = Some(t);
+                    }
+                }
+            }
+        }
+    }
+
     /// Signed distance from `p` to the nearest static footprint, capped at [`CLEARANCE_CAP`].
     #[inline]
     pub fn static_clearance(&self, p: [f64; 2]) -> f64 {

@@ -541,3 +541,24 @@ fn bad_parameters_are_rejected() {
     assert!(Scene::from_parts(Vec::new(), Vec::new(), one, None, [-1.0, 1.0]).is_err());
     let _ = Arc::new(empty_scene(None));
 }
+
+#[test]
+fn tilted_mount_points_land_on_the_ground() {
+    // Roll, pitch and yaw on the mount: every return of a ground-only scene, taken back through
+    // the mount transform, lies on z = 0 (and the per-beam path agrees with the frame docs).
+    let mut c = exact_lidar(calibration());
+    c.azimuth_step_deg = 1.0;
+    c.mount = octopath_sim::Mount {
+        translation: [0.2, -0.1, 1.2],
+        rpy: [0.05, 0.1, 0.3],
+    };
+    let lidar = Lidar::new(c.clone()).unwrap();
+    let scan = lidar.scan(&empty_scene(None), &Pose2::new(2.0, 1.0, 0.4), 0.0, 1);
+    assert!(scan.len() > 5000);
+    let r = c.mount.rotation();
+    for p in &scan.points {
+        let p = [p[0] as f64, p[1] as f64, p[2] as f64];
+        let z = r[2][0] * p[0] + r[2][1] * p[1] + r[2][2] * p[2] + c.mount.translation[2];
+        assert!(z.abs() < 1e-4, "z = {z}");
+    }
+}
