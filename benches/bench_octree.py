@@ -122,6 +122,10 @@ def main() -> str:
     lines.append(
         f"| dense 256x256x32, OctoMap leaf_bbx iterator | {c_om:.3f} | {w_om:.3f} | 1.0x | 1.0x |"
     )
-    lines.append(f"| dense 256x256x32, ours dense_window | {c_ours:.3f} | {w_ours:.3f} | "
+    lines.append(f"| dense 256x256x32, ours dense_window, 1 thread | {c_ours:.3f} | {w_ours:.3f} | "
                  f"{c_om / c_ours:.1f}x | {w_om / w_ours:.1f}x |")  # fmt: skip
+    ours.threads = os.cpu_count() or 1
+    c_par, w_par, _ = timed(lambda: ours.dense_window((0.0, 0.0), 0.0, shape, cell, z))
+    lines.append(f"| dense 256x256x32, ours dense_window, {ours.threads} threads | {c_par:.3f} | "
+                 f"{w_par:.3f} | {c_om / c_par:.1f}x | {w_om / w_par:.1f}x |")  # fmt: skip
     return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes)
