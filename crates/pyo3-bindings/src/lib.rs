@@ -10,6 +10,7 @@ mod kinematics;
 mod lidar;
 mod octree;
 mod planner;
+mod sim;
 
 use pyo3::prelude::*;
 
@@ -21,5 +22,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     lidar::register(m)?;
     octree::register(m)?;
     planner::register(m)?;
+    sim::register(m)?;
     Ok(())
 }
