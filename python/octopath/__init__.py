@@ -10,6 +10,7 @@ from __future__ import annotations
 from octopath._core import (
     CollisionChecker,
     Dubins,
+    Episode,
     FormatError,
     HybridAStar,
     IcrFit,
@@ -18,6 +19,7 @@ from octopath._core import (
     PandarDecoder,
     ReedsShepp,
     RRTStar,
+    Simulator,
     SkidSteer,
     __version__,
     smooth_path,
@@ -28,6 +30,7 @@ from octopath.serve import Predictor
 __all__ = [
     "CollisionChecker",
     "Dubins",
+    "Episode",
     "FormatError",
     "HybridAStar",
     "IcrFit",
@@ -37,6 +40,7 @@ __all__ = [
     "Predictor",
     "RRTStar",
     "ReedsShepp",
+    "Simulator",
     "SkidSteer",
     "__version__",
     "smooth_path",

@@ -10,6 +10,7 @@ __version__: str
 __all__ = [
     "CollisionChecker",
     "Dubins",
+    "Episode",
     "FormatError",
     "HybridAStar",
     "IcrFit",
@@ -18,6 +19,7 @@ __all__ = [
     "PandarDecoder",
     "RRTStar",
     "ReedsShepp",
+    "Simulator",
     "SkidSteer",
     "__version__",
     "smooth_path",
@@ -560,3 +562,96 @@ def time_parameterise(
     alpha_max: float | None = None,
 ) -> _FloatArray:
     """The path's poses at ``times`` (s) under the robot's limits: ``(len(times), 3)``."""
+
+# ---- simulator -------------------------------------------------------------------------------
+# World REP-103 (x, y on the ground, z up); scan points in the LiDAR's REP-103 sensor frame.
+
+class _Frame(TypedDict):
+    index: int
+    t: float
+    points: _F32
+    ring: npt.NDArray[np.uint8]
+    column: npt.NDArray[np.uint16]
+    time: _FloatArray
+    pose_true: _FloatArray
+    estimate: _FloatArray
+    wheels: _FloatArray
+    gyro: float
+    scan_seed: int
+
+class _ReplayScan(TypedDict):
+    points: _F32
+    ring: npt.NDArray[np.uint8]
+    column: npt.NDArray[np.uint16]
+    time: _FloatArray
+
+@final
+class Simulator:
+    """A validated simulator configuration; bad parameters raise ``ValueError`` here.
+
+    ``calibration``: the Pandar40P's vendor CSV, or None for no scans (fast expert-only runs).
+    """
+
+    def __new__(
+        cls,
+        family: str = "indoor",
+        calibration: _Path | None = None,
+        *,
+        duration: float = 30.0,
+        obstacle_density: float = 6.0,
+        on_route_fraction: float = 0.4,
+        actor_count: int = 6,
+        actor_speed_scale: float = 1.0,
+        size: float = 1.0,
+        route_shape: str | None = None,
+        azimuth_step: float = 0.2,
+        range_noise: float = 0.02,
+        dropout: float = 0.0,
+        min_range: float = 0.3,
+        max_range: float = 200.0,
+        mount_height: float = 0.9,
+        parallel: bool = True,
+    ) -> Simulator: ...
+    def episode(self, seed: int, mode: str = "record") -> Episode:
+        """Starts episode ``seed``: ``"record"`` (the expert drives) or ``"drive"``."""
+    def scene(self, seed: int) -> dict[str, Any]:
+        """The scene of episode ``seed`` (see ``Episode.scene``)."""
+    @property
+    def params(self) -> dict[str, Any]: ...
+    @property
+    def mount(self) -> tuple[float, float, float, float, float, float] | None: ...
+    @property
+    def has_lidar(self) -> bool: ...
+    @property
+    def beams(self) -> int: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def family(self) -> str: ...
+
+@final
+class Episode:
+    """An episode in progress: ``next_frame`` (record mode) or ``step_with`` (drive mode)."""
+
+    def next_frame(self) -> _Frame | None:
+        """The expert drives to the next LiDAR frame; None once the episode is over."""
+    def step_with(self, v: float, omega: float) -> _Frame | None:
+        """Drive mode: one physics step under ``(v, omega)``; the frame it completes, if any."""
+    @property
+    def done(self) -> bool: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def pose(self) -> _FloatArray: ...
+    @property
+    def estimate(self) -> _FloatArray: ...
+    def log(self) -> dict[str, npt.NDArray[Any]]:
+        """Takes out the 100 Hz state log since the last call, ``(T,)`` arrays by name."""
+    def stats(self) -> dict[str, Any]: ...
+    def scene(self) -> dict[str, Any]: ...
+    def actor_tracks(self, times: Sequence[float]) -> _FloatArray:
+        """``(A, T, 3)`` actor poses (world x, y, yaw) at ``times``."""
+    def scan_at(self, pose: _ArrayLike, t: float, frame: int) -> _ReplayScan:
+        """Replay: frame ``frame``'s scan from ``pose`` at ``t`` (world frozen)."""

@@ -93,6 +93,19 @@ def _bench_latency(args: argparse.Namespace) -> int:
     return 0
 
 
+def _simulate(args: argparse.Namespace) -> int:
+    from octopath.sim import simulate
+
+    runs = simulate(args.family, args.episodes, args.seed, args.out,
+                    calibration=args.calibration, duration=args.duration,
+                    azimuth_step=args.azimuth_step, pictures=args.pictures)  # fmt: skip
+    km = sum(r["distance"] for r in runs) / 1000.0
+    hits = sum(r["collisions"] for r in runs)
+    print(f"wrote {len(runs)} recordings to {args.out}: {sum(r['frames'] for r in runs)} frames, "
+          f"{km:.2f} km, {hits} collisions ({hits / len(runs):.2f} per episode)")  # fmt: skip
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``octopath``."""
     parser = argparse.ArgumentParser(
@@ -166,6 +179,21 @@ def build_parser() -> argparse.ArgumentParser:
     bl.add_argument("--iterations", type=int, default=30)
     bl.add_argument("--beam-width", type=int, default=5)
     bl.set_defaults(func=_bench_latency)
+
+    si = sub.add_parser("simulate", help="record expert drives in simulated scenes")
+    si.add_argument("out", help="folder for the recordings (OUT/<family>-<seed>-<k>)")
+    si.add_argument("--family", choices=("indoor", "streets", "outdoor"), default="indoor")
+    si.add_argument("--episodes", type=int, default=1)
+    si.add_argument("--seed", type=int, default=0, help="seed of the run (episode k derives)")
+    si.add_argument("--duration", type=float, default=30.0, help="episode length (s)")
+    si.add_argument("--azimuth-step", type=float, default=0.2, help="LiDAR azimuth step (deg)")
+    si.add_argument("--pictures", action="store_true", help="a top-view PNG per episode")
+    si.add_argument(
+        "--calibration",
+        help="Pandar40P calibration CSV (default: ../shared/data/lidar/pandar40p/Pandar40P.csv "
+        "relative to the repository, if it exists; it is not shipped in the package)",
+    )
+    si.set_defaults(func=_simulate)
 
     insp = sub.add_parser(
         "inspect", help="show what a bag, capture, PCD, octree or recording holds"

@@ -1,0 +1,205 @@
+"""Recorded simulator drives: the expert drives an :class:`octopath.Simulator` episode and
+everything is written as an :mod:`octopath.data.recording` (record mode, as GridSim's).
+
+Each recording's ``pose`` columns are the odometry EKF's estimate, ``gt_*`` the simulator's
+ground truth; scan points are in the LiDAR's REP-103 sensor frame and ``sensor_mount`` is the
+simulator's mount, so :func:`octopath.data.dataset.sensor_to_world` places them in the world.
+The manifest holds the episode seed and every simulator parameter.
+
+Episode ``k`` of a run with seed ``S`` uses the seed ``numpy.random.SeedSequence([S, k])``
+draws (:func:`episode_seed`) and is written to ``OUT/<family>-<S>-<k>``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from octopath._core import Simulator
+
+RATE_HZ = 10.0
+
+
+def default_calibration() -> Path | None:
+    """The Pandar40P calibration next to the repository (``../shared/data/lidar/pandar40p/
+    Pandar40P.csv``, relative to the repository root), or None where it does not exist. The
+    vendor file is not shipped in the package."""
+    root = Path(__file__).resolve().parents[2]
+    path = (root / ".." / "shared" / "data" / "lidar" / "pandar40p" / "Pandar40P.csv").resolve()
+    return path if path.is_file() else None
+
+
+def episode_seed(seed: int, k: int) -> int:
+    """The seed of episode ``k`` of a run seeded with ``seed`` (both ``>= 0``)."""
+    return int(np.random.SeedSequence([seed, k]).generate_state(1, np.uint64)[0])
+
+
+def _world_points(frame: dict[str, Any], mount: tuple[float, ...]) -> np.ndarray:
+    """A frame's points in the world frame (from its true pose)."""
+    from octopath.data.dataset import sensor_to_world
+
+    return sensor_to_world(frame["points"], frame["pose_true"], np.asarray(mount))[0]
+
+
+def record_episode(
+    sim: Simulator,
+    seed: int,
+    out_dir: str | os.PathLike[str],
+    *,
+    picture: str | os.PathLike[str] | None = None,
+    route_id: str | None = None,
+    on_frame: Any = None,
+) -> dict[str, Any]:
+    """Runs episode ``seed`` with the expert driving and writes it to ``out_dir`` (which must
+    not hold a recording). With ``picture`` a top view is written there too. ``on_frame()`` is
+    called after every frame (progress bars). Returns a summary: ``path``, ``seed``,
+    ``frames``, ``points``, ``sim_seconds``, ``wall_seconds``, and the episode's stats."""
+    from octopath.data.recording import RecordingWriter, Scan
+
+    if not sim.has_lidar:
+        raise ValueError("recording needs a simulator with a LiDAR (give a calibration)")
+    mount = sim.mount
+    assert mount is not None
+    t0 = time.perf_counter()
+    ep = sim.episode(seed)
+    scene = ep.scene()
+    family = sim.family
+    writer = RecordingWriter(
+        out_dir, source="octopath-sim", sensor_mount=mount, seed=int(seed), scenario=family,
+        route_id=route_id or f"{family}/{scene['route_shape']}/{seed}", params=sim.params,
+    )  # fmt: skip
+    show_at = round(sim.duration * RATE_HZ) // 2
+    shown: dict[str, Any] | None = None
+    frames = points = 0
+    while (f := ep.next_frame()) is not None:
+        est = f["estimate"]
+        writer.add_scan(Scan(
+            t=f["t"], pose=est[:3], points=f["points"], ring=f["ring"].astype(np.uint16),
+            true_pose=f["pose_true"], wheel_speeds=(float(f["wheels"][0]),
+                                                    float(f["wheels"][1])),
+            gyro=f["gyro"],
+        ))  # fmt: skip
+        frames += 1
+        points += len(f["points"])
+        if picture is not None and (shown is None or f["index"] <= show_at):
+            shown = f
+        if on_frame is not None:
+            on_frame()
+    states = ep.log()
+    writer.finish(states, scene["route"])
+    stats = ep.stats()
+    if picture is not None:
+        top_view(picture, scene, states, ep.actor_tracks(states["t"][::10].tolist()),
+                 None if shown is None else _world_points(shown, mount))  # fmt: skip
+    return {
+        "path": str(out_dir), "seed": int(seed), "frames": frames, "points": points,
+        "sim_seconds": float(ep.time), "wall_seconds": time.perf_counter() - t0, **stats,
+    }  # fmt: skip
+
+
+def top_view(
+    path: str | os.PathLike[str],
+    scene: dict[str, Any],
+    states: dict[str, np.ndarray],
+    tracks: np.ndarray,
+    scan_world: np.ndarray | None,
+) -> None:
+    """A top-view PNG (route, obstacles, actors' tracks, driven path, one scan), written
+    atomically (a temporary file renamed into place)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Polygon
+
+    x0, y0, x1, y1 = scene["bounds"]
+    aspect = (y1 - y0) / max(x1 - x0, 1e-9)
+    fig, ax = plt.subplots(figsize=(10, float(np.clip(10 * aspect, 3, 10)) + 1), dpi=100)
+    obs = scene["obstacles"]
+    for a, b in zip(obs["walls"]["a"], obs["walls"]["b"]):
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="0.3", lw=1.5)
+    bx = obs["boxes"]
+    for c, h, yaw, on in zip(bx["center"], bx["half_extents"], bx["yaw"], bx["on_route"]):
+        r = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * h @ r.T + c
+        ax.add_patch(Polygon(corners, closed=True, color="tab:red" if on else "0.5", alpha=0.7))
+    cy = obs["cylinders"]
+    for c, rad, on in zip(cy["center"], cy["radius"], cy["on_route"]):
+        ax.add_patch(Circle(tuple(c), rad, color="tab:red" if on else "0.5", alpha=0.7))
+    for track in tracks:
+        ax.plot(track[:, 0], track[:, 1], color="tab:orange", lw=0.8, alpha=0.8)
+    if scan_world is not None and len(scan_world):
+        top = 2.5 if scene["ceiling"] is None else min(2.5, scene["ceiling"] - 0.1)
+        keep = (scan_world[:, 2] > 0.1) & (scan_world[:, 2] < top)
+        ax.scatter(scan_world[keep, 0], scan_world[keep, 1], s=0.2, color="tab:cyan",
+                   label=f"one scan (0.1 to {top:.1f} m high)")  # fmt: skip
+    route = scene["route"]
+    ax.plot(route[:, 0], route[:, 1], "--", color="tab:blue", lw=1, label="route")
+    ax.plot(states["gt_x"], states["gt_y"], color="tab:green", lw=1.5, label="driven (true)")
+    ax.plot(states["x"], states["y"], color="tab:purple", lw=0.8, alpha=0.7, label="EKF")
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{scene['family']} / {scene['route_shape']}, seed {scene['seed']}")
+    ax.legend(loc="upper right", fontsize=7)
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    fig.savefig(tmp, format="png")
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def simulate(
+    family: str,
+    episodes: int,
+    seed: int,
+    out: str | os.PathLike[str],
+    *,
+    calibration: str | os.PathLike[str] | None = None,
+    duration: float = 30.0,
+    azimuth_step: float = 0.2,
+    pictures: bool = False,
+    show_progress: bool = True,
+    **params: Any,
+) -> list[dict[str, Any]]:
+    """Records ``episodes`` expert drives of ``family`` into ``OUT/<family>-<seed>-<k>`` (and
+    ``.png`` top views with ``pictures``). ``params`` are further :class:`Simulator` keywords.
+    Everything is validated before anything is written; ``calibration`` defaults to
+    :func:`default_calibration`. Returns one summary per episode."""
+    from octopath.progress import progress
+
+    if not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"`episodes` must be a whole number >= 1, got {episodes!r}")
+    if not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"`seed` must be a whole number >= 0, got {seed!r}")
+    if calibration is None:
+        calibration = default_calibration()
+        if calibration is None:
+            raise ValueError(
+                "no Pandar40P calibration: pass calibration= (--calibration CSV); the default "
+                "../shared/data/lidar/pandar40p/Pandar40P.csv next to the repository is absent"
+            )
+    sim = Simulator(family, calibration, duration=duration, azimuth_step=azimuth_step, **params)
+    out = Path(out)
+    dirs = [out / f"{sim.family}-{seed}-{k}" for k in range(episodes)]
+    for d in dirs:
+        if (d / "manifest.json").exists():
+            raise FileExistsError(f"{d} already holds a recording")
+    out.mkdir(parents=True, exist_ok=True)
+    bar = progress(episodes * round(duration * RATE_HZ), f"simulate {sim.family}",
+                   enabled=show_progress, unit="frame")  # fmt: skip
+    summaries = []
+    try:
+        for k, d in enumerate(dirs):
+            pic = out / f"{d.name}.png" if pictures else None
+            summaries.append(record_episode(sim, episode_seed(seed, k), d, picture=pic,
+                                            route_id=d.name, on_frame=bar.update))  # fmt: skip
+    finally:
+        bar.close()
+    return summaries
