@@ -1,0 +1,83 @@
+"""The simulator through the Python API at full Pandar40P resolution (0.2 deg, 72 000 beams per
+revolution, 10 Hz), with every frame written to a recording (``octopath.sim.record_episode``), and the same
+episode without writes (what the simulator itself costs).
+
+Simulated seconds per wall-clock second on one thread (``parallel=False``) and on every core
+(``parallel=True``; the scans are identical either way), and km of driving recorded per minute.
+Target: >= 20x real time on the 2-core machine. Best of two runs each (the machine is shared).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import octopath as op
+from octopath.sim import default_calibration, record_episode
+
+DURATION = 20.0
+
+
+REPEATS = 2
+
+
+def run(family: str, parallel: bool, root: Path, k: int) -> tuple[float, float, int]:
+    sim = op.Simulator(family, default_calibration(), duration=DURATION, parallel=parallel)
+    out = root / f"{family}-{parallel}-{k}"
+    t0 = time.perf_counter()
+    summary = record_episode(sim, 1, out)
+    return time.perf_counter() - t0, summary["distance"], summary["points"]
+
+
+def best(family: str, parallel: bool, root: Path) -> tuple[float, float, int]:
+    """Best wall time of ``REPEATS`` runs (the machine is shared)."""
+    runs = [run(family, parallel, root, k) for k in range(REPEATS)]
+    return min(runs)
+
+
+def scan_only(family: str, parallel: bool) -> float:
+    """Wall time of the same episode without writing (frames to NumPy only)."""
+    sim = op.Simulator(family, default_calibration(), duration=DURATION, parallel=parallel)
+    walls = []
+    for _ in range(REPEATS):
+        ep = sim.episode(1)
+        t0 = time.perf_counter()
+        while ep.next_frame() is not None:
+            pass
+        walls.append(time.perf_counter() - t0)
+    return min(walls)
+
+
+def main() -> str:
+    if default_calibration() is None:
+        return "skipped: no Pandar40P calibration next to the repository"
+    threads = os.cpu_count() or 1
+    lines = [
+        "| family | threads | simulated s | wall s | x real time | km per minute | points/s |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        for family in ("indoor", "streets", "outdoor"):
+            for parallel in (False, True):
+                wall, dist, points = best(family, parallel, Path(tmp))
+                lines.append(
+                    f"| {family} | {threads if parallel else 1} | {DURATION:.0f} | {wall:.2f} | "
+                    f"{DURATION / wall:.1f}x | {dist / 1000 / (wall / 60):.2f} | "
+                    f"{points / wall / 1e6:.2f} M |"
+                )
+                bare = scan_only(family, parallel)
+                lines.append(
+                    f"| {family}, no writes | {threads if parallel else 1} | {DURATION:.0f} | "
+                    f"{bare:.2f} | {DURATION / bare:.1f}x | {dist / 1000 / (bare / 60):.2f} | "
+                    f"{points / bare / 1e6:.2f} M |"
+                )
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(main())
