@@ -1,6 +1,6 @@
 """The simulator through the Python API at full Pandar40P resolution (0.2 deg, 72 000 beams per
-revolution, 10 Hz), with every frame written to a recording (``octopath.sim.record_episode``), and the same
-episode without writes (what the simulator itself costs).
+revolution, 10 Hz), with every frame written to a recording (``octopath.sim.record_episode``),
+and the same episode without writes (what the simulator itself costs).
 
 Simulated seconds per wall-clock second on one thread (``parallel=False``) and on every core
 (``parallel=True``; the scans are identical either way), and km of driving recorded per minute.
