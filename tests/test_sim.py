@@ -220,3 +220,22 @@ def test_cli_simulate_writes_recordings_and_pictures(tmp_path: Path):
     )  # fmt: skip
     assert bad.returncode == 1 and "duration" in bad.stderr
     assert not (tmp_path / "bad").exists()
+
+
+def test_replay_rederives_every_scan_and_the_top_view(tmp_path):
+    from octopath.sim import replay
+
+    cal = default_calibration()
+    if cal is None:
+        pytest.skip("no Pandar40P calibration beside the repository")
+    sim = op.Simulator("indoor", cal, duration=1.5)
+    record_episode(sim, 11, tmp_path / "rec")
+    pairs = list(replay(tmp_path / "rec"))
+    assert len(pairs) >= 10
+    for recorded, derived in pairs:
+        np.testing.assert_array_equal(recorded.points, derived["points"])
+    out = subprocess.run([sys.executable, "-m", "octopath.cli", "replay", str(tmp_path / "rec"),
+                          "--picture", str(tmp_path / "top.png")], capture_output=True, text=True,
+                         check=False)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "top.png").read_bytes()[:4] == b"\x89PNG"

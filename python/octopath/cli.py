@@ -106,6 +106,22 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from octopath.sim import replay, replay_top_view
+
+    frames = same = 0
+    for recorded, derived in replay(args.recording, args.calibration):
+        frames += 1
+        same += int(np.array_equal(recorded.points, derived["points"]))
+    print(f"{args.recording}: {frames} scans re-derived, {same} identical to the recorded ones")
+    if args.picture:
+        replay_top_view(args.recording, args.picture, args.calibration)
+        print(f"wrote {args.picture}")
+    return 0 if same == frames else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``octopath``."""
     parser = argparse.ArgumentParser(
@@ -194,6 +210,12 @@ def build_parser() -> argparse.ArgumentParser:
         "relative to the repository, if it exists; it is not shipped in the package)",
     )
     si.set_defaults(func=_simulate)
+
+    rp = sub.add_parser("replay", help="re-derive a simulated recording's scans (and top view)")
+    rp.add_argument("recording")
+    rp.add_argument("--picture", help="write the top view to this PNG")
+    rp.add_argument("--calibration", help="Pandar40P CSV (default: the recorded path)")
+    rp.set_defaults(func=_replay)
 
     insp = sub.add_parser(
         "inspect", help="show what a bag, capture, PCD, octree or recording holds"

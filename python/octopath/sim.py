@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -203,3 +203,56 @@ def simulate(
     finally:
         bar.close()
     return summaries
+
+
+_REBUILD = ("route_shape", "duration", "obstacle_density", "on_route_fraction", "actor_count",
+            "actor_speed_scale", "size", "azimuth_step", "range_noise", "dropout", "min_range",
+            "max_range", "mount_height")  # fmt: skip
+
+
+def simulator_of(recording: Any, calibration: str | os.PathLike[str] | None = None) -> Simulator:
+    """The simulator that wrote a recording, rebuilt from its manifest (every parameter is
+    there); ``calibration`` overrides the recorded calibration path."""
+    from octopath.errors import FormatError
+
+    meta = recording.meta
+    if meta.get("source") != "octopath-sim":
+        raise FormatError(
+            f"{recording.path}: not a simulated recording (source {meta.get('source')})"
+        )
+    params = meta["params"]
+    cal = calibration or params.get("calibration")
+    return Simulator(params["family"], cal, **{k: params[k] for k in _REBUILD if k in params})
+
+
+def replay(
+    path: str | os.PathLike[str], calibration: str | os.PathLike[str] | None = None
+) -> Iterator[tuple[Any, dict[str, Any]]]:
+    """Replay mode: re-derives every scan of a simulated recording from the scene (rebuilt
+    from the manifest's seed and parameters) at the recorded true pose and time. Yields
+    ``(recorded scan, re-derived scan)``; with the same build both are bit-identical."""
+    from octopath.data.recording import Recording
+
+    rec = Recording(path)
+    ep = simulator_of(rec, calibration).episode(int(rec.meta["seed"]))
+    for i, scan in enumerate(rec.scans()):
+        yield scan, ep.scan_at(scan.true_pose, scan.t, i)
+
+
+def replay_top_view(path: str | os.PathLike[str], picture: str | os.PathLike[str],
+                    calibration: str | os.PathLike[str] | None = None) -> None:  # fmt: skip
+    """Redraws a simulated recording's top view (route, obstacles, actors' tracks, driven path
+    and the middle scan) from the recording alone."""
+    from octopath.data.dataset import sensor_to_world
+    from octopath.data.recording import Recording
+
+    rec = Recording(path)
+    sim = simulator_of(rec, calibration)
+    seed = int(rec.meta["seed"])
+    ep = sim.episode(seed)
+    states = rec.states()
+    middle = rec.scan(rec.num_scans // 2) if rec.num_scans else None
+    scan = None
+    if middle is not None:
+        scan = sensor_to_world(middle.points, middle.true_pose, rec.sensor_mount)[0]
+    top_view(picture, sim.scene(seed), states, ep.actor_tracks(states["t"][::10].tolist()), scan)
