@@ -182,6 +182,26 @@ def octree_real_capture(ctx: Context) -> object:
 
 
 @case(tolerance_ulp=64)
+def hybrid_astar_real_capture(ctx: Context) -> object:
+    from octopath.data import read_pcd
+
+    pcd = ctx.shared / "data" / "lidar" / "pandar40p" / "1673400149711850138.pcd"
+    if not pcd.is_file():
+        return SKIP
+    tree = op.Octree(0.1, threads=2)
+    tree.insert_point_cloud(read_pcd(pcd).xyz(), (0.0, 0.0, 0.0))
+    grid, origin = tree.projection_2d(-0.9, 0.5)  # the sensor's height band of obstacles
+    planner = op.HybridAStar(op.SkidSteer.scout2(), footprint=(0.6, 0.5), safety_margin=0.0,
+                             unknown_is_occupied=False)  # fmt: skip
+    result = planner.plan_ex(grid, origin, 0.1, (2.0, -1.0, 0.0), (-14.0, 6.0, 0.0))
+    return {
+        "found": int(result["found"]),
+        "poses": result["poses"] if result["found"] else np.zeros((0, 3)),
+        "length": result["length"],
+    }
+
+
+@case(tolerance_ulp=64)
 def hybrid_astar(ctx: Context) -> dict[str, object]:
     grid = np.zeros((160, 160), dtype=np.float32)  # 80 x 80 m at 0.5 m
     xs, ys = ctx.uniform(31, 40, 10, 150), ctx.uniform(32, 40, 10, 150)
