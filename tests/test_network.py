@@ -162,7 +162,8 @@ def test_predictor_checks_inputs_and_metadata(tmp_path: Path):
     pred = Predictor(tmp_path / "a" / "greedy.onnx")
     w = np.zeros((2, 16, 16), np.float32)
     r = np.zeros((8, 2), np.float32)
-    out = pred.predict(w, r, beam_width=1, pose=(1.0, 2.0, 0.5))
+    out = pred.predict_full(w, r, beam_width=1, pose=(1.0, 2.0, 0.5))
+    np.testing.assert_array_equal(pred.predict(w, r, beam_width=1), out.trajectory)
     assert out.trajectory.shape == (6, 2) and out.world.shape == (6, 2)
     with pytest.raises(ValueError, match="windows must have shape"):
         pred.predict(np.zeros((3, 16, 16), np.float32), r)
@@ -174,9 +175,9 @@ def test_predictor_checks_inputs_and_metadata(tmp_path: Path):
         pred.predict(w, r, beam_width=3)
     full = Predictor(tmp_path / "a" / "encoder.onnx")
     blocked = np.zeros((16, 16), bool)
-    free = full.predict(w, r, beam_width=3)
+    free = full.predict_full(w, r, beam_width=3)
     blocked.flat[free.classes[0]] = True
-    masked = full.predict(w, r, beam_width=3, blocked=blocked)
+    masked = full.predict_full(w, r, beam_width=3, blocked=blocked)
     assert masked.classes[0] != free.classes[0]
     (tmp_path / "a" / "greedy.onnx").write_bytes((tmp_path / "b" / "greedy.onnx").read_bytes())
     with pytest.raises(FormatError, match="differs"):

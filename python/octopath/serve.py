@@ -176,13 +176,30 @@ class Predictor:
         windows: Any,
         route: Any,
         beam_width: int = 5,
+        blocked: Any = None,
+    ) -> np.ndarray:
+        """The next τo points (m, ego frame at t) of the best hypothesis: ``(τo, 2)`` for one
+        sample (``windows`` ``(τi, rows, cols)``, ``route`` ``(τi + τo, 2)``), ``(B, τo, 2)``
+        for a batch. :meth:`predict_full` also gives the beams, scores and world frame."""
+        w, r, single = self._check(windows, route)
+        if blocked is not None and single:
+            blocked = np.asarray(blocked)[None]
+        classes, _ = self.decode(w, r, beam_width, blocked)
+        traj = self._centres[classes[:, 0]]
+        return traj[0] if single else traj
+
+    def predict_full(
+        self,
+        windows: Any,
+        route: Any,
+        beam_width: int = 5,
         pose: Any = None,
         blocked: Any = None,
     ) -> Any:
-        """The next τo points for one sample (``windows`` ``(τi, rows, cols)``, ``route``
-        ``(τi + τo, 2)``) or a batch (leading axis B): a :class:`Prediction`, or a list of them.
-        ``pose`` ``(x, y, yaw)`` adds world coordinates; ``blocked`` ``(rows, cols)`` bool masks
-        cells (for example occupied ones) out of the search."""
+        """Like :meth:`predict`, as a :class:`Prediction` (a list of them for a batch): the best
+        trajectory, its classes, every beam's trajectory and score, and with ``pose``
+        ``(x, y, yaw)`` the world frame. ``blocked`` ``(rows, cols)`` bool masks cells (for
+        example occupied ones) out of the search."""
         w, r, single = self._check(windows, route)
         if blocked is not None and single:
             blocked = np.asarray(blocked)[None]
