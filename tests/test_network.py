@@ -230,3 +230,16 @@ def test_cli_dataset_train_export(tmp_path: Path):
                         capture_output=True, text=True, check=False)  # fmt: skip
     assert ex.returncode == 0, ex.stderr
     assert "beam5.onnx: opset 17, IR 8" in ex.stdout
+
+
+def test_regression_baseline_learns(dataset: Path, tmp_path: Path):
+    from octopath.nn.regression import load_regression, rmse, train_regression
+    from octopath.nn.train import tensors
+
+    out = train_regression(dataset, tmp_path / "reg", TrainConfig(epochs=40, batch_size=32,
+                                                                 patience=10, model=SMALL),
+                           progress=False)  # fmt: skip
+    hist = out["history"]
+    assert hist[-1]["val_rmse"] < hist[0]["val_rmse"]
+    model = load_regression(tmp_path / "reg" / "regression.pt")
+    assert rmse(model, tensors(load_split(dataset, "val"))) == pytest.approx(out["best_val_rmse"])

@@ -1,0 +1,98 @@
+"""The regression baseline (after Altché and de La Fortelle, 2017), trained on the same data.
+
+OctoPath's encoder with a head that regresses the τo ego positions directly
+(:class:`~octopath.nn.model.RegressionNet`), trained with MSE and Adam (learning rate 3e-4),
+early stopping on validation RMSE. Where several ways around an obstacle are plausible, a
+regression averages them — the paper's argument for classes; the evaluation shows whether it
+holds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from octopath.data.dataset import load_split
+from octopath.nn.model import RegressionNet
+from octopath.nn.train import TrainConfig, _save_atomic, model_config, tensors
+from octopath.progress import progress as progress_bar
+
+
+def rmse(model: RegressionNet, data: tuple[torch.Tensor, ...], batch: int = 256) -> float:
+    """RMSE (m) of the regressed points on a split."""
+    model.eval()
+    sq, n = 0.0, 0
+    with torch.no_grad():
+        for i in range(0, len(data[0]), batch):
+            pred = model(data[0][i : i + batch], data[1][i : i + batch])
+            sq += float(((pred - data[3][i : i + batch]) ** 2).sum())
+            n += pred.shape[0] * pred.shape[1]
+    return math.sqrt(sq / max(n, 1))
+
+
+def train_regression(
+    dataset: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    cfg: TrainConfig | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Trains the regression baseline; writes ``regression.pt`` and returns the history."""
+    cfg = cfg or TrainConfig()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    train_s, val_s = load_split(dataset, "train"), load_split(dataset, "val")
+    if len(train_s) == 0 or len(val_s) == 0:
+        raise ValueError(f"{dataset}: training needs train and validation samples")
+    mcfg = model_config(train_s, cfg.model)
+    model = RegressionNet(mcfg)
+    optim = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    train_t, val_t = tensors(train_s), tensors(val_s)
+    history: list[dict[str, float]] = []
+    best, best_state, waited = math.inf, None, 0
+    bar = progress_bar(cfg.epochs, "regression", progress, "epoch")
+    for epoch in range(1, cfg.epochs + 1):
+        model.train()
+        order = torch.from_numpy(rng.permutation(len(train_t[0])))
+        total = 0.0
+        for i in range(0, len(order), cfg.batch_size):
+            idx = order[i : i + cfg.batch_size]
+            loss = torch.nn.functional.mse_loss(model(train_t[0][idx], train_t[1][idx]),
+                                                train_t[3][idx])  # fmt: skip
+            optim.zero_grad()
+            loss.backward()
+            optim.step()
+            total += float(loss.detach()) * len(idx)
+        val = rmse(model, val_t)
+        history.append({"epoch": epoch, "train_mse": total / len(order), "val_rmse": val})
+        bar.update(1)
+        if val < best:
+            best, waited = val, 0
+            best_state = {k: v.clone() for k, v in model.state_dict().items()}
+        else:
+            waited += 1
+            if waited >= cfg.patience:
+                break
+    bar.close()
+    meta = json.loads(json.dumps({"model": mcfg.to_dict(), "train": asdict(cfg),
+                                  "dataset": train_s.config.to_dict()}))  # fmt: skip
+    _save_atomic({"meta": meta, "model": best_state or model.state_dict()}, out / "regression.pt")
+    return {"history": history, "best_val_rmse": best}
+
+
+def load_regression(path: str | os.PathLike[str]) -> RegressionNet:
+    """The trained regression baseline, in eval mode."""
+    from octopath.nn.model import ModelConfig
+
+    ckpt = torch.load(path, weights_only=False)
+    model = RegressionNet(ModelConfig(**ckpt["meta"]["model"]))
+    model.load_state_dict(ckpt["model"])
+    return model.eval()
