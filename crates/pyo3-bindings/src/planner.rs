@@ -1314,155 +1314,110 @@ fn samples_array<'py>(
     poses_array(py, samples.into_iter().map(|s| s.pose).collect())
 }
 
-/// Shortest Reeds-Shepp paths (forward and reverse) with turning radius `radius` (m).
-#[pyclass(name = "ReedsShepp", module = "octopath", frozen)]
-pub struct PyReedsShepp {
-    inner: ReedsShepp,
+/// A Python class over a shortest-path curve family (`ReedsShepp`, `Dubins`): the two share
+/// every method and differ only in the core type, the name and the docs.
+macro_rules! curve_class {
+    ($py:ident, $name:literal, $core:ty, $doc:literal, $distance_doc:literal, $path_doc:literal,
+     $sample_doc:literal) => {
+        #[doc = $doc]
+        #[pyclass(name = $name, module = "octopath", frozen)]
+        pub struct $py {
+            inner: $core,
+        }
+
+        #[pymethods]
+        impl $py {
+            #[new]
+            fn new(radius: f64) -> PyResult<Self> {
+                Ok(Self {
+                    inner: <$core>::new(radius).map_err(value_error)?,
+                })
+            }
+
+            /// Turning radius (m).
+            #[getter]
+            fn radius(&self) -> f64 {
+                self.inner.radius()
+            }
+
+            #[doc = $distance_doc]
+            fn distance(&self, q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>) -> PyResult<f64> {
+                self.inner
+                    .distance(pose3(q0, "q0")?, pose3(q1, "q1")?)
+                    .map_err(value_error)
+            }
+
+            /// Lengths (m) for `(N, 3)` start and goal arrays (either may be one `(3,)` pose);
+            /// `(N,)`.
+            fn distances<'py>(
+                &self,
+                py: Python<'py>,
+                q0: &Bound<'py, PyAny>,
+                q1: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+                let curve = self.inner;
+                batched_distance(py, q0, q1, move |a, b| {
+                    curve.distance(a, b).unwrap_or(f64::NAN)
+                })
+            }
+
+            #[doc = $path_doc]
+            fn path<'py>(
+                &self,
+                py: Python<'py>,
+                q0: &Bound<'py, PyAny>,
+                q1: &Bound<'py, PyAny>,
+            ) -> PyResult<(String, Bound<'py, PyArrayDyn<f64>>)> {
+                let p = self
+                    .inner
+                    .shortest(pose3(q0, "q0")?, pose3(q1, "q1")?)
+                    .map_err(value_error)?;
+                word_and_lengths(py, &p)
+            }
+
+            #[doc = $sample_doc]
+            fn sample<'py>(
+                &self,
+                py: Python<'py>,
+                q0: &Bound<'py, PyAny>,
+                q1: &Bound<'py, PyAny>,
+                step: f64,
+            ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+                let s = self
+                    .inner
+                    .sample(pose3(q0, "q0")?, pose3(q1, "q1")?, step)
+                    .map_err(value_error)?;
+                samples_array(py, s)
+            }
+
+            fn __repr__(&self) -> String {
+                format!(concat!($name, "(radius={})"), self.inner.radius())
+            }
+        }
+    };
 }
 
-#[pymethods]
-impl PyReedsShepp {
-    #[new]
-    fn new(radius: f64) -> PyResult<Self> {
-        Ok(Self {
-            inner: ReedsShepp::new(radius).map_err(value_error)?,
-        })
-    }
+curve_class!(
+    PyReedsShepp,
+    "ReedsShepp",
+    ReedsShepp,
+    "Shortest Reeds-Shepp paths (forward and reverse) with turning radius `radius` (m).",
+    "Length (m) of the shortest path from pose `q0` to pose `q1` (`(x, y, θ)`), exact.",
+    "The shortest path as `(word, lengths)`: e.g. `\"L+S+R-\"` and the signed segment \
+     lengths in metres (negative = reverse), zero-length pieces left out.",
+    "The shortest path sampled at most `step` m apart, both ends and every cusp included: \
+     `(K, 3)` poses, θ continuous."
+);
 
-    /// Turning radius (m).
-    #[getter]
-    fn radius(&self) -> f64 {
-        self.inner.radius()
-    }
-
-    /// Length (m) of the shortest path from pose `q0` to pose `q1` (`(x, y, θ)`), exact.
-    fn distance(&self, q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>) -> PyResult<f64> {
-        self.inner
-            .distance(pose3(q0, "q0")?, pose3(q1, "q1")?)
-            .map_err(value_error)
-    }
-
-    /// Lengths (m) for `(N, 3)` start and goal arrays (either may be one `(3,)` pose); `(N,)`.
-    fn distances<'py>(
-        &self,
-        py: Python<'py>,
-        q0: &Bound<'py, PyAny>,
-        q1: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let rs = self.inner;
-        batched_distance(py, q0, q1, move |a, b| {
-            rs.distance(a, b).unwrap_or(f64::NAN)
-        })
-    }
-
-    /// The shortest path as `(word, lengths)`: e.g. `"L+S+R-"` and the signed segment
-    /// lengths in metres (negative = reverse), zero-length pieces left out.
-    fn path<'py>(
-        &self,
-        py: Python<'py>,
-        q0: &Bound<'py, PyAny>,
-        q1: &Bound<'py, PyAny>,
-    ) -> PyResult<(String, Bound<'py, PyArrayDyn<f64>>)> {
-        let p = self
-            .inner
-            .shortest(pose3(q0, "q0")?, pose3(q1, "q1")?)
-            .map_err(value_error)?;
-        word_and_lengths(py, &p)
-    }
-
-    /// The shortest path sampled at most `step` m apart, both ends and every cusp included:
-    /// `(K, 3)` poses, θ continuous.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        q0: &Bound<'py, PyAny>,
-        q1: &Bound<'py, PyAny>,
-        step: f64,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let s = self
-            .inner
-            .sample(pose3(q0, "q0")?, pose3(q1, "q1")?, step)
-            .map_err(value_error)?;
-        samples_array(py, s)
-    }
-
-    fn __repr__(&self) -> String {
-        format!("ReedsShepp(radius={})", self.inner.radius())
-    }
-}
-
-/// Shortest forward-only Dubins paths with turning radius `radius` (m).
-#[pyclass(name = "Dubins", module = "octopath", frozen)]
-pub struct PyDubins {
-    inner: Dubins,
-}
-
-#[pymethods]
-impl PyDubins {
-    #[new]
-    fn new(radius: f64) -> PyResult<Self> {
-        Ok(Self {
-            inner: Dubins::new(radius).map_err(value_error)?,
-        })
-    }
-
-    /// Turning radius (m).
-    #[getter]
-    fn radius(&self) -> f64 {
-        self.inner.radius()
-    }
-
-    /// Length (m) of the shortest forward path from `q0` to `q1` (`(x, y, θ)`), exact.
-    fn distance(&self, q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>) -> PyResult<f64> {
-        self.inner
-            .distance(pose3(q0, "q0")?, pose3(q1, "q1")?)
-            .map_err(value_error)
-    }
-
-    /// Lengths (m) for `(N, 3)` start and goal arrays (either may be one `(3,)` pose); `(N,)`.
-    fn distances<'py>(
-        &self,
-        py: Python<'py>,
-        q0: &Bound<'py, PyAny>,
-        q1: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let d = self.inner;
-        batched_distance(py, q0, q1, move |a, b| d.distance(a, b).unwrap_or(f64::NAN))
-    }
-
-    /// The shortest path as `(word, lengths)`, e.g. `"L+S+R+"` and the segment lengths (m).
-    fn path<'py>(
-        &self,
-        py: Python<'py>,
-        q0: &Bound<'py, PyAny>,
-        q1: &Bound<'py, PyAny>,
-    ) -> PyResult<(String, Bound<'py, PyArrayDyn<f64>>)> {
-        let p = self
-            .inner
-            .shortest(pose3(q0, "q0")?, pose3(q1, "q1")?)
-            .map_err(value_error)?;
-        word_and_lengths(py, &p)
-    }
-
-    /// The shortest path sampled at most `step` m apart, both ends included: `(K, 3)` poses.
-    fn sample<'py>(
-        &self,
-        py: Python<'py>,
-        q0: &Bound<'py, PyAny>,
-        q1: &Bound<'py, PyAny>,
-        step: f64,
-    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let s = self
-            .inner
-            .sample(pose3(q0, "q0")?, pose3(q1, "q1")?, step)
-            .map_err(value_error)?;
-        samples_array(py, s)
-    }
-
-    fn __repr__(&self) -> String {
-        format!("Dubins(radius={})", self.inner.radius())
-    }
-}
+curve_class!(
+    PyDubins,
+    "Dubins",
+    Dubins,
+    "Shortest forward-only Dubins paths with turning radius `radius` (m).",
+    "Length (m) of the shortest forward path from `q0` to `q1` (`(x, y, θ)`), exact.",
+    "The shortest path as `(word, lengths)`, e.g. `\"L+S+R+\"` and the segment lengths (m).",
+    "The shortest path sampled at most `step` m apart, both ends included: `(K, 3)` poses."
+);
 
 // ------------------------------------------------------------------------------------------------
 // Smoothing and time parameterisation
