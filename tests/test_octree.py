@@ -231,3 +231,35 @@ def test_bt_round_trip_keeps_every_class(seed, res):
         back = op.Octree.read_bt(Path(d) / "t.bt")
     probe = rng.uniform(-9, 9, (3000, 3)).astype(np.float32)
     np.testing.assert_array_equal(back.classify(probe), tree.classify(probe))
+
+
+def test_dense_window_with_wide_cells_and_slices_matches_point_queries(street_tree: op.Octree):
+    """The column descent behind ``dense_window`` against one point query per sample."""
+    rows, cols, slices, cell, (z0, z1) = 12, 10, 3, 0.25, (0.0, 1.8)
+    centre = np.array([2.0, -3.0], np.float32)  # exactly representable, so f64 or f32 alike
+    win = street_tree.dense_window((2.0, -3.0), 0.0, (rows, cols, slices), cell, (z0, z1))
+    f32 = np.float32
+    m = math.ceil(f32(cell) / f32(street_tree.resolution))
+    offsets = [((f32(i) + f32(0.5)) / f32(m) - f32(0.5)) * f32(cell) for i in range(m)]
+    dz = (f32(z1) - f32(z0)) / f32(slices)
+    n = max(math.ceil(dz / f32(street_tree.resolution)), 1)
+    model = street_tree.sensor_model
+    lmax = math.log(model["clamp_max"] / (1 - model["clamp_max"]))
+    lmin = math.log(model["clamp_min"] / (1 - model["clamp_min"]))
+    expected = np.zeros((rows, cols, slices), np.float32)
+    for r in range(rows):
+        lx = (f32(rows) / f32(2) - f32(r) - f32(0.5)) * f32(cell)
+        for c in range(cols):
+            ly = (f32(cols) / f32(2) - f32(c) - f32(0.5)) * f32(cell)
+            for s in range(slices):
+                zs = [f32(z0) + f32(s) * dz + (f32(j) + f32(0.5)) * dz / f32(n) for j in range(n)]
+                samples = [(ox, oy, z) for ox in offsets for oy in offsets for z in zs]
+                pts = np.array([[centre[0] + (lx + ox), centre[1] + (ly + oy), z]
+                                for ox, oy, z in samples], np.float32)  # fmt: skip
+                lo = street_tree.log_odds(pts)
+                if np.isnan(lo).all():
+                    continue
+                best = np.nanmax(lo)
+                expected[r, c, s] = np.clip(best / lmax if best > 0 else best / -lmin, -1, 1)
+    np.testing.assert_allclose(win, expected, atol=1e-6)
+    assert (win != 0).sum() > 20

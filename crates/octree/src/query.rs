@@ -306,6 +306,46 @@ impl Octree {
         }
     }
 
+    /// Log-odds of the nodes containing `(kx, ky, zkeys[i])` for ascending `zkeys` (`None`
+    /// where unknown), found in one descent shared by the whole column: the samples split by
+    /// their z bit at each level, so a column costs about one path plus its samples instead of
+    /// one path per sample. Same answers as [`Octree::search_key`] at full depth.
+    fn column(&self, kx: u16, ky: u16, zkeys: &[u16], out: &mut [Option<f32>]) {
+        out.iter_mut().for_each(|o| *o = None);
+        if self.has_root() && !zkeys.is_empty() {
+            self.column_rec(0, 0, kx, ky, zkeys, out);
+        }
+    }
+
+    fn column_rec(
+        &self,
+        n: usize,
+        d: u32,
+        kx: u16,
+        ky: u16,
+        zkeys: &[u16],
+        out: &mut [Option<f32>],
+    ) {
+        if d == TREE_DEPTH || self.nodes[n].child == LEAF {
+            let v = self.nodes[n].val;
+            out.iter_mut().for_each(|o| *o = Some(v));
+            return;
+        }
+        let level = TREE_DEPTH - 1 - d;
+        let xy = ((kx >> level) & 1) as usize | ((((ky >> level) & 1) as usize) << 1);
+        let split = zkeys.partition_point(|z| (z >> level) & 1 == 0);
+        let (low, high) = zkeys.split_at(split);
+        let (out_low, out_high) = out.split_at_mut(split);
+        for (zs, os, z_bit) in [(low, out_low, 0), (high, out_high, 4)] {
+            if zs.is_empty() {
+                continue;
+            }
+            if let Some(child) = self.child_slot(n, xy | z_bit) {
+                self.column_rec(child, d + 1, kx, ky, zs, os);
+            }
+        }
+    }
+
     /// Ego-centred dense window rotated by `yaw` (radians, about +z).
     ///
     /// `shape` is `[rows, cols]` (2-D: max over the whole `z_range` band) or
@@ -377,11 +417,24 @@ impl Octree {
         let offsets: Vec<f32> = (0..m)
             .map(|i| ((i as f32 + 0.5) / m as f32 - 0.5) * cell)
             .collect();
+        // Every height sample of every slice as a z key (ascending, as the band is), so that
+        // one descent per (x, y) column serves all of them.
+        let mut zkeys = Vec::new();
+        let mut zslice = Vec::new();
+        for (slice, zs) in band.iter().enumerate() {
+            for &z in zs {
+                if let Some(k) = self.coder.coord_to_key_checked(z as f64) {
+                    zkeys.push(k);
+                    zslice.push(slice);
+                }
+            }
+        }
         let (sy, cy) = yaw.sin_cos();
         let row = |r: usize| -> Vec<f32> {
             let mut out = Vec::with_capacity(cols * per);
             let lx = (rows as f32 / 2.0 - r as f32 - 0.5) * cell;
             let mut best = vec![None::<f32>; band.len()];
+            let mut found = vec![None::<f32>; zkeys.len()];
             for c in 0..cols {
                 let ly = (cols as f32 / 2.0 - c as f32 - 0.5) * cell;
                 best.iter_mut().for_each(|b| *b = None);
@@ -390,11 +443,17 @@ impl Octree {
                         let (px, py) = (lx + ox, ly + oy);
                         let x = center_xy[0] + cy * px - sy * py;
                         let y = center_xy[1] + sy * px + cy * py;
-                        for (b, zs) in best.iter_mut().zip(&band) {
-                            for &z in zs {
-                                if let Some(l) = self.log_odds_at([x, y, z]) {
-                                    *b = Some(b.map_or(l, |v: f32| v.max(l)));
-                                }
+                        let (Some(kx), Some(ky)) = (
+                            self.coder.coord_to_key_checked(x as f64),
+                            self.coder.coord_to_key_checked(y as f64),
+                        ) else {
+                            continue;
+                        };
+                        self.column(kx, ky, &zkeys, &mut found);
+                        for (&slice, l) in zslice.iter().zip(&found) {
+                            if let Some(l) = *l {
+                                let b = &mut best[slice];
+                                *b = Some(b.map_or(l, |v: f32| v.max(l)));
                             }
                         }
                     }
