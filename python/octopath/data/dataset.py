@@ -125,7 +125,8 @@ def route_points(route: np.ndarray, pose: np.ndarray, cfg: DatasetConfig) -> np.
 
 
 def _pose_at(t: np.ndarray, states: dict[str, np.ndarray], keys: Sequence[str]) -> np.ndarray:
-    yaw = np.unwrap(states[keys[2]])
+    """Poses interpolated at ``t``; ``states[keys[2]]`` must already be unwrapped."""
+    yaw = states[keys[2]]
     return np.column_stack([np.interp(t, states["t"], states[keys[0]]),
                             np.interp(t, states["t"], states[keys[1]]),
                             np.interp(t, states["t"], yaw)])  # fmt: skip
@@ -143,6 +144,7 @@ def samples_from_recording(
     if cfg.use_true_pose and "gt_x" not in states:
         raise ValueError(f"{path}: use_true_pose needs ground truth (gt_x, gt_y, gt_yaw states)")
     keys = ("gt_x", "gt_y", "gt_yaw") if cfg.use_true_pose else ("x", "y", "yaw")
+    states = {**states, keys[2]: np.unwrap(states[keys[2]])}  # once, not per sample
     route = rec.route()
     mount = rec.sensor_mount
     tree = op.Octree(cfg.resolution, threads=1)
