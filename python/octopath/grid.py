@@ -75,6 +75,29 @@ class GridSpec:
         """The class of the ego origin (the robot's own cell), the decoder's start token."""
         return int(self.classes(np.zeros(2))[0])
 
+    def planner_view(self, window: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
+        """A window ``(rows, cols)`` (or a stack ``(..., rows, cols)``) in the planners' layout.
+
+        The planners index ``grid[iy, ix]`` with x growing with the column, y with the row and
+        ``origin`` the ego ``(x, y)`` of cell (0, 0)'s outer corner; windows have row 0 at the
+        front and column 0 at the left. Returns the re-indexed view (no copy) and the origin;
+        the resolution is :attr:`cell`. Window values stay as they are: > 0 occupied, < 0 free,
+        0 unknown (see :meth:`octopath.Octree.dense_window`)."""
+        window = np.asarray(window)
+        if window.shape[-2:] != (self.rows, self.cols):
+            raise ValueError(
+                f"window must end in ({self.rows}, {self.cols}), got {window.shape}"
+            )
+        view = np.swapaxes(window[..., ::-1, ::-1], -1, -2)
+        return view, (self.x_min, self.y_min)
+
+    def planner_grid(self, window: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
+        """:meth:`planner_view` as the planners' int8 grid: 1 occupied (window > 0), 0 free
+        (< 0), -1 unknown (exactly 0). Returns ``(grid, origin)``, resolution :attr:`cell`."""
+        view, origin = self.planner_view(window)
+        grid = np.where(view > 0, 1, np.where(view < 0, 0, -1)).astype(np.int8)
+        return grid, origin
+
 
 def world_to_ego(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """World points ``(..., 2)`` in the ego frame of ``pose = (x, y, yaw)``."""
