@@ -330,6 +330,9 @@ class _PlanSummary(TypedDict):
 class _PlanDetail(_PlanSummary):
     poses: _FloatArray | None
 
+class _LocalDetail(_PlanDetail):
+    points: _FloatArray
+
 @final
 class HybridAStar:
     """Hybrid A* (Dolgov et al. 2008) on a 2-D occupancy grid.
@@ -404,6 +407,19 @@ class HybridAStar:
         goal_search_radius: float = 2.0,
     ) -> _FloatArray:
         """Ego-frame local plan towards the route goal: ``(horizon, 3)`` poses at ``k * dt``."""
+    def plan_local_ex(
+        self,
+        grid: _Grid,
+        origin: _Origin,
+        resolution: float,
+        route: npt.ArrayLike,
+        horizon: int = 10,
+        dt: float = 0.5,
+        speed: float | None = None,
+        *,
+        goal_search_radius: float = 2.0,
+    ) -> _LocalDetail:
+        """``plan_local`` as a dict: ``plan_ex``'s keys (``poses``: the whole plan) + ``points``."""
     def checker(self, grid: _Grid, origin: _Origin, resolution: float) -> CollisionChecker:
         """A checker with this planner's footprint, margin and unknown/outside settings."""
     def clear_cache(self) -> None: ...
@@ -653,5 +669,14 @@ class Episode:
     def scene(self) -> dict[str, Any]: ...
     def actor_tracks(self, times: Sequence[float]) -> _FloatArray:
         """``(A, T, 3)`` actor poses (world x, y, yaw) at ``times``."""
+    def ground_truth_grid(
+        self,
+        times: Sequence[float],
+        origin: _ArrayLike,
+        shape: tuple[int, int],
+        resolution: float,
+        z_band: tuple[float, float] = ...,
+    ) -> npt.NDArray[np.bool_]:
+        """``(T, ny, nx)``: true where the scene (actors at each time) overlaps a cell."""
     def scan_at(self, pose: _ArrayLike, t: float, frame: int) -> _ReplayScan:
         """Replay: frame ``frame``'s scan from ``pose`` at ``t`` (world frozen)."""

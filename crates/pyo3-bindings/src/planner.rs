@@ -518,6 +518,107 @@ impl PyHybridAStar {
     }
 }
 
+/// What `run_local` returns: the sampled points, the whole plan (if any), the summary.
+type LocalResult = (Vec<[f64; 3]>, Option<Vec<[f64; 3]>>, Summary);
+
+impl PyHybridAStar {
+    /// The body of `plan_local` / `plan_local_ex`: the sampled points, the whole plan (if
+    /// any) and the summary (also stored for `last_result`).
+    #[allow(clippy::too_many_arguments)]
+    fn run_local<'py>(
+        &self,
+        py: Python<'py>,
+        grid: &Bound<'py, PyAny>,
+        origin: &Bound<'py, PyAny>,
+        resolution: f64,
+        route: &Bound<'py, PyAny>,
+        horizon: usize,
+        dt: f64,
+        speed: Option<f64>,
+        goal_search_radius: f64,
+    ) -> PyResult<LocalResult> {
+        let input = GridInput::new(grid, origin, resolution)?;
+        let route = rows::<2>(route, "route")?;
+        let limits = match self.robot {
+            Some(r) => VelocityLimits::from_limits(&r.limits()),
+            None => {
+                let s = speed.ok_or_else(|| {
+                    PyValueError::new_err("`speed` is needed: this planner has no robot")
+                })?;
+                VelocityLimits {
+                    v_forward: s,
+                    v_reverse: s,
+                    omega_max: f64::INFINITY,
+                    accel_max: f64::INFINITY,
+                    alpha_max: f64::INFINITY,
+                }
+            }
+        };
+        let speed = speed.unwrap_or(limits.v_forward);
+        if !(speed.is_finite() && speed > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "`speed` must be finite and > 0, got {speed} (give it when the robot's v_max \
+                 is unlimited)"
+            )));
+        }
+        let mut limits = limits;
+        if !limits.v_forward.is_finite() {
+            limits.v_forward = speed;
+        }
+        if !limits.v_reverse.is_finite() {
+            limits.v_reverse = speed;
+        }
+        if !(goal_search_radius.is_finite() && goal_search_radius >= 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "`goal_search_radius` must be finite and >= 0, got {goal_search_radius}"
+            )));
+        }
+        let cfg = LocalConfig {
+            speed,
+            goal_search_radius,
+            limits,
+        };
+        let view = input.array.view()?;
+        let (geometry, threshold, planner) = (input.geometry, self.threshold, &self.inner);
+        let local = py
+            .detach(|| {
+                let g = view.grid(geometry, threshold)?;
+                plan_local(planner, g, &route, horizon, dt, &cfg).map_err(|e| e.to_string())
+            })
+            .map_err(PyValueError::new_err)?;
+        let poses = local.plan.as_ref().map(|p| p.poses.clone());
+        let mut summary = match local.plan {
+            Some(plan) => Summary {
+                found: true,
+                directions: plan.directions,
+                length: plan.length,
+                cost: plan.cost,
+                stats: plan.stats,
+                ..Summary::default()
+            },
+            None => Summary::default(),
+        };
+        summary.goal = local.goal;
+        if let Some(f) = local.failure {
+            let (reason, message) = match f {
+                LocalFailure::RouteOutsideWindow => (
+                    "route_outside_window",
+                    "the route has no point inside the window".to_string(),
+                ),
+                LocalFailure::NoFreeGoal => (
+                    "no_free_goal",
+                    "no free pose near the route goal".to_string(),
+                ),
+                LocalFailure::NoPath(r) => (reason_name(r), r.to_string()),
+            };
+            summary.reason = Some(reason);
+            summary.message = Some(message);
+        }
+        store(&self.last, &summary);
+        Ok((local.points, poses, summary))
+    }
+}
+
 #[pymethods]
 impl PyHybridAStar {
     #[new]
@@ -688,84 +789,53 @@ impl PyHybridAStar {
         speed: Option<f64>,
         goal_search_radius: f64,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let input = GridInput::new(grid, origin, resolution)?;
-        let route = rows::<2>(route, "route")?;
-        let limits = match self.robot {
-            Some(r) => VelocityLimits::from_limits(&r.limits()),
-            None => {
-                let s = speed.ok_or_else(|| {
-                    PyValueError::new_err("`speed` is needed: this planner has no robot")
-                })?;
-                VelocityLimits {
-                    v_forward: s,
-                    v_reverse: s,
-                    omega_max: f64::INFINITY,
-                    accel_max: f64::INFINITY,
-                    alpha_max: f64::INFINITY,
-                }
-            }
-        };
-        let speed = speed.unwrap_or(limits.v_forward);
-        if !(speed.is_finite() && speed > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "`speed` must be finite and > 0, got {speed} (give it when the robot's v_max \
-                 is unlimited)"
-            )));
-        }
-        let mut limits = limits;
-        if !limits.v_forward.is_finite() {
-            limits.v_forward = speed;
-        }
-        if !limits.v_reverse.is_finite() {
-            limits.v_reverse = speed;
-        }
-        if !(goal_search_radius.is_finite() && goal_search_radius >= 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "`goal_search_radius` must be finite and >= 0, got {goal_search_radius}"
-            )));
-        }
-        let cfg = LocalConfig {
+        let (points, _, _) = self.run_local(
+            py,
+            grid,
+            origin,
+            resolution,
+            route,
+            horizon,
+            dt,
             speed,
             goal_search_radius,
-            limits,
-        };
-        let view = input.array.view()?;
-        let (geometry, threshold, planner) = (input.geometry, self.threshold, &self.inner);
-        let local = py
-            .detach(|| {
-                let g = view.grid(geometry, threshold)?;
-                plan_local(planner, g, &route, horizon, dt, &cfg).map_err(|e| e.to_string())
-            })
-            .map_err(PyValueError::new_err)?;
-        let mut summary = match local.plan {
-            Some(plan) => Summary {
-                found: true,
-                directions: plan.directions,
-                length: plan.length,
-                cost: plan.cost,
-                stats: plan.stats,
-                ..Summary::default()
-            },
-            None => Summary::default(),
-        };
-        summary.goal = local.goal;
-        if let Some(f) = local.failure {
-            let (reason, message) = match f {
-                LocalFailure::RouteOutsideWindow => (
-                    "route_outside_window",
-                    "the route has no point inside the window".to_string(),
-                ),
-                LocalFailure::NoFreeGoal => (
-                    "no_free_goal",
-                    "no free pose near the route goal".to_string(),
-                ),
-                LocalFailure::NoPath(r) => (reason_name(r), r.to_string()),
-            };
-            summary.reason = Some(reason);
-            summary.message = Some(message);
-        }
-        store(&self.last, &summary);
-        poses_array(py, local.points)
+        )?;
+        poses_array(py, points)
+    }
+
+    /// Like `plan_local`, as a dict: `plan_ex`'s keys (`poses` is the whole plan in the ego
+    /// frame, or None) plus `points`, the `(horizon, 3)` poses `plan_local` returns. The
+    /// evaluation converts `poses` to its τo points the same way for every planner.
+    #[pyo3(signature = (grid, origin, resolution, route, horizon = 10, dt = 0.5, speed = None,
+        *, goal_search_radius = 2.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn plan_local_ex<'py>(
+        &self,
+        py: Python<'py>,
+        grid: &Bound<'py, PyAny>,
+        origin: &Bound<'py, PyAny>,
+        resolution: f64,
+        route: &Bound<'py, PyAny>,
+        horizon: usize,
+        dt: f64,
+        speed: Option<f64>,
+        goal_search_radius: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (points, poses, summary) = self.run_local(
+            py,
+            grid,
+            origin,
+            resolution,
+            route,
+            horizon,
+            dt,
+            speed,
+            goal_search_radius,
+        )?;
+        let d = summary.to_dict(py)?;
+        d.set_item("poses", poses.map(|p| poses_array(py, p)).transpose()?)?;
+        d.set_item("points", poses_array(py, points)?)?;
+        Ok(d)
     }
 
     /// A `CollisionChecker` for `grid` with this planner's footprint, margin and unknown /

@@ -11,8 +11,8 @@ use std::str::FromStr;
 use numpy::PyArrayDyn;
 use octopath_lidar::Calibration;
 use octopath_sim::{
-    scan_seed, ActorKind, Collider, Episode, Family, Frame, LidarConfig, Mode, Mount, ObstacleKind,
-    PathMode, Pose2, RouteShape, Scene, SceneParams, Shape, SimConfig, Simulator,
+    scan_seed, ActorKind, Collider, Episode, Family, Frame, GridWindow, LidarConfig, Mode, Mount,
+    ObstacleKind, PathMode, Pose2, RouteShape, Scene, SceneParams, Shape, SimConfig, Simulator,
 };
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
@@ -315,11 +315,7 @@ fn frame_opt(py: Python<'_>, f: Option<Frame>) -> PyResult<Option<Bound<'_, PyDi
 }
 
 fn shape_z(s: &Shape) -> [f64; 2] {
-    match s {
-        Shape::Wall(w) => [w.z_min, w.z_max],
-        Shape::Box(b) => [b.z_min, b.z_max],
-        Shape::Cylinder(c) => [c.z_min, c.z_max],
-    }
+    [s.z_min(), s.z_max()]
 }
 
 fn scene_dict<'py>(py: Python<'py>, scene: &Scene) -> PyResult<Bound<'py, PyDict>> {
@@ -607,6 +603,38 @@ impl PyEpisode {
             }
         }
         into_numpy(py, out, vec![scene.actors.len(), times.len(), 3])
+    }
+
+    /// Ground truth for judging trajectories: `(T, ny, nx)` bools, true where a static shape or
+    /// an actor (at each of `times`) whose height range meets `z_band` (m) overlaps the cell.
+    /// The grid is world-aligned in the planners' layout: cell `[iy, ix]` spans
+    /// `origin + ([ix, ix+1], [iy, iy+1]) · resolution`; `shape = (ny, nx)`.
+    #[pyo3(signature = (times, origin, shape, resolution, z_band = (0.05, 1.0)))]
+    fn ground_truth_grid<'py>(
+        &self,
+        py: Python<'py>,
+        times: Vec<f64>,
+        origin: &Bound<'py, PyAny>,
+        shape: (usize, usize),
+        resolution: f64,
+        z_band: (f64, f64),
+    ) -> PyResult<Bound<'py, PyArrayDyn<bool>>> {
+        let win = GridWindow {
+            origin: vector::<2>(origin, "origin")?,
+            shape: [shape.0, shape.1],
+            resolution,
+        };
+        let scene = self.inner.scene();
+        let grids = py
+            .detach(|| {
+                let mut out = Vec::new();
+                for &t in &times {
+                    out.extend(scene.occupancy(t, &win, [z_band.0, z_band.1])?);
+                }
+                Ok::<_, octopath_sim::SimError>(out)
+            })
+            .map_err(value_error)?;
+        into_numpy(py, grids, vec![times.len(), shape.0, shape.1])
     }
 
     /// Replay: the scan of this episode's scene from a robot at `pose` (world x, y, yaw)

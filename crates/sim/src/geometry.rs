@@ -221,6 +221,15 @@ impl Shape {
         }
     }
 
+    /// Bottom height (m).
+    pub fn z_min(&self) -> f64 {
+        match self {
+            Shape::Wall(w) => w.z_min,
+            Shape::Box(b) => b.z_min,
+            Shape::Cylinder(c) => c.z_min,
+        }
+    }
+
     /// Top height (m).
     pub fn z_max(&self) -> f64 {
         match self {
