@@ -85,9 +85,7 @@ class GridSpec:
         0 unknown (see :meth:`octopath.Octree.dense_window`)."""
         window = np.asarray(window)
         if window.shape[-2:] != (self.rows, self.cols):
-            raise ValueError(
-                f"window must end in ({self.rows}, {self.cols}), got {window.shape}"
-            )
+            raise ValueError(f"window must end in ({self.rows}, {self.cols}), got {window.shape}")
         view = np.swapaxes(window[..., ::-1, ::-1], -1, -2)
         return view, (self.x_min, self.y_min)
 

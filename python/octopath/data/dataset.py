@@ -7,9 +7,13 @@ At each sample time t the sample holds
   of its own time*, in the ego frame of that time. That is exactly what a robot has at run time
   (a ring buffer of its last windows), so training and serving see the same inputs, and every
   window is computed once instead of re-rendering the past map in the frame at t;
-* ``route`` ``(τi + τo, 2)``: the reference route ``z_ref^<t−τi,t+τo>`` in the ego frame at t —
-  points every ``route_spacing`` metres of arc length, from ``τi − 1`` spacings behind the
-  route point nearest the robot to ``τo`` ahead;
+* ``route`` ``(τi + τo, 2)``: the reference route ``z_ref^<t−τi,t+τo>`` in the ego frame at t,
+  as a time sequence like the inputs and outputs: the points ``v·dt`` apart along the route
+  (``v`` the robot's speed at t, from odometry), from ``τi − 1`` steps behind the route point
+  nearest the robot to ``τo`` ahead — where the robot would be if it followed the route at its
+  current speed. Without it the network cannot know how far the robot will get (following the
+  route at the mean speed instead of the current one doubles its error on our drives). With
+  ``route_speed=False`` the points are a fixed ``route_spacing`` metres apart;
 * ``labels`` ``(τo,)``: the driven future ``Y^<t+1,t+τo>`` (the recorded estimated poses, ``dt``
   apart) in the ego frame at t, as classes of the local grid (:class:`octopath.grid.GridSpec`);
   points outside the grid are clamped to its border and counted (``clamped``);
@@ -32,7 +36,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -49,6 +53,9 @@ class DatasetConfig:
     grid: GridSpec = field(default_factory=GridSpec)
     resolution: float = 0.1
     """Octree resolution (m)."""
+    max_range: float = -1.0
+    """Rays longer than this (m) are cut there and end free, OctoMap's ``maxrange``; -1 keeps
+    every ray whole. The window reaches about 14 m, so 20 m loses nothing it shows."""
     tau_in: int = 5
     tau_out: int = 10
     dt: float = 0.5
@@ -56,6 +63,9 @@ class DatasetConfig:
     z_band: tuple[float, float] = (0.15, 2.0)
     """Height band above the ground (world z) projected into the 2-D windows (m)."""
     route_spacing: float = 0.5
+    """Spacing of the route points (m) when ``route_speed`` is off."""
+    route_speed: bool = True
+    """Route points ``v·dt`` apart (the robot's current speed ``v``); see the module docs."""
     stride: int = 1
     """Take a sample at every ``stride``-th snapshot."""
     use_true_pose: bool = False
@@ -69,6 +79,8 @@ class DatasetConfig:
         for name in ("resolution", "dt", "route_spacing"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not (self.max_range > 0 or self.max_range == -1.0):
+            raise ValueError(f"max_range must be > 0 or -1 (unlimited), got {self.max_range}")
         if self.stride < 1:
             raise ValueError(f"stride must be >= 1, got {self.stride}")
         if not self.z_band[0] < self.z_band[1]:
@@ -87,6 +99,8 @@ class DatasetConfig:
         d["grid"] = GridSpec(**d["grid"])
         d["z_band"] = tuple(d["z_band"])
         d["splits"] = tuple(d["splits"])
+        d.setdefault("max_range", -1.0)  # datasets written before these existed
+        d.setdefault("route_speed", False)
         return cls(**d)
 
 
@@ -113,12 +127,17 @@ def sensor_to_world(
     return np.ascontiguousarray(world, dtype=np.float32), origin
 
 
-def route_points(route: np.ndarray, pose: np.ndarray, cfg: DatasetConfig) -> np.ndarray:
-    """The ``τi + τo`` reference points around the robot, ego frame at ``pose``."""
+def route_points(
+    route: np.ndarray, pose: np.ndarray, cfg: DatasetConfig, speed: float = 0.0
+) -> np.ndarray:
+    """The ``τi + τo`` reference points around the robot, ego frame at ``pose``: ``speed·dt``
+    apart with ``cfg.route_speed`` (a robot at rest gets them all at its nearest route
+    point), else ``cfg.route_spacing``. This is what a robot feeds its network at run time."""
     seg = np.diff(route, axis=0)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
     s0 = s[int(np.argmin(np.hypot(*(route - pose[:2]).T)))]
-    at = s0 + cfg.route_spacing * np.arange(-(cfg.tau_in - 1), cfg.tau_out + 1)
+    step = max(float(speed), 0.0) * cfg.dt if cfg.route_speed else cfg.route_spacing
+    at = s0 + step * np.arange(-(cfg.tau_in - 1), cfg.tau_out + 1)
     at = np.clip(at, 0.0, s[-1])
     xy = np.column_stack([np.interp(at, s, route[:, 0]), np.interp(at, s, route[:, 1])])
     return world_to_ego(xy, pose)
@@ -161,7 +180,7 @@ def samples_from_recording(
         pose = _pose_at(np.array([scan.t]), states, keys)[0] if cfg.use_true_pose else scan.pose
         if len(scan.points):
             pts, origin = sensor_to_world(scan.points, pose, mount)
-            tree.insert_point_cloud(pts, origin)
+            tree.insert_point_cloud(pts, origin, max_range=cfg.max_range)
         while next_snap < len(snap_t) and frame_of[next_snap] == i:
             cx, cy = grid.center
             c, s = math.cos(pose[2]), math.sin(pose[2])
@@ -184,12 +203,12 @@ def samples_from_recording(
         out["t"].append(t)
         out["pose"].append(pose)
         out["windows"].append(np.stack(windows[k - cfg.tau_in + 1 : k + 1]))
-        out["route"].append(route_points(route, pose, cfg))
+        speed = float(np.interp(t, states["t"], states["v"]))
+        out["route"].append(route_points(route, pose, cfg, speed))
         out["labels"].append(labels)
         out["future"].append(future)
         out["clamped"].append(int(clamped.sum()))
-        out["motion"].append([np.interp(t, states["t"], states["v"]),
-                              np.interp(t, states["t"], states["omega"])])  # fmt: skip
+        out["motion"].append([speed, np.interp(t, states["t"], states["omega"])])
     if not out["t"]:
         return _empty(cfg)
     return {
@@ -275,8 +294,13 @@ def build_dataset(
     cfg: DatasetConfig | None = None,
     workers: int | None = None,
     progress: bool = True,
+    assign: Mapping[str, str] | None = None,
 ) -> dict[str, Any]:
-    """Builds (or resumes building) a dataset folder from recordings; returns its manifest."""
+    """Builds (or resumes building) a dataset folder from recordings; returns its manifest.
+
+    ``assign`` fixes the split of recordings by folder name (an experiment's held-out
+    scenarios are ``test`` by design, not by chance); the others split by the config's shares.
+    """
     from octopath.data.recording import Recording
     from octopath.progress import progress as progress_bar
 
@@ -294,7 +318,11 @@ def build_dataset(
         old = json.loads(manifest_path.read_text())
         if old.get("config") != json.loads(json.dumps(cfg.to_dict())):
             raise ValueError(f"{out} was built with other parameters; use a new folder")
-    splits = assign_splits(names, cfg)
+    assign = dict(assign or {})
+    bad = {k: v for k, v in assign.items() if v not in ("train", "val", "test") or k not in names}
+    if bad:
+        raise ValueError(f"`assign` must map given recordings to train/val/test, got {bad}")
+    splits = {**assign_splits([n for n in names if n not in assign], cfg), **assign}
     todo = [r for r in recs if not (out / f"{r.name}.parquet").exists()]
     cfg_dict = json.loads(json.dumps(cfg.to_dict()))
     jobs = [(str(r), str(out / f"{r.name}.parquet"), cfg_dict, splits[r.name]) for r in todo]

@@ -108,6 +108,7 @@ def metadata(
         "grid": json.dumps(ds["grid"]), "tau_in": str(ds["tau_in"]),
         "tau_out": str(ds["tau_out"]), "dt": str(ds["dt"]), "resolution": str(ds["resolution"]),
         "z_band": json.dumps(ds["z_band"]), "route_spacing": str(ds["route_spacing"]),
+        "route_speed": str(ds.get("route_speed", False)),
         "start_class": str(meta["start_class"]), "model": json.dumps(meta["model"]),
         "layout": json.dumps(LAYOUT),
     }  # fmt: skip

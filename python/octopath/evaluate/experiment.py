@@ -1,0 +1,403 @@
+"""The paper's experiment (§5.1) as one resumable run: simulate drives, build the dataset, train
+OctoPath and the learned baselines, export OctoPath to ONNX, run every method on the held-out
+samples, the ablation, and write the report (:mod:`octopath.evaluate.report`).
+
+Layout of the output folder::
+
+    OUT/config.json            the exact configuration (and library version) of the run
+    OUT/recordings/<name>/     one recording per episode: <setting>-<group>-<shape>-<k>
+    OUT/dataset/               the samples of every recording (splits fixed by group)
+    OUT/models/octopath/       model.pt, learning curve, onnx/ (every exported form)
+    OUT/models/regression/     regression.pt;   OUT/models/heatmap/  heatmap.pt
+    OUT/ablation/<variant>/    one short training run per ablation variant
+    OUT/report/                report.md, *.png, results.json
+
+Each stage skips what is already there (recordings, dataset shards, finished trainings), so a
+run that was stopped resumes. Seeds: episode seeds derive from the config's seed and the
+recording's name; training seeds are the config's seed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from octopath.evaluate.config import ExperimentConfig
+from octopath.progress import progress as progress_bar
+
+METHODS = ("OctoPath", "Hybrid A*", "Regression", "Neural RRT*", "Follow route", "Constant motion")
+
+
+@dataclass(frozen=True)
+class Drive:
+    """One planned episode of the experiment."""
+
+    name: str
+    setting: str
+    family: str
+    group: str
+    shape: str
+    split: str
+    """``train``, ``val`` or ``test`` in the dataset."""
+
+    @property
+    def seed(self) -> int:
+        """The episode seed, from the experiment seed and the name (stable across runs)."""
+        return int(zlib.crc32(self.name.encode()))
+
+
+def plan_drives(cfg: ExperimentConfig) -> list[Drive]:
+    """Every episode of the config; the last training episode of each shape validates."""
+    drives = []
+    for s in cfg.settings:
+        for group in ("train", "test", "heldout"):
+            for shape, n in getattr(s, group).items():
+                for k in range(n):
+                    split = (
+                        "test" if group != "train" else "val" if k == n - 1 and n > 1 else "train"
+                    )
+                    name = f"{s.name}-{group}-{shape}-{k}"
+                    drives.append(Drive(name, s.name, s.family, group, shape, split))
+    return drives
+
+
+def episode_seed(cfg: ExperimentConfig, drive: Drive) -> int:
+    """The simulator seed of a drive."""
+    from octopath.sim import episode_seed as derive
+
+    return derive(cfg.seed, drive.seed)
+
+
+def simulate_drives(
+    cfg: ExperimentConfig,
+    drives: list[Drive],
+    out: Path,
+    show: bool,
+    calibration: str | os.PathLike[str] | None = None,
+) -> dict[str, Any]:
+    """Records every drive not yet recorded into ``out/<name>``; returns totals."""
+    import octopath as op
+    from octopath.sim import RATE_HZ, default_calibration, record_episode
+
+    cal = calibration or default_calibration()
+    if cal is None:
+        raise ValueError("no Pandar40P calibration CSV (see `octopath simulate --help`)")
+    todo = [d for d in drives if not (out / d.name / "manifest.json").exists()]
+    frames = round(cfg.duration * RATE_HZ)
+    bar = progress_bar(len(todo) * frames, "simulate", show, "frame")
+    sims: dict[tuple[str, str], Any] = {}
+    collisions = 0
+    for d in todo:
+        key = (d.family, d.shape)
+        if key not in sims:
+            sims[key] = op.Simulator(
+                d.family,
+                cal,
+                duration=cfg.duration,
+                azimuth_step=cfg.azimuth_step,
+                route_shape=d.shape,
+            )
+        target = out / d.name
+        if target.exists():  # an interrupted recording: start it again
+            import shutil
+
+            shutil.rmtree(target)
+        s = record_episode(
+            sims[key], episode_seed(cfg, d), target, route_id=d.name, on_frame=bar.update
+        )
+        collisions += int(s["collisions"])
+    bar.close()
+    return {"recorded": len(todo), "expert_collisions": collisions}
+
+
+def dataset_config(cfg: ExperimentConfig, resolution: float | None = None) -> Any:
+    """The :class:`~octopath.data.dataset.DatasetConfig` of the run (``resolution`` overrides)."""
+    from octopath.data.dataset import DatasetConfig
+
+    d = dict(cfg.dataset)
+    if resolution is not None:
+        d["resolution"] = resolution
+    return DatasetConfig(seed=cfg.seed, **d)
+
+
+def build(
+    cfg: ExperimentConfig,
+    drives: list[Drive],
+    recordings: Path,
+    out: Path,
+    show: bool,
+    resolution: float | None = None,
+    extra: dict[str, str] | None = None,
+) -> dict[str, Any]:
+    """The dataset of every drive (plus ``extra`` recordings, name → folder, all test)."""
+    from octopath.data.dataset import build_dataset
+
+    paths = [recordings / d.name for d in drives] + [Path(p) for p in (extra or {}).values()]
+    assign = {d.name: d.split for d in drives}
+    assign.update({Path(p).name: "test" for p in (extra or {}).values()})
+    return build_dataset(
+        paths,
+        out,
+        dataset_config(cfg, resolution),
+        workers=cfg.workers,
+        progress=show,
+        assign=assign,
+    )
+
+
+def train_config(overrides: dict[str, Any], seed: int, epochs: int | None = None) -> Any:
+    """A :class:`~octopath.nn.train.TrainConfig` from a config section."""
+    from octopath.nn.train import TrainConfig
+
+    d = {"seed": seed, **overrides}
+    if epochs is not None:
+        d["epochs"] = epochs
+    return TrainConfig(**d)
+
+
+def _done(path: Path) -> bool:
+    return path.is_file()
+
+
+def train_models(cfg: ExperimentConfig, dataset: Path, models: Path, show: bool) -> dict[str, Any]:
+    """OctoPath (and its ONNX export), the regression and the heat-map CNN; each skipped when
+    its final file exists. Returns training summaries and wall times."""
+    import torch
+
+    from octopath.nn.export import export
+    from octopath.nn.heatmap import train_heatmap
+    from octopath.nn.regression import train_regression
+    from octopath.nn.train import train
+
+    out: dict[str, Any] = {}
+    runs = (
+        (
+            "octopath",
+            "model.pt",
+            lambda d: train(dataset, d, train_config(cfg.octopath, cfg.seed), progress=show),
+        ),
+        (
+            "regression",
+            "regression.pt",
+            lambda d: train_regression(
+                dataset, d, train_config(cfg.regression, cfg.seed), progress=show
+            ),
+        ),
+        (
+            "heatmap",
+            "heatmap.pt",
+            lambda d: train_heatmap(dataset, d, train_config(cfg.heatmap, cfg.seed), progress=show),
+        ),
+    )
+    for name, final, run in runs:
+        folder = models / name
+        summary_path = folder / "summary.json"
+        if _done(folder / final) and summary_path.is_file():
+            out[name] = json.loads(summary_path.read_text())
+            continue
+        if show:
+            print(f"training {name} ...", flush=True)
+        torch.manual_seed(cfg.seed)
+        t0 = time.perf_counter()
+        summary = run(folder)
+        summary = {
+            "history": summary.get("history", []),
+            "seconds": time.perf_counter() - t0,
+            **{k: v for k, v in summary.items() if k != "history"},
+        }
+        folder.mkdir(parents=True, exist_ok=True)
+        summary_path.write_text(json.dumps(summary, indent=2) + "\n")
+        out[name] = summary
+    onnx = models / "octopath" / "onnx"
+    if not (onnx / "bundle.json").is_file():
+        export(models / "octopath" / "model.pt", onnx, beam_width=cfg.beam_width)
+    return out
+
+
+def ablation(cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool) -> list[dict]:
+    """Short training runs of each variant; RMSE (greedy) on every test sample and wall time.
+
+    Model variants share the run's dataset; each further resolution rebuilds it from the same
+    drives (``OUT/dataset-<res>``) and trains the default model."""
+    import torch
+
+    from octopath.data.dataset import load_split
+    from octopath.nn.train import evaluate, load_model, tensors, train
+
+    a = cfg.ablation
+    base_res = dataset_config(cfg).resolution
+    variants = [(m, base_res) for m in a.models] + [({}, r) for r in a.resolutions]
+    rows = []
+    for model, res in variants:
+        model = {**cfg.octopath.get("model", {}), **model}
+        name = f"res{res:g}-" + "-".join(f"{k}{v}" for k, v in sorted(model.items()))
+        dataset = root / "dataset" if res == base_res else root / f"dataset-{res:g}"
+        if not (dataset / "dataset.json").is_file():
+            build(cfg, drives, root / "recordings", dataset, show, resolution=res)
+        folder = root / "ablation" / name
+        result = folder / "result.json"
+        if result.is_file():
+            rows.append(json.loads(result.read_text()))
+            continue
+        if show:
+            print(f"ablation {name} ...", flush=True)
+        overrides = {**cfg.octopath, "model": model}
+        t0 = time.perf_counter()
+        summary = train(dataset, folder, train_config(overrides, cfg.seed, a.epochs), show)
+        seconds = time.perf_counter() - t0
+        net, _ = load_model(folder / "model.pt")
+        test = load_split(dataset, "test")
+        grid = test.config.grid
+        centres = torch.from_numpy(grid.centres(np.arange(grid.num_classes)).astype(np.float32))
+        nll, rmse = evaluate(net, tensors(test), centres)
+        row = {
+            "variant": name,
+            "resolution": res,
+            **model,
+            "epochs": len(summary["history"]),
+            "train_seconds": seconds,
+            "test_rmse": rmse,
+            "test_nll": nll,
+            "parameters": sum(p.numel() for p in net.parameters()),
+        }
+        result.write_text(json.dumps(row, indent=2) + "\n")
+        rows.append(row)
+    return rows
+
+
+def _subsample(idx: np.ndarray, cap: int) -> np.ndarray:
+    if cap <= 0 or len(idx) <= cap:
+        return idx
+    return idx[np.round(np.linspace(0, len(idx) - 1, cap)).astype(int)]
+
+
+def evaluate_methods(
+    cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool
+) -> dict[str, Any]:
+    """Runs every method on the held-out samples, grouped by setting and group; returns the
+    per-sample arrays the report needs (predictions, truth, times, failures, collisions)."""
+    import octopath as op
+    from octopath.data.dataset import load_split
+    from octopath.evaluate import methods
+    from octopath.evaluate.collisions import GroundTruth
+    from octopath.nn.heatmap import load_heatmap
+    from octopath.nn.regression import load_regression
+
+    test = load_split(root / "dataset", "test")
+    grid, dcfg = test.config.grid, test.config
+    by_name = {d.name: d for d in drives}
+    groups: dict[str, list[int]] = {}
+    for i, rec in enumerate(test.recording):
+        d = by_name.get(str(rec))
+        key = f"{d.setting}/{d.group}" if d else f"recorded/{rec}"
+        groups.setdefault(key, []).append(i)
+    for name, paths in cfg.recordings.items():
+        for p in paths:
+            rec = Path(p).name
+            idx = [i for i, r in enumerate(test.recording) if str(r) == rec]
+            groups.pop(f"recorded/{rec}", None)
+            groups.setdefault(f"{name}/recorded", []).extend(idx)
+    chosen = {k: _subsample(np.asarray(v), cfg.max_test_samples) for k, v in groups.items()}
+    idx = np.concatenate(list(chosen.values()))
+    w, r, mo = test.windows[idx], test.route[idx].astype(np.float64), test.motion[idx]
+    tau, dt = dcfg.tau_out, dcfg.dt
+    n = len(idx)
+    predictor = op.Predictor(root / "models" / "octopath" / "onnx")
+    regression = load_regression(root / "models" / "regression" / "regression.pt")
+    heatmap = load_heatmap(root / "models" / "heatmap" / "heatmap.pt")
+    out: dict[str, methods.MethodOutput] = {}
+    bar = progress_bar(4 * n, "evaluate", show, "plan")
+    out["OctoPath"] = methods.octopath_net(predictor, w, r, cfg.beam_width, bar.update)
+    out["Hybrid A*"] = methods.hybrid_astar(w, r, mo, grid, tau, dt, bar.update, **cfg.hybrid_astar)
+    out["Regression"] = methods.regression(regression, w, r, bar.update)
+    goals = out["Hybrid A*"].extra["goals"]
+    out["Neural RRT*"] = methods.neural_rrt(
+        w, r, mo, goals, grid, tau, dt, heatmap, bar.update, seed=cfg.seed, **cfg.rrt
+    )
+    out["Follow route"] = methods.follow_route(r, mo, tau, dt)
+    out["Constant motion"] = methods.constant_motion(mo, tau, dt)
+    bar.close()
+    truth = test.future[idx].astype(np.float64)
+    # collisions against the ground-truth scenes (the driven future as a sanity row)
+    gt = GroundTruth({d.name: root / "recordings" / d.name for d in drives})
+    coll = np.zeros((len(METHODS) + 1, n, tau), bool)
+    known = np.zeros(n, bool)
+    bar = progress_bar(n, "collisions", show, "sample")
+    for j, i in enumerate(idx):
+        rec = str(test.recording[i])
+        if gt.known(rec):
+            known[j] = True
+            trajs = np.stack([out[m].points[j] for m in METHODS] + [truth[j]])
+            coll[:, j] = gt.collisions(rec, float(test.t[i]), dt, trajs)
+        bar.update(1)
+    bar.close()
+    start = 0
+    slices = {}
+    for k, v in chosen.items():
+        slices[k] = (start, start + len(v))
+        start += len(v)
+    return {
+        "outputs": out,
+        "truth": truth,
+        "collisions": coll,
+        "known": known,
+        "groups": slices,
+        "windows": w[:, -1],
+        "route": r,
+        "grid": grid,
+        "recording": test.recording[idx],
+        "t": test.t[idx],
+    }
+
+
+def run(
+    cfg: ExperimentConfig,
+    out: str | os.PathLike[str],
+    show: bool = True,
+    calibration: str | os.PathLike[str] | None = None,
+) -> dict[str, Any]:
+    """The whole experiment into ``out``; returns the results (also in the report's JSON)."""
+    import octopath
+    from octopath.evaluate import report
+
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    cfg_json = {"octopath_version": octopath.__version__, "config": cfg.to_dict()}
+    cfg_path = root / "config.json"
+    if cfg_path.is_file() and json.loads(cfg_path.read_text())["config"] != cfg_json["config"]:
+        raise ValueError(f"{root} holds a run of another configuration; use a new folder")
+    cfg_path.write_text(json.dumps(cfg_json, indent=2) + "\n")
+    drives = plan_drives(cfg)
+    stages: dict[str, float] = {}
+
+    def stage(name: str, fn: Any) -> Any:
+        if show:
+            print(f"== {name}", flush=True)
+        t0 = time.perf_counter()
+        value = fn()
+        stages[name] = time.perf_counter() - t0
+        return value
+
+    sim = stage(
+        "simulate", lambda: simulate_drives(cfg, drives, root / "recordings", show, calibration)
+    )
+    extra = {Path(p).name: p for paths in cfg.recordings.values() for p in paths}
+    manifest = stage(
+        "dataset",
+        lambda: build(cfg, drives, root / "recordings", root / "dataset", show, extra=extra),
+    )
+    trained = stage("train", lambda: train_models(cfg, root / "dataset", root / "models", show))
+    ev = stage("evaluate", lambda: evaluate_methods(cfg, drives, root, show))
+    abl = stage("ablation", lambda: ablation(cfg, drives, root, show))
+    results = stage(
+        "report",
+        lambda: report.write(root / "report", cfg, drives, manifest, sim, trained, ev, abl, stages),
+    )
+    return results
