@@ -12,6 +12,7 @@
 //! * [`timing`] — time parameterisation under velocity and acceleration limits and sampling.
 //! * [`local`] — plan in an ego-centred window towards a goal on a reference route.
 //! * [`rrt`] — RRT and RRT* with uniform or heat-map sampling.
+//! * [`grid_search`] — 8-connected A* over cells with a clearance (Neural RRT*'s labels).
 //!
 //! Frames follow ROS REP-103 (x forward, y left, yaw counter-clockwise), SI units; poses are
 //! `[x, y, θ]` of the robot's rotation centre. Nothing here panics on user data: invalid
@@ -23,6 +24,7 @@ mod collision;
 pub mod curves;
 mod error;
 pub mod grid;
+pub mod grid_search;
 mod heuristic;
 mod hybrid_astar;
 pub mod local;
@@ -37,6 +39,7 @@ pub use collision::{CollisionChecker, CollisionConfig, Footprint, FootprintTable
 pub use curves::{CurvePath, Dubins, PathSample, ReedsShepp, Segment, Steer};
 pub use error::PlannerError;
 pub use grid::{CellState, GridGeometry, OccupancyGrid};
+pub use grid_search::{grid_astar, GridPath, GridSearchConfig, GridSearchError};
 pub use heuristic::ObstacleHeuristic;
 pub use hybrid_astar::{
     CostWeights, HybridAStar, HybridAStarConfig, MotionModel, NoPath, NoPathReason, Plan,
