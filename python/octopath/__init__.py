@@ -22,6 +22,7 @@ from octopath._core import (
     Simulator,
     SkidSteer,
     __version__,
+    grid_astar,
     smooth_path,
     time_parameterise,
 )
@@ -43,6 +44,7 @@ __all__ = [
     "Simulator",
     "SkidSteer",
     "__version__",
+    "grid_astar",
     "smooth_path",
     "time_parameterise",
 ]

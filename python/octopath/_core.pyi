@@ -22,6 +22,7 @@ __all__ = [
     "Simulator",
     "SkidSteer",
     "__version__",
+    "grid_astar",
     "smooth_path",
     "time_parameterise",
 ]
@@ -562,6 +563,17 @@ def time_parameterise(
     alpha_max: float | None = None,
 ) -> _FloatArray:
     """The path's poses at ``times`` (s) under the robot's limits: ``(len(times), 3)``."""
+
+def grid_astar(
+    grid: _Grid,
+    start_cell: tuple[int, int],
+    goal_cell: tuple[int, int],
+    clearance: int = 4,
+    unknown_is_occupied: bool = False,
+    occupied_threshold: float = 0.5,
+) -> tuple[npt.NDArray[np.int64], int] | None:
+    """8-connected A* over cells ``(row, col)`` keeping ``clearance`` cells from obstacles
+    (retrying with less, down to 0): ``((M, 2) int64 cells, clearance_used)`` or None."""
 
 # ---- simulator -------------------------------------------------------------------------------
 # World REP-103 (x, y on the ground, z up); scan points in the LiDAR's REP-103 sensor frame.

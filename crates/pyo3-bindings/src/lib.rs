@@ -6,6 +6,7 @@
 
 mod arrays;
 mod errors;
+mod grid_search;
 mod kinematics;
 mod lidar;
 mod octree;
@@ -22,6 +23,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     lidar::register(m)?;
     octree::register(m)?;
     planner::register(m)?;
+    grid_search::register(m)?;
     sim::register(m)?;
     Ok(())
 }
