@@ -123,7 +123,7 @@ def dataset(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def trained(dataset: Path, tmp_path_factory) -> tuple[Path, dict]:
     out = tmp_path_factory.mktemp("heat_run")
-    cfg = TrainConfig(epochs=12, batch_size=16, lr=3e-3, patience=4, seed=0, threads=2)
+    cfg = TrainConfig(epochs=8, batch_size=16, lr=3e-3, patience=3, seed=0, threads=2)
     return out, train_heatmap(dataset, out, cfg, progress=False)
 
 

@@ -9,7 +9,7 @@ grid (:class:`~octopath.grid.GridSpec`, window layout: row 0 front, column 0 lef
   keeping the paper's clearance of 4 cells (falling back to less where a gap is narrower),
   rasterised as 1 on the path's cells and 0 elsewhere. Unknown cells count as free.
 * **Network** (:class:`HeatmapNet`): a small fully-convolutional encoder-decoder with skip
-  connections (about 0.1 M parameters) over five channels — the latest window, its occupied
+  connections (about 57 k parameters) over five channels — the latest window, its occupied
   and free masks, the reference route drawn into the grid and the robot's cell — giving one
   logit per cell. Trained with BCE on the logits (``pos_weight`` for the rare path cells), Adam
   3e-4 and early stopping on validation loss (:func:`train_heatmap`).
@@ -241,9 +241,11 @@ class HeatmapNet(nn.Module):
     """Fully-convolutional encoder-decoder (3 down, 3 up, skip connections) giving one logit
     per cell: ``(N, 5, rows, cols)`` inputs (:func:`heatmap_inputs`) to ``(N, rows, cols)``
     logits of lying on the optimal path. ``width`` channels at full resolution, ``2·width``
-    below (16 by default: about 0.1 M parameters, 0.4 MB). Any grid size works."""
+    below (12 by default: 57 k parameters, 0.23 MB, about 30 s per epoch of 2000 64 × 64
+    samples on two CPU cores; 16 doubles the parameters and triples the time). Any grid size
+    works."""
 
-    def __init__(self, width: int = 16, in_channels: int = IN_CHANNELS) -> None:
+    def __init__(self, width: int = 12, in_channels: int = IN_CHANNELS) -> None:
         super().__init__()
         if width < 1 or in_channels < 1:
             raise ValueError(f"width and in_channels must be >= 1, got {width}, {in_channels}")
