@@ -243,3 +243,24 @@ def test_regression_baseline_learns(dataset: Path, tmp_path: Path):
     assert hist[-1]["val_rmse"] < hist[0]["val_rmse"]
     model = load_regression(tmp_path / "reg" / "regression.pt")
     assert rmse(model, tensors(load_split(dataset, "val"))) == pytest.approx(out["best_val_rmse"])
+
+
+def test_mirror_is_the_left_right_reflection_of_a_sample(dataset: Path):
+    from octopath.nn.train import can_mirror, mirror_some, tensors
+
+    s = load_split(dataset, "train")
+    batch = tensors(s)
+    which = np.arange(len(s)) % 2 == 0
+    w, r, y, f = mirror_some(batch, which, GRID.cols)
+    assert can_mirror(GRID) and not can_mirror(GridSpec(y_min=-6.0))
+    flip = np.array([1.0, -1.0])
+    np.testing.assert_array_equal(w[which].numpy(), s.windows[which][..., ::-1])
+    np.testing.assert_array_equal(w[~which].numpy(), s.windows[~which])
+    np.testing.assert_allclose(r[which].numpy(), s.route[which] * flip)
+    np.testing.assert_allclose(f[which].numpy(), s.future[which] * flip)
+    # each mirrored label is the cell of the mirrored point (points on a cell edge aside)
+    np.testing.assert_allclose(GRID.centres(y[which].numpy()),
+                               GRID.centres(s.labels[which]) * flip)  # fmt: skip
+    twice = mirror_some((w, r, y, f), which, GRID.cols)
+    for a, b in zip(twice, batch):
+        np.testing.assert_array_equal(a.numpy(), b.numpy())

@@ -13,7 +13,18 @@ import octopath
 def _demo(args: argparse.Namespace) -> int:
     from octopath import demo
 
-    demo.run(Path(args.out))
+    demo.run(Path(args.out), args.config)
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from octopath.evaluate.config import load_config
+    from octopath.evaluate.experiment import run
+    from octopath.evaluate.report import summary_table
+
+    results = run(load_config(args.config), args.out, calibration=args.calibration)
+    print(summary_table(results))
+    print(f"report: {Path(args.out) / 'report' / 'report.md'}")
     return 0
 
 
@@ -130,9 +141,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"octopath {octopath.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    demo = sub.add_parser("demo", help="run the built-in demo and write its report")
+    demo = sub.add_parser(
+        "demo", help="the paper's workflow at small scale on the simulator, with its report"
+    )
     demo.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
+    demo.add_argument(
+        "--config", default="demo", help="experiment config JSON (default: the built-in demo)"
+    )
     demo.set_defaults(func=_demo)
+
+    ev = sub.add_parser(
+        "evaluate",
+        help="run an experiment (simulate, dataset, train, export, evaluate, ablation, report)",
+    )
+    ev.add_argument("config", help="experiment config JSON, or `demo` / `full` (built in)")
+    ev.add_argument("out", help="run folder (resumes what is already there)")
+    ev.add_argument("--calibration", help="Pandar40P calibration CSV (default: ../shared/...)")
+    ev.set_defaults(func=_evaluate)
 
     imp = sub.add_parser("import", help="convert a ROS 2 bag (LiDAR + odometry) to a recording")
     imp.add_argument("bag", help="bag folder (or its .db3 / .mcap file)")

@@ -120,10 +120,16 @@ def simulate_drives(
 def dataset_config(cfg: ExperimentConfig, resolution: float | None = None) -> Any:
     """The :class:`~octopath.data.dataset.DatasetConfig` of the run (``resolution`` overrides)."""
     from octopath.data.dataset import DatasetConfig
+    from octopath.grid import GridSpec
 
     d = dict(cfg.dataset)
     if resolution is not None:
         d["resolution"] = resolution
+    if "grid" in d:
+        d["grid"] = GridSpec(**d["grid"])
+    for key in ("z_band", "splits"):
+        if key in d:
+            d[key] = tuple(d[key])
     return DatasetConfig(seed=cfg.seed, **d)
 
 
@@ -256,7 +262,9 @@ def ablation(cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool)
         test = load_split(dataset, "test")
         grid = test.config.grid
         centres = torch.from_numpy(grid.centres(np.arange(grid.num_classes)).astype(np.float32))
-        nll, rmse = evaluate(net, tensors(test), centres)
+        simulated = np.isin(test.recording.astype(str), [d.name for d in drives])
+        data = tuple(t[torch.from_numpy(simulated)] for t in tensors(test))
+        nll, rmse = evaluate(net, data, centres)  # on the simulated test drives, as every variant
         row = {
             "variant": name,
             "resolution": res,
@@ -304,7 +312,12 @@ def evaluate_methods(
             idx = [i for i, r in enumerate(test.recording) if str(r) == rec]
             groups.pop(f"recorded/{rec}", None)
             groups.setdefault(f"{name}/recorded", []).extend(idx)
-    chosen = {k: _subsample(np.asarray(v), cfg.max_test_samples) for k, v in groups.items()}
+    order = [s.name for s in cfg.settings] + list(cfg.recordings)
+    keys = sorted(
+        groups,
+        key=lambda k: (order.index(k.split("/")[0]) if k.split("/")[0] in order else len(order), k),
+    )
+    chosen = {k: _subsample(np.asarray(groups[k]), cfg.max_test_samples) for k in keys}
     idx = np.concatenate(list(chosen.values()))
     w, r, mo = test.windows[idx], test.route[idx].astype(np.float64), test.motion[idx]
     tau, dt = dcfg.tau_out, dcfg.dt

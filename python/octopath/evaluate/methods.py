@@ -114,7 +114,7 @@ def neural_rrt(
     uniformly, towards the same goal as hybrid A* (:mod:`octopath.nn.heatmap`)."""
     from octopath.nn.heatmap import NeuralRRTStar
 
-    planner = NeuralRRTStar(model, grid, **rrt)
+    planner = NeuralRRTStar(grid, model, **rrt)
     n = len(windows)
     pts, secs, failed = np.zeros((n, tau_out, 2)), np.zeros(n), np.zeros(n, bool)
     has_goal = np.all(np.isfinite(goals), axis=1)

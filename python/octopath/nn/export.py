@@ -36,7 +36,7 @@ OPSET = 17
 IR_VERSION = 8
 TENSORRT_OPS = frozenset(
     """
-    Add And ArgMax Cast Clip Concat Constant ConstantOfShape Div Equal Expand Flatten Floor
+    Add And ArgMax Cast Clip Concat Constant ConstantOfShape Div Equal Exp Expand Flatten Floor
     GRU Gather GatherElements Gemm Greater Identity LSTM Less LogSoftmax MatMul Max Min Mod
     Mul Neg Not Range ReduceSum Relu Reshape ScatterND Shape Sigmoid Slice Softmax Squeeze
     Sub Tanh Tile TopK Transpose Unsqueeze Where

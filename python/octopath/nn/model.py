@@ -13,6 +13,7 @@ LSTM by default, as the paper's text says; GRU as an option, since its equations
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import torch
@@ -34,6 +35,11 @@ class ModelConfig:
     class_embed: int = 16
     route_scale: float = 8.0
     """Route points are divided by this (m) before entering the network."""
+    position_head: bool = True
+    """Add a located term to the output logits (see :meth:`OctoPathNet.logits`)."""
+    dropout: float = 0.0
+    """Dropout on the window embedding and the context while training (identity when
+    serving and in the exported graphs)."""
 
     def __post_init__(self) -> None:
         if self.cell not in ("lstm", "gru"):
@@ -42,6 +48,8 @@ class ModelConfig:
                      "class_embed"):  # fmt: skip
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
 
     @property
     def num_classes(self) -> int:
@@ -72,6 +80,19 @@ class CellEmbedding(nn.Module):
         return self.table(classes) + self.from_position(self.position[classes])
 
 
+def encode(m: nn.Module, windows: torch.Tensor, route: torch.Tensor):
+    """The encoder shared by OctoPath and the regression baseline: each window through the
+    linear embedding (and dropout), with the scaled route, into the recurrent encoder; returns
+    the context (its last layer's final state, after dropout) and the whole final state."""
+    cfg = m.cfg
+    b = windows.shape[0]
+    x = m.drop(torch.relu(m.window_embed(windows.reshape(b, cfg.tau_in, -1))))
+    r = (route.reshape(b, 1, -1) / cfg.route_scale).expand(-1, cfg.tau_in, -1)
+    _, state = m.encoder(torch.cat([x, r], dim=-1))
+    h = state[0] if isinstance(state, tuple) else state
+    return m.drop(h[-1]), state
+
+
 class OctoPathNet(nn.Module):
     """The encoder-decoder; ``forward`` is teacher-forced training, the rest is decoding."""
 
@@ -83,24 +104,39 @@ class OctoPathNet(nn.Module):
         route_dim = 2 * (cfg.tau_in + cfg.tau_out)
         self.window_embed = nn.Linear(cfg.rows * cfg.cols, cfg.window_embed)
         self.encoder = rnn(cfg.window_embed + route_dim, cfg.hidden, cfg.layers, batch_first=True)
+        self.drop = nn.Dropout(cfg.dropout)
         self.class_embed = CellEmbedding(cfg)
         self.decoder = rnn(cfg.class_embed + cfg.hidden, cfg.hidden, cfg.layers, batch_first=True)
         self.out = nn.Linear(cfg.hidden, cfg.num_classes)
+        if cfg.position_head:
+            self.locate = nn.Linear(cfg.hidden, 2)
+            self.log_sigma = nn.Parameter(torch.tensor(math.log(2.0 / max(cfg.rows, cfg.cols))))
+
+    def logits(self, y: torch.Tensor) -> torch.Tensor:
+        """Output logits over the N cells for decoder outputs ``y`` ``(..., hidden)``.
+
+        A free logit per cell (``out``), plus with ``position_head`` a located term: the
+        log-density of an isotropic Gaussian at ``μ = locate(y)`` over the cells' positions
+        (row and column scaled to [-1, 1]), ``−‖p − μ‖² / 2σ²`` with a learned σ, written
+        without the per-step constant ``‖μ‖²``. Still a softmax over classes, but the network
+        can say *where* before it has learned *which cell*, so it trains from far fewer drives;
+        the free logits keep it multi-modal."""
+        z = self.out(y)
+        if not self.cfg.position_head:
+            return z
+        pos = self.class_embed.position
+        inv = torch.exp(-2.0 * self.log_sigma)
+        return z + inv * (self.locate(y) @ pos.T - 0.5 * (pos * pos).sum(-1))
 
     def encode(self, windows: torch.Tensor, route: torch.Tensor):
         """Windows ``(B, τi, rows, cols)`` and route ``(B, τi+τo, 2)`` → (context, state)."""
-        b = windows.shape[0]
-        x = torch.relu(self.window_embed(windows.reshape(b, self.cfg.tau_in, -1)))
-        r = (route.reshape(b, 1, -1) / self.cfg.route_scale).expand(-1, self.cfg.tau_in, -1)
-        _, state = self.encoder(torch.cat([x, r], dim=-1))
-        h = state[0] if isinstance(state, tuple) else state
-        return h[-1], state
+        return encode(self, windows, route)
 
     def step(self, prev: torch.Tensor, context: torch.Tensor, state):
         """One decoder step: previous classes ``(B,)`` → log-probabilities ``(B, N)``, state."""
         x = torch.cat([self.class_embed(prev), context], dim=-1).unsqueeze(1)
         y, state = self.decoder(x, state)
-        return torch.log_softmax(self.out(y[:, 0]), dim=-1), state
+        return torch.log_softmax(self.logits(y[:, 0]), dim=-1), state
 
     def start(self, batch: int, device: torch.device | None = None) -> torch.Tensor:
         """The start tokens: the robot's own cell."""
@@ -116,7 +152,7 @@ class OctoPathNet(nn.Module):
         x = torch.cat([self.class_embed(prev), context[:, None].expand(-1, self.cfg.tau_out, -1)],
                       dim=-1)  # fmt: skip
         y, _ = self.decoder(x, state)
-        return torch.log_softmax(self.out(y), dim=-1)
+        return torch.log_softmax(self.logits(y), dim=-1)
 
     @torch.no_grad()
     def greedy(self, windows: torch.Tensor, route: torch.Tensor) -> torch.Tensor:
@@ -195,13 +231,10 @@ class RegressionNet(nn.Module):
         route_dim = 2 * (cfg.tau_in + cfg.tau_out)
         self.window_embed = nn.Linear(cfg.rows * cfg.cols, cfg.window_embed)
         self.encoder = rnn(cfg.window_embed + route_dim, cfg.hidden, cfg.layers, batch_first=True)
+        self.drop = nn.Dropout(cfg.dropout)
         self.head = nn.Linear(cfg.hidden, 2 * cfg.tau_out)
 
     def forward(self, windows: torch.Tensor, route: torch.Tensor) -> torch.Tensor:
         """Positions ``(B, τo, 2)`` in metres, ego frame."""
-        b = windows.shape[0]
-        x = torch.relu(self.window_embed(windows.reshape(b, self.cfg.tau_in, -1)))
-        r = (route.reshape(b, 1, -1) / self.cfg.route_scale).expand(-1, self.cfg.tau_in, -1)
-        _, state = self.encoder(torch.cat([x, r], dim=-1))
-        h = state[0] if isinstance(state, tuple) else state
-        return self.head(h[-1]).reshape(b, self.cfg.tau_out, 2) * self.cfg.route_scale
+        context, _ = encode(self, windows, route)
+        return self.head(context).reshape(-1, self.cfg.tau_out, 2) * self.cfg.route_scale

@@ -21,7 +21,14 @@ import torch
 
 from octopath.data.dataset import load_split
 from octopath.nn.model import RegressionNet
-from octopath.nn.train import TrainConfig, _save_atomic, model_config, tensors
+from octopath.nn.train import (
+    TrainConfig,
+    _save_atomic,
+    can_mirror,
+    mirror_some,
+    model_config,
+    tensors,
+)
 from octopath.progress import progress as progress_bar
 
 
@@ -53,6 +60,9 @@ def train_regression(
     if len(train_s) == 0 or len(val_s) == 0:
         raise ValueError(f"{dataset}: training needs train and validation samples")
     mcfg = model_config(train_s, cfg.model)
+    grid = train_s.config.grid
+    if cfg.mirror and not can_mirror(grid):
+        raise ValueError(f"mirror needs a grid symmetric about the ego x axis, got {grid}")
     model = RegressionNet(mcfg)
     optim = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     train_t, val_t = tensors(train_s), tensors(val_s)
@@ -65,8 +75,10 @@ def train_regression(
         total = 0.0
         for i in range(0, len(order), cfg.batch_size):
             idx = order[i : i + cfg.batch_size]
-            loss = torch.nn.functional.mse_loss(model(train_t[0][idx], train_t[1][idx]),
-                                                train_t[3][idx])  # fmt: skip
+            w, r, y, f = (t[idx] for t in train_t)
+            if cfg.mirror:
+                w, r, y, f = mirror_some((w, r, y, f), rng.random(len(idx)) < 0.5, grid.cols)
+            loss = torch.nn.functional.mse_loss(model(w, r), f)
             optim.zero_grad()
             loss.backward()
             optim.step()

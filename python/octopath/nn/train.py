@@ -41,6 +41,30 @@ class TrainConfig:
     threads: int | None = None
     model: dict[str, Any] = field(default_factory=dict)
     """Overrides of :class:`ModelConfig` (hidden, layers, cell, ...)."""
+    mirror: bool = False
+    """Train on the left-right mirror image of a random half of every batch (a mirrored
+    drive is as valid as the drive); needs a grid symmetric about the ego x axis."""
+
+
+def can_mirror(grid: Any) -> bool:
+    """Whether the grid is symmetric about the ego x axis (``y_min = −cols·cell/2``)."""
+    return abs(grid.y_min + 0.5 * grid.cols * grid.cell) < 1e-9
+
+
+def mirror_some(batch: tuple[torch.Tensor, ...], which: np.ndarray, cols: int
+                ) -> tuple[torch.Tensor, ...]:  # fmt: skip
+    """``(windows, route, labels, future)`` with the samples where ``which`` is true mirrored
+    left-right: windows flip their columns, route and future negate y, and each label moves
+    to the mirrored column of its row."""
+    w, r, y, f = batch
+    m = torch.from_numpy(which)
+    flip = torch.tensor([1.0, -1.0])
+    w = torch.where(m[:, None, None, None], w.flip(-1), w)
+    r = torch.where(m[:, None, None], r * flip, r)
+    f = torch.where(m[:, None, None], f * flip, f)
+    row, col = torch.div(y, cols, rounding_mode="floor"), y % cols
+    y = torch.where(m[:, None], row * cols + (cols - 1 - col), y)
+    return w, r, y, f
 
 
 def model_config(samples: Samples, overrides: dict[str, Any]) -> ModelConfig:
@@ -124,6 +148,8 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
                          f"(have {len(train_s)} and {len(val_s)})")  # fmt: skip
     mcfg = model_config(train_s, cfg.model)
     grid = train_s.config.grid
+    if cfg.mirror and not can_mirror(grid):
+        raise ValueError(f"mirror needs a grid symmetric about the ego x axis, got {grid}")
     model = OctoPathNet(mcfg, grid.origin_class())
     optim = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     history: list[dict[str, float]] = []
@@ -162,7 +188,9 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
         bar = progress_bar(len(batches), f"epoch {epoch}", progress and rank == 0, "batch")
         for i in batches:
             idx = order[i : i + cfg.batch_size]
-            w, r, y = train_t[0][idx], train_t[1][idx], train_t[2][idx]
+            w, r, y, _ = (t[idx] for t in train_t)
+            if cfg.mirror:
+                w, r, y, _ = mirror_some((w, r, y, _), rng.random(len(idx)) < 0.5, grid.cols)
             logp = net(w, r, y)
             loss = nn.functional.nll_loss(logp.flatten(0, 1), y.flatten())
             optim.zero_grad()
