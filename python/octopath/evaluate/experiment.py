@@ -32,7 +32,17 @@ import numpy as np
 from octopath.evaluate.config import ExperimentConfig
 from octopath.progress import progress as progress_bar
 
-METHODS = ("OctoPath", "Hybrid A*", "Regression", "Neural RRT*", "Follow route", "Constant motion")
+METHODS = (
+    "OctoPath",
+    "OctoPath greedy",
+    "Hybrid A*",
+    "Regression",
+    "Neural RRT*",
+    "Follow route",
+    "Constant motion",
+)
+"""Every method of the evaluation: OctoPath decoded with the configured beam (the paper's) and
+greedily, the paper's three baselines, and the two sanity baselines."""
 
 
 @dataclass(frozen=True)
@@ -326,8 +336,9 @@ def evaluate_methods(
     regression = load_regression(root / "models" / "regression" / "regression.pt")
     heatmap = load_heatmap(root / "models" / "heatmap" / "heatmap.pt")
     out: dict[str, methods.MethodOutput] = {}
-    bar = progress_bar(4 * n, "evaluate", show, "plan")
+    bar = progress_bar(5 * n, "evaluate", show, "plan")
     out["OctoPath"] = methods.octopath_net(predictor, w, r, cfg.beam_width, bar.update)
+    out["OctoPath greedy"] = methods.octopath_net(predictor, w, r, 1, bar.update)
     out["Hybrid A*"] = methods.hybrid_astar(w, r, mo, grid, tau, dt, bar.update, **cfg.hybrid_astar)
     out["Regression"] = methods.regression(regression, w, r, bar.update)
     goals = out["Hybrid A*"].extra["goals"]

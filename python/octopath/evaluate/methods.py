@@ -152,12 +152,8 @@ def octopath_net(
         if progress is not None:
             progress()
     k = min(len(h) for h in hyps)
-    return MethodOutput(
-        np.asarray(pts, np.float64),
-        secs,
-        np.zeros(n, bool),
-        np.asarray([h[:k] for h in hyps], np.float64),
-    )
+    alternatives = np.asarray([h[:k] for h in hyps], np.float64) if beam_width > 1 else None
+    return MethodOutput(np.asarray(pts, np.float64), secs, np.zeros(n, bool), alternatives)
 
 
 def regression(

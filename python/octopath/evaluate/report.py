@@ -22,6 +22,7 @@ from octopath.evaluate.metrics import trajectory_metrics
 
 COLORS = {
     "OctoPath": "tab:red",
+    "OctoPath greedy": "tab:orange",
     "Hybrid A*": "tab:blue",
     "Regression": "tab:purple",
     "Neural RRT*": "tab:green",
@@ -105,7 +106,7 @@ def verdict(rows: dict[str, dict[str, Any]], methods: list[str]) -> list[str]:
     o = rows["OctoPath"]
     out = []
     for m in methods:
-        if m == "OctoPath":
+        if m.startswith("OctoPath"):
             continue
         below = o["rmse"] < rows[m]["rmse"]
         out.append(
