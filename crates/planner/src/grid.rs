@@ -22,6 +22,18 @@
 
 use crate::error::{check_positive, PlannerError};
 
+/// The 8-connected neighbourhood as `(d_row, d_col)` steps: the four sides, then the diagonals.
+pub(crate) const NEIGHBOURS_8: [(i64, i64); 8] = [
+    (-1, 0),
+    (1, 0),
+    (0, -1),
+    (0, 1),
+    (-1, -1),
+    (-1, 1),
+    (1, -1),
+    (1, 1),
+];
+
 /// What a cell holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u8)]

@@ -29,7 +29,7 @@ use std::f64::consts::SQRT_2;
 
 use thiserror::Error;
 
-use crate::grid::{distance_transform, CellState, OccupancyGrid};
+use crate::grid::{distance_transform, CellState, OccupancyGrid, NEIGHBOURS_8};
 
 /// Errors of [`grid_astar`] for inputs no search can use.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -275,16 +275,7 @@ impl Search {
                 return Some((cells, g));
             }
             let (r, c) = ((i / cols) as i64, (i % cols) as i64);
-            for (dr, dc) in [
-                (-1, 0),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (-1, 1),
-                (1, -1),
-                (1, 1),
-            ] {
+            for (dr, dc) in NEIGHBOURS_8 {
                 let (nr, nc) = (r + dr, c + dc);
                 if !free(nr, nc) {
                     continue;

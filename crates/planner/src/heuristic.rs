@@ -6,6 +6,7 @@
 //! therefore never blocks a cell the robot could use, so a start cell the field does not reach
 //! proves that no path exists (the dead-end verdict of hybrid A*).
 
+use crate::grid::NEIGHBOURS_8;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -65,16 +66,7 @@ impl ObstacleHeuristic {
                 continue;
             }
             let (r, c) = ((i / cols) as i64, (i % cols) as i64);
-            for (dr, dc) in [
-                (-1, 0),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (-1, 1),
-                (1, -1),
-                (1, 1),
-            ] {
+            for (dr, dc) in NEIGHBOURS_8 {
                 let (nr, nc) = (r + dr, c + dc);
                 if nr < 0 || nc < 0 || nr >= rows as i64 || nc >= cols as i64 {
                     continue;

@@ -15,6 +15,7 @@
 //! shared checker (densely); a piece that collides, or exceeds `κ_max` by more than 10 %, is
 //! replaced by its unsmoothed original.
 
+use crate::grid::NEIGHBOURS_8;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
@@ -139,16 +140,7 @@ fn brushfire(rows: usize, cols: usize, sources: &[(usize, u32)]) -> (Vec<f64>, V
             continue;
         }
         let (r, c) = ((i / cols) as i64, (i % cols) as i64);
-        for (dr, dc) in [
-            (-1i64, 0i64),
-            (1, 0),
-            (0, -1),
-            (0, 1),
-            (-1, -1),
-            (-1, 1),
-            (1, -1),
-            (1, 1),
-        ] {
+        for (dr, dc) in NEIGHBOURS_8 {
             let (nr, nc) = (r + dr, c + dc);
             if nr < 0 || nc < 0 || nr >= rows as i64 || nc >= cols as i64 {
                 continue;

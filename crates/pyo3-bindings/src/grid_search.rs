@@ -4,118 +4,20 @@
 //! Grids follow the planner bindings' conventions (a 2-D NumPy array `grid[row, col]`, rows
 //! along y): float32 / float64 (`< 0` unknown, `>= occupied_threshold` occupied, else free;
 //! NaN or ±inf refused), int8 (`> 0` occupied, `0` free, `< 0` unknown), uint8 (`0` free,
-//! `255` unknown, anything else occupied) and bool (`True` occupied). The conversion is
-//! written out here because the planner module's grid reader is private to it.
+//! `255` unknown, anything else occupied) and bool (`True` occupied); the planner bindings'
+//! reader converts them.
 
-use numpy::ndarray::{ArrayViewD, Ix2};
-use numpy::{
-    PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray, PyUntypedArrayMethods,
-};
-use octopath_planner::{
-    grid_astar, CellState, GridGeometry, GridSearchConfig, GridSearchError, OccupancyGrid,
-};
+use numpy::PyArrayDyn;
+use octopath_planner::{grid_astar, GridSearchConfig, GridSearchError};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::arrays::into_numpy;
+use crate::planner::read_grid;
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_grid_astar, m)?)?;
     Ok(())
-}
-
-const GRID_DTYPES: &str = "float32, float64, int8, uint8 or bool";
-
-/// Cell states of a borrowed typed array (row-major, any strides), or None for another dtype.
-fn typed_cells<'py, T: numpy::Element + Copy>(
-    array: &Bound<'py, PyUntypedArray>,
-    state: impl Fn(T) -> Option<CellState>,
-) -> PyResult<Option<Vec<CellState>>> {
-    let Ok(typed) = array.cast::<PyArrayDyn<T>>() else {
-        return Ok(None);
-    };
-    let ro: PyReadonlyArrayDyn<'py, T> = typed
-        .try_readonly()
-        .map_err(|e| PyValueError::new_err(format!("`grid` cannot be borrowed: {e}")))?;
-    let view: ArrayViewD<'_, T> = ro.as_array();
-    let view = view
-        .into_dimensionality::<Ix2>()
-        .map_err(|e| PyValueError::new_err(format!("`grid` is not 2-D: {e}")))?;
-    let mut cells = Vec::with_capacity(view.len());
-    for ((r, c), &x) in view.indexed_iter() {
-        cells.push(state(x).ok_or_else(|| {
-            PyValueError::new_err(format!("`grid` has a non-finite value at index [{r}, {c}]"))
-        })?);
-    }
-    Ok(Some(cells))
-}
-
-fn float_state(x: f64, threshold: f64) -> Option<CellState> {
-    if !x.is_finite() {
-        None
-    } else if x < 0.0 {
-        Some(CellState::Unknown)
-    } else if x >= threshold {
-        Some(CellState::Occupied)
-    } else {
-        Some(CellState::Free)
-    }
-}
-
-/// The grid as an `OccupancyGrid` with unit cells (the search works in cells).
-fn occupancy(obj: &Bound<'_, PyAny>, threshold: f64) -> PyResult<OccupancyGrid> {
-    let array = obj.cast::<PyUntypedArray>().map_err(|_| {
-        PyValueError::new_err(format!(
-            "`grid` must be a 2-D NumPy array ({GRID_DTYPES}), got {}",
-            obj.get_type()
-                .name()
-                .map_or_else(|_| "an object".into(), |n| n.to_string())
-        ))
-    })?;
-    if array.ndim() != 2 || array.shape().contains(&0) {
-        return Err(PyValueError::new_err(format!(
-            "`grid` must be a non-empty 2-D array, got shape {:?}",
-            array.shape()
-        )));
-    }
-    let (rows, cols) = (array.shape()[0], array.shape()[1]);
-    let cells = if let Some(c) = typed_cells::<f32>(array, |x| float_state(x.into(), threshold))? {
-        c
-    } else if let Some(c) = typed_cells::<f64>(array, |x| float_state(x, threshold))? {
-        c
-    } else if let Some(c) = typed_cells::<i8>(array, |x| {
-        Some(match x {
-            0 => CellState::Free,
-            x if x < 0 => CellState::Unknown,
-            _ => CellState::Occupied,
-        })
-    })? {
-        c
-    } else if let Some(c) = typed_cells::<u8>(array, |x| {
-        Some(match x {
-            0 => CellState::Free,
-            255 => CellState::Unknown,
-            _ => CellState::Occupied,
-        })
-    })? {
-        c
-    } else if let Some(c) = typed_cells::<bool>(array, |x| {
-        Some(if x {
-            CellState::Occupied
-        } else {
-            CellState::Free
-        })
-    })? {
-        c
-    } else {
-        return Err(PyValueError::new_err(format!(
-            "`grid` must have dtype {GRID_DTYPES}, got {}",
-            array.dtype()
-        )));
-    };
-    let geometry = GridGeometry::new(rows, cols, [0.0, 0.0], 1.0)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    OccupancyGrid::new(geometry, cells).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 fn search_error(e: GridSearchError) -> PyErr {
@@ -145,12 +47,8 @@ fn py_grid_astar<'py>(
     unknown_is_occupied: bool,
     occupied_threshold: f64,
 ) -> PyResult<Option<(Bound<'py, PyArrayDyn<i64>>, usize)>> {
-    if !(occupied_threshold.is_finite() && occupied_threshold >= 0.0) {
-        return Err(PyValueError::new_err(format!(
-            "`occupied_threshold` must be finite and >= 0, got {occupied_threshold}"
-        )));
-    }
-    let g = occupancy(grid, occupied_threshold)?;
+    // unit cells: the search works in cells
+    let g = read_grid(grid, [0.0, 0.0], 1.0, occupied_threshold)?;
     let cfg = GridSearchConfig {
         clearance,
         unknown_is_occupied,

@@ -228,6 +228,22 @@ impl<'py> GridInput<'py> {
     }
 }
 
+/// The grid `obj` (any accepted dtype) as an `OccupancyGrid` with corner `origin` and cell
+/// `resolution`, for bindings outside this module (the grid search).
+pub(crate) fn read_grid(
+    obj: &Bound<'_, PyAny>,
+    origin: [f64; 2],
+    resolution: f64,
+    threshold: f64,
+) -> PyResult<OccupancyGrid> {
+    let array = GridArray::new(obj, "grid")?;
+    let (rows, cols) = array.shape();
+    let geometry = GridGeometry::new(rows, cols, origin, resolution).map_err(value_error)?;
+    let view = array.view()?;
+    view.grid(geometry, check_threshold(threshold)?)
+        .map_err(PyValueError::new_err)
+}
+
 fn check_threshold(t: f64) -> PyResult<f64> {
     if t.is_finite() && t >= 0.0 {
         Ok(t)
