@@ -101,25 +101,25 @@ def table(rows: dict[str, dict[str, Any]], methods: list[str]) -> str:
 
 
 def verdict(rows: dict[str, dict[str, Any]], methods: list[str]) -> list[str]:
-    """Plain sentences: is OctoPath's RMSE below each other method's, and its collision rate
-    no higher than hybrid A*'s?"""
-    o = rows["OctoPath"]
+    """Plain sentences, for each OctoPath decoding: is its RMSE below each other method's, and
+    its collision rate no higher than hybrid A*'s?"""
     out = []
-    for m in methods:
-        if m.startswith("OctoPath"):
-            continue
-        below = o["rmse"] < rows[m]["rmse"]
-        out.append(
-            f"OctoPath's RMSE ({o['rmse']:.2f} m) is {'below' if below else 'NOT below'} "
-            f"{m}'s ({rows[m]['rmse']:.2f} m)."
-        )
-    a, b = o["collision_points"], rows["Hybrid A*"]["collision_points"]
-    if np.isfinite(a) and np.isfinite(b):
-        ok = a <= b
-        out.append(
-            f"OctoPath's collision rate ({_pct(a)} of points) is "
-            f"{'no higher than' if ok else 'HIGHER than'} hybrid A*'s ({_pct(b)})."
-        )
+    for name in [m for m in methods if m.startswith("OctoPath")]:
+        o = rows[name]
+        worse = [
+            m for m in methods if not m.startswith("OctoPath") and o["rmse"] >= rows[m]["rmse"]
+        ]
+        if worse:
+            others = ", ".join(f"{m}'s ({rows[m]['rmse']:.2f} m)" for m in worse)
+            out.append(f"{name}'s RMSE ({o['rmse']:.2f} m) is NOT below {others}.")
+        else:
+            out.append(f"{name}'s RMSE ({o['rmse']:.2f} m) is below every baseline's.")
+        a, b = o["collision_points"], rows["Hybrid A*"]["collision_points"]
+        if np.isfinite(a) and np.isfinite(b):
+            out.append(
+                f"{name}'s collision rate ({_pct(a)} of points) is "
+                f"{'no higher than' if a <= b else 'HIGHER than'} hybrid A*'s ({_pct(b)})."
+            )
     return out
 
 
