@@ -29,7 +29,7 @@ class Setting:
     name: str
     family: str
     train: dict[str, int]
-    """Route shape → number of training episodes (the last of each shape validates)."""
+    """Route shape → number of training episodes (with two or more, the last validates)."""
     test: dict[str, int]
     """Route shape → number of held-out test episodes (new seeds)."""
     heldout: dict[str, int] = field(default_factory=dict)

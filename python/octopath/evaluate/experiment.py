@@ -59,12 +59,14 @@ class Drive:
 
     @property
     def seed(self) -> int:
-        """The episode seed, from the experiment seed and the name (stable across runs)."""
+        """A number stable across runs, from the name; :func:`episode_seed` combines it with
+        the experiment's seed into the simulator seed."""
         return int(zlib.crc32(self.name.encode()))
 
 
 def plan_drives(cfg: ExperimentConfig) -> list[Drive]:
-    """Every episode of the config; the last training episode of each shape validates."""
+    """Every episode of the config; the last training episode of each shape that has two or
+    more validates (training needs at least one such shape)."""
     drives = []
     for s in cfg.settings:
         for group in ("train", "test", "heldout"):
