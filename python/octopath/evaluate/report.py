@@ -152,6 +152,7 @@ def plot_learning(trained: dict[str, Any], path: Path) -> None:
     axes[0].plot([e["epoch"] for e in h], [e["train_nll"] for e in h], label="train NLL")
     axes[0].plot([e["epoch"] for e in h], [e["val_nll"] for e in h], label="validation NLL")
     axes[0].set_title("OctoPath")
+    axes[0].set_yscale("log")  # the first epoch's NLL would flatten the rest
     h = trained["regression"]["history"]
     axes[1].plot([e["epoch"] for e in h], [e["val_rmse"] for e in h], label="validation RMSE (m)")
     axes[1].set_title("Regression")
