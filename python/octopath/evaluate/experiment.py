@@ -180,10 +180,6 @@ def train_config(overrides: dict[str, Any], seed: int, epochs: int | None = None
     return TrainConfig(**d)
 
 
-def _done(path: Path) -> bool:
-    return path.is_file()
-
-
 def train_models(cfg: ExperimentConfig, dataset: Path, models: Path, show: bool) -> dict[str, Any]:
     """OctoPath (and its ONNX export), the regression and the heat-map CNN; each skipped when
     its final file exists. Returns training summaries and wall times."""
@@ -217,7 +213,7 @@ def train_models(cfg: ExperimentConfig, dataset: Path, models: Path, show: bool)
     for name, final, run in runs:
         folder = models / name
         summary_path = folder / "summary.json"
-        if _done(folder / final) and summary_path.is_file():
+        if (folder / final).is_file() and summary_path.is_file():
             out[name] = json.loads(summary_path.read_text())
             continue
         if show:

@@ -41,9 +41,8 @@ import torch
 from torch import nn
 
 import octopath
-from octopath.data.dataset import load_split
 from octopath.grid import GridSpec
-from octopath.nn.train import TrainConfig, _save_atomic
+from octopath.nn.train import BestWeights, TrainConfig, _save_atomic, prepare
 from octopath.progress import progress as progress_bar
 
 FORMAT = "octopath-heatmap"
@@ -316,13 +315,7 @@ def train_heatmap(
     cfg = cfg or TrainConfig()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    if cfg.threads:
-        torch.set_num_threads(cfg.threads)
-    torch.manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed)
-    train_s, val_s = load_split(dataset, "train"), load_split(dataset, "val")
-    if len(train_s) == 0 or len(val_s) == 0:
-        raise ValueError(f"{dataset}: training needs train and validation samples")
+    train_s, val_s, rng = prepare(dataset, cfg)
     overrides = dict(cfg.model)
     clearance = int(overrides.pop("clearance", LABEL_CLEARANCE))
     grid = train_s.config.grid
@@ -339,7 +332,7 @@ def train_heatmap(
     optim = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     untrained = _loss(model, xv, yv, pos_weight)
     history: list[dict[str, float]] = []
-    best, best_state, waited = math.inf, None, 0
+    best = BestWeights(cfg.patience)
     bar = progress_bar(cfg.epochs, "heatmap", progress, "epoch")
     t_train = 0.0
     for epoch in range(1, cfg.epochs + 1):
@@ -360,13 +353,8 @@ def train_heatmap(
         val = _loss(model, xv, yv, pos_weight)
         history.append({"epoch": epoch, "train_loss": total / len(order), "val_loss": val})
         bar.update(1)
-        if val < best:
-            best, waited = val, 0
-            best_state = {k: v.clone() for k, v in model.state_dict().items()}
-        else:
-            waited += 1
-            if waited >= cfg.patience:
-                break
+        if best.update(val, model):
+            break
     bar.close()
     meta = json.loads(
         json.dumps(
@@ -382,10 +370,10 @@ def train_heatmap(
             }
         )
     )
-    _save_atomic({"meta": meta, "model": best_state or model.state_dict()}, out / "heatmap.pt")
+    _save_atomic({"meta": meta, "model": best.state or model.state_dict()}, out / "heatmap.pt")
     return {
         "history": history,
-        "best_val_loss": best,
+        "best_val_loss": best.score,
         "untrained_val_loss": untrained,
         "pos_weight": float(pos_weight),
         "seconds_per_epoch": t_train / max(len(history), 1),

@@ -80,6 +80,16 @@ class CellEmbedding(nn.Module):
         return self.table(classes) + self.from_position(self.position[classes])
 
 
+def add_encoder(m: nn.Module, cfg: ModelConfig) -> None:
+    """The encoder's layers on ``m`` (OctoPath's and the regression baseline's are the same):
+    ``window_embed``, ``encoder`` and ``drop``, read by :func:`encode`."""
+    rnn = nn.LSTM if cfg.cell == "lstm" else nn.GRU
+    route_dim = 2 * (cfg.tau_in + cfg.tau_out)
+    m.window_embed = nn.Linear(cfg.rows * cfg.cols, cfg.window_embed)
+    m.encoder = rnn(cfg.window_embed + route_dim, cfg.hidden, cfg.layers, batch_first=True)
+    m.drop = nn.Dropout(cfg.dropout)
+
+
 def encode(m: nn.Module, windows: torch.Tensor, route: torch.Tensor):
     """The encoder shared by OctoPath and the regression baseline: each window through the
     linear embedding (and dropout), with the scaled route, into the recurrent encoder; returns
@@ -100,11 +110,8 @@ class OctoPathNet(nn.Module):
         super().__init__()
         self.cfg = cfg
         self.start_class = start_class
+        add_encoder(self, cfg)
         rnn = nn.LSTM if cfg.cell == "lstm" else nn.GRU
-        route_dim = 2 * (cfg.tau_in + cfg.tau_out)
-        self.window_embed = nn.Linear(cfg.rows * cfg.cols, cfg.window_embed)
-        self.encoder = rnn(cfg.window_embed + route_dim, cfg.hidden, cfg.layers, batch_first=True)
-        self.drop = nn.Dropout(cfg.dropout)
         self.class_embed = CellEmbedding(cfg)
         self.decoder = rnn(cfg.class_embed + cfg.hidden, cfg.hidden, cfg.layers, batch_first=True)
         self.out = nn.Linear(cfg.hidden, cfg.num_classes)
@@ -227,11 +234,7 @@ class RegressionNet(nn.Module):
     def __init__(self, cfg: ModelConfig) -> None:
         super().__init__()
         self.cfg = cfg
-        rnn = nn.LSTM if cfg.cell == "lstm" else nn.GRU
-        route_dim = 2 * (cfg.tau_in + cfg.tau_out)
-        self.window_embed = nn.Linear(cfg.rows * cfg.cols, cfg.window_embed)
-        self.encoder = rnn(cfg.window_embed + route_dim, cfg.hidden, cfg.layers, batch_first=True)
-        self.drop = nn.Dropout(cfg.dropout)
+        add_encoder(self, cfg)
         self.head = nn.Linear(cfg.hidden, 2 * cfg.tau_out)
 
     def forward(self, windows: torch.Tensor, route: torch.Tensor) -> torch.Tensor:

@@ -16,17 +16,17 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
-from octopath.data.dataset import load_split
 from octopath.nn.model import RegressionNet
 from octopath.nn.train import (
+    BestWeights,
     TrainConfig,
     _save_atomic,
     can_mirror,
     mirror_some,
     model_config,
+    prepare,
     tensors,
 )
 from octopath.progress import progress as progress_bar
@@ -54,11 +54,7 @@ def train_regression(
     cfg = cfg or TrainConfig()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    torch.manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed)
-    train_s, val_s = load_split(dataset, "train"), load_split(dataset, "val")
-    if len(train_s) == 0 or len(val_s) == 0:
-        raise ValueError(f"{dataset}: training needs train and validation samples")
+    train_s, val_s, rng = prepare(dataset, cfg)
     mcfg = model_config(train_s, cfg.model)
     grid = train_s.config.grid
     if cfg.mirror and not can_mirror(grid):
@@ -67,7 +63,7 @@ def train_regression(
     optim = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     train_t, val_t = tensors(train_s), tensors(val_s)
     history: list[dict[str, float]] = []
-    best, best_state, waited = math.inf, None, 0
+    best = BestWeights(cfg.patience)
     bar = progress_bar(cfg.epochs, "regression", progress, "epoch")
     for epoch in range(1, cfg.epochs + 1):
         model.train()
@@ -86,18 +82,13 @@ def train_regression(
         val = rmse(model, val_t)
         history.append({"epoch": epoch, "train_mse": total / len(order), "val_rmse": val})
         bar.update(1)
-        if val < best:
-            best, waited = val, 0
-            best_state = {k: v.clone() for k, v in model.state_dict().items()}
-        else:
-            waited += 1
-            if waited >= cfg.patience:
-                break
+        if best.update(val, model):
+            break
     bar.close()
     meta = json.loads(json.dumps({"model": mcfg.to_dict(), "train": asdict(cfg),
                                   "dataset": train_s.config.to_dict()}))  # fmt: skip
-    _save_atomic({"meta": meta, "model": best_state or model.state_dict()}, out / "regression.pt")
-    return {"history": history, "best_val_rmse": best}
+    _save_atomic({"meta": meta, "model": best.state or model.state_dict()}, out / "regression.pt")
+    return {"history": history, "best_val_rmse": best.score}
 
 
 def load_regression(path: str | os.PathLike[str]) -> RegressionNet:

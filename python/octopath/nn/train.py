@@ -67,6 +67,42 @@ def mirror_some(batch: tuple[torch.Tensor, ...], which: np.ndarray, cols: int
     return w, r, y, f
 
 
+def prepare(dataset: str | os.PathLike[str], cfg: TrainConfig
+            ) -> tuple[Samples, Samples, np.random.Generator]:  # fmt: skip
+    """What every trainer does first: threads, seeds, and the train and validation splits
+    (refused when either is empty). Returns them with the NumPy generator of the run."""
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    train_s, val_s = load_split(dataset, "train"), load_split(dataset, "val")
+    if len(train_s) == 0 or len(val_s) == 0:
+        raise ValueError(f"{dataset}: training needs train and validation samples "
+                         f"(have {len(train_s)} and {len(val_s)})")  # fmt: skip
+    return train_s, val_s, rng
+
+
+class BestWeights:
+    """Early stopping for the baselines' trainers: the best weights by a validation score
+    (lower is better) and whether ``patience`` epochs went by without improvement."""
+
+    def __init__(self, patience: int) -> None:
+        self.patience = patience
+        self.score = math.inf
+        self.state: dict[str, torch.Tensor] | None = None
+        self.waited = 0
+
+    def update(self, score: float, model: nn.Module) -> bool:
+        """Records an epoch's score (keeping the weights when it is the best); True when
+        training should stop."""
+        if score < self.score:
+            self.score, self.waited = score, 0
+            self.state = {k: v.clone() for k, v in model.state_dict().items()}
+        else:
+            self.waited += 1
+        return self.waited >= self.patience
+
+
 def model_config(samples: Samples, overrides: dict[str, Any]) -> ModelConfig:
     """The model's sizes: grid and horizons from the dataset, the rest from ``overrides``."""
     cfg = samples.config
@@ -137,15 +173,7 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
         dist.init_process_group("nccl" if torch.cuda.is_available() else "gloo")
     rank = dist.get_rank() if distributed else 0
     world = dist.get_world_size() if distributed else 1
-    if cfg.threads:
-        torch.set_num_threads(cfg.threads)
-    torch.manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed)
-
-    train_s, val_s = load_split(dataset, "train"), load_split(dataset, "val")
-    if len(train_s) == 0 or len(val_s) == 0:
-        raise ValueError(f"{dataset}: training needs train and validation samples "
-                         f"(have {len(train_s)} and {len(val_s)})")  # fmt: skip
+    train_s, val_s, rng = prepare(dataset, cfg)
     mcfg = model_config(train_s, cfg.model)
     grid = train_s.config.grid
     if cfg.mirror and not can_mirror(grid):
