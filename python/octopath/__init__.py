@@ -26,6 +26,8 @@ from octopath._core import (
     smooth_path,
     time_parameterise,
 )
+from octopath.control import TrackingController
+from octopath.planner import LocalPlanner, Plan
 from octopath.serve import Predictor
 
 __all__ = [
@@ -35,14 +37,17 @@ __all__ = [
     "FormatError",
     "HybridAStar",
     "IcrFit",
+    "LocalPlanner",
     "Octree",
     "OdometryEKF",
     "PandarDecoder",
+    "Plan",
     "Predictor",
     "RRTStar",
     "ReedsShepp",
     "Simulator",
     "SkidSteer",
+    "TrackingController",
     "__version__",
     "grid_astar",
     "smooth_path",

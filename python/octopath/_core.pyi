@@ -678,6 +678,8 @@ class Episode:
     def log(self) -> dict[str, npt.NDArray[Any]]:
         """Takes out the 100 Hz state log since the last call, ``(T,)`` arrays by name."""
     def stats(self) -> dict[str, Any]: ...
+    def clearance(self) -> tuple[float, float]:
+        """Clearance (m) of the footprint now: ``(static, actors)``, negative in contact."""
     def scene(self) -> dict[str, Any]: ...
     def actor_tracks(self, times: Sequence[float]) -> _FloatArray:
         """``(A, T, 3)`` actor poses (world x, y, yaw) at ``times``."""

@@ -99,7 +99,7 @@ def _bench_latency(args: argparse.Namespace) -> int:
     from octopath.latency import bench_latency, format_rows
 
     rows = bench_latency(args.model, args.scan, args.resolution, args.threads, args.iterations,
-                         args.beam_width)  # fmt: skip
+                         args.beam_width, args.max_range)  # fmt: skip
     print(format_rows(rows))
     return 0
 
@@ -131,6 +131,34 @@ def _replay(args: argparse.Namespace) -> int:
         replay_top_view(args.recording, args.picture, args.calibration)
         print(f"wrote {args.picture}")
     return 0 if same == frames else 1
+
+
+def _drive(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from octopath.closed_loop import drive_from_run
+
+    picture = args.picture
+    if picture is None:
+        base = Path(args.out) if args.out else Path(f"drive-{args.family}-{args.seed}")
+        picture = base.with_name(f"{base.name}-{args.method}.png")
+    res = drive_from_run(args.run, args.family, args.seed, args.method, out=args.out,
+                         picture=picture, shape=args.shape, duration=args.duration,
+                         mask_occupied=args.mask_occupied,
+                         calibration=args.calibration)  # fmt: skip
+    m = res.metrics
+    print(f"{args.method} on {args.family} seed {args.seed}: "
+          f"{'success' if m['success'] else 'no success'}; {m['collisions']} collisions "
+          f"({m['collisions_per_km']:.1f} per km), progress {m['progress']:.1f} m "
+          f"({m['progress_pct']:.0f} % of the expert's), route deviation "
+          f"{m['mean_route_deviation']:.2f} m (max {m['max_route_deviation']:.2f}), min "
+          f"clearance {m['min_clearance']:.2f} m, RMS jerk {m['rms_jerk']:.2f} m/s^3, "
+          f"planning {m['plan_ms_median']:.1f} ms median / {m['plan_ms_p95']:.1f} ms p95, "
+          f"{m['deadline_misses']} of {m['planning_cycles']} cycles over 100 ms")  # fmt: skip
+    if args.out:
+        print(f"recording: {args.out}")
+    print(f"top view: {picture}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -219,6 +247,10 @@ def build_parser() -> argparse.ArgumentParser:
     bl.add_argument("--threads", type=int, default=2)
     bl.add_argument("--iterations", type=int, default=30)
     bl.add_argument("--beam-width", type=int, default=5)
+    bl.add_argument(
+        "--max-range", type=float, default=None,
+        help="cut rays at this range (m; default: the model's dataset setting)",
+    )  # fmt: skip
     bl.set_defaults(func=_bench_latency)
 
     si = sub.add_parser("simulate", help="record expert drives in simulated scenes")
@@ -241,6 +273,24 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--picture", help="write the top view to this PNG")
     rp.add_argument("--calibration", help="Pandar40P CSV (default: the recorded path)")
     rp.set_defaults(func=_replay)
+
+    dr = sub.add_parser(
+        "drive", help="one closed-loop drive in the simulator with a run's models and a method"
+    )
+    dr.add_argument("run", help="an `octopath evaluate` run folder (its models and settings)")
+    dr.add_argument("--family", choices=("indoor", "streets", "outdoor"), required=True)
+    dr.add_argument("--seed", type=int, required=True, help="episode seed")
+    dr.add_argument("--method", required=True,
+                    help="octopath, octopath-greedy, hybrid-astar, regression, neural-rrt, "
+                    "follow-route or constant-motion")  # fmt: skip
+    dr.add_argument("--mask-occupied", action="store_true",
+                    help="octopath: mask occupied cells out of the beam search")  # fmt: skip
+    dr.add_argument("--out", help="write the drive as a recording here")
+    dr.add_argument("--picture", help="top-view PNG (default: beside --out, or ./drive-*.png)")
+    dr.add_argument("--shape", help="route shape (default: the family's random choice)")
+    dr.add_argument("--duration", type=float, help="seconds (default: the run's)")
+    dr.add_argument("--calibration", help="Pandar40P calibration CSV (default: ../shared/...)")
+    dr.set_defaults(func=_drive)
 
     insp = sub.add_parser(
         "inspect", help="show what a bag, capture, PCD, octree or recording holds"

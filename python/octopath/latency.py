@@ -1,7 +1,8 @@
 """``octopath bench-latency MODEL``: the whole planning cycle, timed on this machine.
 
-One cycle is what the robot does every LiDAR frame: insert the new scan into the octree, export
-the new ego window, and predict the next τo points from the last τi windows. It is timed with
+One cycle is what the robot does every LiDAR frame, through :class:`octopath.LocalPlanner`:
+insert the new scan into the octree, export the new ego window, and predict the next τo points
+from the last τi windows. It is timed with
 onnxruntime on the CPU and, where onnxruntime offers them, with the TensorRT and CUDA execution
 providers. The scan is synthetic (40 rings × 1800 azimuths, a street-like scene) unless a PCD
 file is given.
@@ -10,7 +11,6 @@ file is given.
 from __future__ import annotations
 
 import os
-import time
 from typing import Any
 
 import numpy as np
@@ -33,20 +33,51 @@ def synthetic_scan(azimuths: int = 1800, height: float = 1.8) -> np.ndarray:
     return (np.array([0.0, 0.0, height]) + d[keep] * t[keep, None]).astype(np.float32)
 
 
+def time_cycles(planner: Any, points: np.ndarray, height: float, iterations: int,
+                speed: float = 1.0, warmup: int = 3) -> dict[str, list[float]]:  # fmt: skip
+    """Drives ``planner`` (a :class:`~octopath.LocalPlanner`) straight ahead at ``speed``
+    through ``iterations`` planning cycles, one scan every ``dt`` (each a snapshot), the scan
+    ``points`` (world frame of a sensor at ``(0, 0, height)``) moved with the robot and
+    jittered by 1 cm; returns the milliseconds of each stage per cycle after ``warmup``."""
+    rng = np.random.default_rng(0)
+    sensor = (points - np.array([0.0, 0.0, height], np.float32)).astype(np.float32)
+    dt = planner.config.dt
+    mount = (0.0, 0.0, height, 0.0, 0.0, 0.0)
+    route = np.column_stack([np.linspace(-10, 10 + speed * dt * (iterations + warmup), 200),
+                             np.zeros(200)])  # fmt: skip
+    parts: dict[str, list[float]] = {"insert": [], "window": [], "predict": [], "cycle": []}
+    for i in range(iterations + warmup):
+        jitter = sensor + rng.normal(0, 0.01, sensor.shape).astype(np.float32)
+        t = i * dt
+        planner.observe(jitter, (speed * t, 0.0, 0.0), t, mount=mount)
+        plan = planner.plan(route, speed)
+        if i >= warmup:
+            tm = plan.timings
+            for k, v in zip(parts, ("insert", "window", "inference", "cycle")):
+                parts[k].append(1e3 * tm[v])
+    return parts
+
+
 def bench_latency(model: str | os.PathLike[str], scan: str | os.PathLike[str] | None = None,
                   resolution: float | None = None, threads: int = 2,
-                  iterations: int = 30, beam_width: int = 5) -> list[dict[str, Any]]:  # fmt: skip
-    """Median and p95 of each part of the cycle, per execution provider."""
-    import json
+                  iterations: int = 30, beam_width: int = 5,
+                  max_range: float | None = None) -> list[dict[str, Any]]:  # fmt: skip
+    """Median and p95 of each stage of the :class:`~octopath.LocalPlanner` cycle (insert,
+    window, inference, whole cycle), per execution provider."""
+    from dataclasses import replace
 
     import onnxruntime as ort
 
-    import octopath as op
     from octopath.data import read_pcd
+    from octopath.planner import LocalPlanner, _config_of
     from octopath.serve import Predictor
 
+    if not isinstance(iterations, int) or iterations < 1:
+        raise ValueError(f"`iterations` must be a whole number >= 1, got {iterations!r}")
+    if not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"`threads` must be a whole number >= 1, got {threads!r}")
     points = synthetic_scan() if scan is None else read_pcd(scan).xyz()
-    origin = (0.0, 0.0, 1.8) if scan is None else (0.0, 0.0, 0.0)
+    height = 1.8 if scan is None else 0.0
     rows = []
     available = ort.get_available_providers()
     for provider in ("TensorrtExecutionProvider", "CUDAExecutionProvider", "CPUExecutionProvider"):
@@ -56,30 +87,17 @@ def bench_latency(model: str | os.PathLike[str], scan: str | os.PathLike[str] | 
             [provider] if provider == "CPUExecutionProvider" else [provider, "CPUExecutionProvider"]
         )
         pred = Predictor(model, threads=threads, providers=chain)
-        g = pred.grid
-        res = resolution or float(pred.metadata.get("resolution", 0.1))
-        z_band = tuple(json.loads(pred.metadata.get("z_band", "[0.15, 2.0]")))
-        tree = op.Octree(res, threads=threads)
-        rng = np.random.default_rng(0)
-        ring = [np.zeros((g.rows, g.cols), np.float32) for _ in range(pred.tau_in)]
-        n_route = pred.tau_in + pred.tau_out
-        route = np.column_stack([np.linspace(-2, 7, n_route), np.zeros(n_route)])
-        route = route.astype(np.float32)
-        parts: dict[str, list[float]] = {"insert": [], "window": [], "predict": [], "cycle": []}
-        for i in range(iterations + 3):
-            jitter = points + rng.normal(0, 0.01, points.shape).astype(np.float32)
-            t0 = time.perf_counter()
-            tree.insert_point_cloud(jitter, origin)
-            t1 = time.perf_counter()
-            ring.append(tree.dense_window(g.center, 0.0, (g.rows, g.cols), g.cell, z_band))
-            ring.pop(0)
-            t2 = time.perf_counter()
-            pred.predict(np.stack(ring), route, beam_width=beam_width)
-            t3 = time.perf_counter()
-            if i >= 3:  # warm-up
-                for k, v in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t3 - t0)):
-                    parts[k].append(1e3 * v)
-        row: dict[str, Any] = {"provider": provider, "points": len(points), "resolution": res}
+        cfg = _config_of(pred)
+        assert cfg is not None
+        cfg = replace(cfg, resolution=resolution or cfg.resolution,
+                      max_range=cfg.max_range if max_range is None else max_range)  # fmt: skip
+        planner = LocalPlanner("octopath", model=pred, config=cfg, beam_width=beam_width,
+                               threads=threads)  # fmt: skip
+        parts = time_cycles(planner, points, height, iterations)
+        row: dict[str, Any] = {
+            "provider": provider, "points": len(points), "resolution": cfg.resolution,
+            "max_range": cfg.max_range,
+        }  # fmt: skip
         for k, v in parts.items():
             row[f"{k}_ms_median"] = float(np.median(v))
             row[f"{k}_ms_p95"] = float(np.percentile(v, 95))
@@ -95,5 +113,7 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
                  for k in ("insert", "window", "predict", "cycle")]  # fmt: skip
         lines.append(f"{r['provider']:<28}" + " ".join(cells))
     if rows:
-        lines.append(f"({rows[0]['points']} points per scan at {rows[0]['resolution']} m)")
+        r = rows[0]
+        cut = "no max_range" if r["max_range"] < 0 else f"max_range {r['max_range']:g} m"
+        lines.append(f"({r['points']} points per scan at {r['resolution']} m, {cut})")
     return "\n".join(lines)

@@ -114,22 +114,11 @@ def top_view(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Polygon
 
     x0, y0, x1, y1 = scene["bounds"]
     aspect = (y1 - y0) / max(x1 - x0, 1e-9)
     fig, ax = plt.subplots(figsize=(10, float(np.clip(10 * aspect, 3, 10)) + 1), dpi=100)
-    obs = scene["obstacles"]
-    for a, b in zip(obs["walls"]["a"], obs["walls"]["b"]):
-        ax.plot([a[0], b[0]], [a[1], b[1]], color="0.3", lw=1.5)
-    bx = obs["boxes"]
-    for c, h, yaw, on in zip(bx["center"], bx["half_extents"], bx["yaw"], bx["on_route"]):
-        r = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
-        corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * h @ r.T + c
-        ax.add_patch(Polygon(corners, closed=True, color="tab:red" if on else "0.5", alpha=0.7))
-    cy = obs["cylinders"]
-    for c, rad, on in zip(cy["center"], cy["radius"], cy["on_route"]):
-        ax.add_patch(Circle(tuple(c), rad, color="tab:red" if on else "0.5", alpha=0.7))
+    draw_scene(ax, scene)
     for track in tracks:
         ax.plot(track[:, 0], track[:, 1], color="tab:orange", lw=0.8, alpha=0.8)
     if scan_world is not None and len(scan_world):
@@ -141,9 +130,6 @@ def top_view(
     ax.plot(route[:, 0], route[:, 1], "--", color="tab:blue", lw=1, label="route")
     ax.plot(states["gt_x"], states["gt_y"], color="tab:green", lw=1.5, label="driven (true)")
     ax.plot(states["x"], states["y"], color="tab:purple", lw=0.8, alpha=0.7, label="EKF")
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(f"{scene['family']} / {scene['route_shape']}, seed {scene['seed']}")
@@ -153,6 +139,28 @@ def top_view(
     fig.savefig(tmp, format="png")
     plt.close(fig)
     os.replace(tmp, path)
+
+
+def draw_scene(ax: Any, scene: dict[str, Any]) -> None:
+    """The static scene on matplotlib axes: walls, boxes and cylinders (red where they stand
+    on the route), to the scene's bounds, equal aspect."""
+    from matplotlib.patches import Circle, Polygon
+
+    obs = scene["obstacles"]
+    for a, b in zip(obs["walls"]["a"], obs["walls"]["b"]):
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="0.3", lw=1.5)
+    bx = obs["boxes"]
+    for c, h, yaw, on in zip(bx["center"], bx["half_extents"], bx["yaw"], bx["on_route"]):
+        r = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * h @ r.T + c
+        ax.add_patch(Polygon(corners, closed=True, color="tab:red" if on else "0.5", alpha=0.7))
+    cy = obs["cylinders"]
+    for c, rad, on in zip(cy["center"], cy["radius"], cy["on_route"]):
+        ax.add_patch(Circle(tuple(c), rad, color="tab:red" if on else "0.5", alpha=0.7))
+    x0, y0, x1, y1 = scene["bounds"]
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
 
 
 def simulate(

@@ -524,6 +524,13 @@ impl PyEpisode {
         Ok(d)
     }
 
+    /// The robot's clearance (m) to the scene now, from its true pose, actors at the current
+    /// time: `(static, actors)`, the signed distance of the two circles covering its footprint
+    /// (conservative by up to about 0.1 m; negative in contact; static capped at a few metres).
+    fn clearance(&self) -> (f64, f64) {
+        self.inner.clearance()
+    }
+
     /// Statistics so far: `collisions` (contacts, each counted once), `collision_events`
     /// (list of dicts: `t`, `with` "static"/"actor", `index`, `speed`, true `pose`),
     /// `collision_steps`, `collision_fraction` (share of physics steps in contact),

@@ -301,40 +301,8 @@ impl Expert {
         }
     }
 
-    /// Footprint circles (centres and radius) at a pose.
-    fn circles(&self, pose: &Pose2) -> ([[f64; 2]; 2], f64) {
-        let off = 0.25 * self.footprint[0];
-        let r = off.hypot(0.5 * self.footprint[1]);
-        let (s, c) = pose.theta.sin_cos();
-        (
-            [
-                [pose.x + off * c, pose.y + off * s],
-                [pose.x - off * c, pose.y - off * s],
-            ],
-            r,
-        )
-    }
-
     fn clearance(&self, scene: &Scene, pose: &Pose2, actors: &[Shape]) -> (f64, f64) {
-        let (cs, r) = self.circles(pose);
-        let st = scene
-            .static_clearance(cs[0])
-            .min(scene.static_clearance(cs[1]))
-            - r;
-        let mut ac = f64::INFINITY;
-        for a in actors {
-            let (c, br) = a.bounding_circle();
-            let far = crate::geometry::norm2(c[0] - pose.x, c[1] - pose.y)
-                - br
-                - r
-                - 0.5 * self.footprint[0];
-            if far > 3.0 {
-                ac = ac.min(far);
-                continue;
-            }
-            ac = ac.min(a.signed_distance(cs[0]).min(a.signed_distance(cs[1])) - r);
-        }
-        (st, ac)
+        footprint_clearance(scene, self.footprint, pose, actors)
     }
 
     /// The command for the physics step at time `t` from the robot's true pose and applied
@@ -520,4 +488,49 @@ impl Expert {
             + 0.8 * (plan.d1 - previous_target).powi(2);
         (cost, min_clear)
     }
+}
+
+/// The two circles covering a `footprint` (length, width) at `pose`: centres a quarter length
+/// ahead of and behind the centre, and their common radius.
+pub fn footprint_circles(footprint: [f64; 2], pose: &Pose2) -> ([[f64; 2]; 2], f64) {
+    let off = 0.25 * footprint[0];
+    let r = off.hypot(0.5 * footprint[1]);
+    let (s, c) = pose.theta.sin_cos();
+    (
+        [
+            [pose.x + off * c, pose.y + off * s],
+            [pose.x - off * c, pose.y - off * s],
+        ],
+        r,
+    )
+}
+
+/// Clearance (m) of a footprint at `pose` to the static scene and to `actors` (their shapes at
+/// the time of interest), as `(static, actors)`: the signed distance of its two covering
+/// circles ([`footprint_circles`]), so it is conservative by at most the circles' overhang
+/// (about 0.1 m for the Scout 2.0), negative in contact. Static clearance is capped at the
+/// scene's distance-grid cap; far actors are measured from their bounding circles.
+pub fn footprint_clearance(
+    scene: &Scene,
+    footprint: [f64; 2],
+    pose: &Pose2,
+    actors: &[Shape],
+) -> (f64, f64) {
+    let (cs, r) = footprint_circles(footprint, pose);
+    let st = scene
+        .static_clearance(cs[0])
+        .min(scene.static_clearance(cs[1]))
+        - r;
+    let mut ac = f64::INFINITY;
+    for a in actors {
+        let (c, br) = a.bounding_circle();
+        let far =
+            crate::geometry::norm2(c[0] - pose.x, c[1] - pose.y) - br - r - 0.5 * footprint[0];
+        if far > 3.0 {
+            ac = ac.min(far);
+            continue;
+        }
+        ac = ac.min(a.signed_distance(cs[0]).min(a.signed_distance(cs[1])) - r);
+    }
+    (st, ac)
 }

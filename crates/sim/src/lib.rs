@@ -54,7 +54,7 @@ pub mod sim;
 
 pub use actors::{Actor, ActorKind, ActorPose, PathMode};
 pub use error::SimError;
-pub use expert::{Expert, ExpertConfig, ExpertStyle, Plan};
+pub use expert::{footprint_clearance, Expert, ExpertConfig, ExpertStyle, Plan};
 pub use geometry::{Cylinder, OrientedBox, Rect2, Shape, Wall};
 pub use lidar::{Lidar, LidarConfig, Mount, PoseAt, PoseTrack, Scan, SweepMotion};
 pub use occupancy::GridWindow;

@@ -330,6 +330,18 @@ impl Episode {
         self.expert.as_ref().map(Expert::style)
     }
 
+    /// The robot's clearance (m) to the scene now, true pose and actors at the current time:
+    /// `(static, actors)` as [`crate::footprint_clearance`] measures it (negative in contact).
+    pub fn clearance(&self) -> (f64, f64) {
+        let actors = self.scene.actor_shapes_at(self.time());
+        crate::footprint_clearance(
+            &self.scene,
+            self.sim.config.robot.footprint,
+            &self.robot.pose,
+            &actors,
+        )
+    }
+
     /// Statistics so far.
     pub fn stats(&self) -> &EpisodeStats {
         &self.stats

@@ -155,8 +155,8 @@ def samples_from_recording(
     path: str | os.PathLike[str], cfg: DatasetConfig
 ) -> dict[str, np.ndarray]:
     """Every sample of one recording, as arrays with a leading sample axis."""
-    import octopath as op
     from octopath.data.recording import Recording
+    from octopath.planner import LocalPlanner
 
     rec = Recording(path)
     states = rec.states()
@@ -165,30 +165,19 @@ def samples_from_recording(
     keys = ("gt_x", "gt_y", "gt_yaw") if cfg.use_true_pose else ("x", "y", "yaw")
     states = {**states, keys[2]: np.unwrap(states[keys[2]])}  # once, not per sample
     route = rec.route()
-    mount = rec.sensor_mount
-    tree = op.Octree(cfg.resolution, threads=1)
     grid = cfg.grid
-    times = rec.scan_times()
-    if len(times) == 0:
+    if len(rec.scan_times()) == 0:
         return _empty(cfg)
-    # Snapshot times dt apart; each is taken right after the last frame at or before it.
-    snap_t = np.arange(times[0], times[-1] + 1e-9, cfg.dt)
-    frame_of = np.searchsorted(times, snap_t + 1e-9, side="right") - 1
-    windows, poses = [], []
-    next_snap = 0
-    for i, scan in enumerate(rec.scans()):
+    # The robot's own loop builds the map and the windows (octopath.LocalPlanner), so the
+    # samples are exactly what it sees at run time.
+    planner = LocalPlanner(config=cfg, mount=rec.sensor_mount)
+    windows, poses, snap_t = [], [], []
+    for scan in rec.scans():
         pose = _pose_at(np.array([scan.t]), states, keys)[0] if cfg.use_true_pose else scan.pose
-        if len(scan.points):
-            pts, origin = sensor_to_world(scan.points, pose, mount)
-            tree.insert_point_cloud(pts, origin, max_range=cfg.max_range)
-        while next_snap < len(snap_t) and frame_of[next_snap] == i:
-            cx, cy = grid.center
-            c, s = math.cos(pose[2]), math.sin(pose[2])
-            centre = (pose[0] + c * cx - s * cy, pose[1] + s * cx + c * cy)
-            windows.append(tree.dense_window(centre, float(pose[2]), (grid.rows, grid.cols),
-                                             grid.cell, cfg.z_band))  # fmt: skip
-            poses.append(np.asarray(pose, dtype=np.float64))
-            next_snap += 1
+        for snap in planner.observe(scan.points, pose, scan.t):
+            windows.append(snap.window)
+            poses.append(snap.pose)
+            snap_t.append(snap.t)
     out: dict[str, list] = {k: [] for k in ("t", "pose", "windows", "route", "labels", "future",
                                             "clamped", "motion")}  # fmt: skip
     t_end = states["t"][-1]

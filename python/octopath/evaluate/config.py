@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Any
 
 GROUPS = ("train", "test", "heldout")
+DEFAULT_CLOSED_LOOP = ("OctoPath", "OctoPath masked", "Hybrid A*", "Regression", "Neural RRT*",
+                       "Follow route")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,40 @@ class AblationConfig:
 
 
 @dataclass(frozen=True)
+class ClosedLoopConfig:
+    """The closed-loop stage (:mod:`octopath.evaluate.closed_loop`)."""
+
+    episodes: int = 1
+    """Held-out drives per setting driven by every method (test scenarios first); 0 skips
+    the stage."""
+    duration: float = 0.0
+    """Length of each drive (s); 0 takes the experiment's ``duration``."""
+    methods: list[str] = field(default_factory=lambda: list(DEFAULT_CLOSED_LOOP))
+    controller: dict[str, Any] = field(default_factory=dict)
+    """:class:`~octopath.control.TrackingController` keywords."""
+    control_rate: float = 20.0
+    """Control commands per second (Hz)."""
+
+    def __post_init__(self) -> None:
+        from octopath.evaluate.closed_loop import METHODS
+
+        if not isinstance(self.episodes, int) or self.episodes < 0:
+            raise ValueError(f"closed_loop.episodes must be a whole number >= 0, got "
+                             f"{self.episodes!r}")  # fmt: skip
+        if not (self.duration >= 0 and self.control_rate > 0):
+            raise ValueError("closed_loop.duration must be >= 0 and control_rate > 0")
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown:
+            raise ValueError(f"closed_loop.methods: unknown {unknown} (known: {list(METHODS)})")
+        from octopath.control import TrackingController
+
+        try:
+            TrackingController(**self.controller)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"closed_loop.controller: {e}") from None
+
+
+@dataclass(frozen=True)
 class ExperimentConfig:
     """Everything an experiment needs; the exact file is copied into its report."""
 
@@ -86,6 +122,8 @@ class ExperimentConfig:
     workers: int | None = None
     recordings: dict[str, list[str]] = field(default_factory=dict)
     """Extra test groups of recorded drives (e.g. imported ROS 2 bags): name → folders."""
+    closed_loop: ClosedLoopConfig = field(default_factory=ClosedLoopConfig)
+    """Closed-loop driving of held-out episodes by every method."""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON values."""
@@ -111,6 +149,8 @@ def config_from_dict(d: dict[str, Any]) -> ExperimentConfig:
         raise ValueError(f"setting names must be distinct, got {names}")
     if "ablation" in d:
         d["ablation"] = _build(AblationConfig, d["ablation"], "ablation")
+    if "closed_loop" in d:
+        d["closed_loop"] = _build(ClosedLoopConfig, d["closed_loop"], "closed_loop")
     return _build(ExperimentConfig, d, "config")
 
 

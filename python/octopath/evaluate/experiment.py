@@ -1,6 +1,7 @@
 """The paper's experiment (§5.1) as one resumable run: simulate drives, build the dataset, train
 OctoPath and the learned baselines, export OctoPath to ONNX, run every method on the held-out
-samples, the ablation, and write the report (:mod:`octopath.evaluate.report`).
+samples (open loop), drive held-out episodes with every method (closed loop), the ablation,
+and write the report (:mod:`octopath.evaluate.report`).
 
 Layout of the output folder::
 
@@ -9,6 +10,7 @@ Layout of the output folder::
     OUT/dataset/               the samples of every recording (splits fixed by group)
     OUT/models/octopath/       model.pt, learning curve, onnx/ (every exported form)
     OUT/models/regression/     regression.pt;   OUT/models/heatmap/  heatmap.pt
+    OUT/closed_loop/<method>/  one closed-loop drive per held-out episode (metrics and path)
     OUT/ablation/<variant>/    one short training run per ablation variant
     OUT/report/                report.md, *.png, results.json
 
@@ -387,7 +389,7 @@ def run(
 ) -> dict[str, Any]:
     """The whole experiment into ``out``; returns the results (also in the report's JSON)."""
     import octopath
-    from octopath.evaluate import report
+    from octopath.evaluate import closed_loop, report
 
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
@@ -417,9 +419,14 @@ def run(
     )
     trained = stage("train", lambda: train_models(cfg, root / "dataset", root / "models", show))
     ev = stage("evaluate", lambda: evaluate_methods(cfg, drives, root, show))
+    closed = None
+    if cfg.closed_loop.episodes:
+        closed = stage("closed loop", lambda: closed_loop.run(cfg, drives, root, show, calibration))
     abl = stage("ablation", lambda: ablation(cfg, drives, root, show))
     results = stage(
         "report",
-        lambda: report.write(root / "report", cfg, drives, manifest, sim, trained, ev, abl, stages),
+        lambda: report.write(
+            root / "report", cfg, drives, manifest, sim, trained, ev, abl, stages, closed
+        ),
     )
     return results

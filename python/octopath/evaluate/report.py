@@ -28,6 +28,8 @@ COLORS = {
     "Neural RRT*": "tab:green",
     "Follow route": "tab:gray",
     "Constant motion": "tab:olive",
+    "OctoPath masked": "tab:pink",
+    "Expert": "black",
 }
 
 
@@ -221,6 +223,80 @@ def plot_trajectories(
     _save(fig, path)
 
 
+def closed_loop_table(rows: dict[str, dict[str, Any]], methods: list[str]) -> str:
+    """The closed-loop table of one setting (markdown)."""
+    head = ("| method | drives | success | collisions / km | drives with a collision | "
+            "progress (m) | progress (% expert) | route dev. (m) | min clearance (m) | "
+            "RMS jerk (m/s³) | plan ms (median / p95) | deadline misses |")  # fmt: skip
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for m in methods:
+        if m not in rows:
+            continue
+        r = rows[m]
+        ms = (f"{r['plan_ms_median']:.1f} / {r['plan_ms_p95']:.1f}"
+              if np.isfinite(r["plan_ms_median"]) else "–")  # fmt: skip
+        misses = f"{r['deadline_misses']} / {r['planning_cycles']}" if r["planning_cycles"] else "–"
+        lines.append(
+            f"| {m} | {r['drives']} | {_pct(r['success_rate'])} | {r['collisions_per_km']:.1f} | "
+            f"{_pct(r['collided_share'])} | {r['progress']:.1f} | {r['progress_pct']:.0f} % | "
+            f"{r['mean_route_deviation']:.2f} | {r['min_clearance']:.2f} | {r['rms_jerk']:.2f} | "
+            f"{ms} | {misses} |"
+        )
+    return "\n".join(lines)
+
+
+def closed_loop_verdict(rows: dict[str, dict[str, Any]]) -> list[str]:
+    """Plain sentences: does OctoPath drive at least as well as hybrid A* and the regression
+    (the issue's bar: success rate at least theirs, collisions per km at most hybrid A*'s)."""
+    out = []
+    for m in ("OctoPath", "OctoPath masked"):
+        if m not in rows:
+            continue
+        o = rows[m]
+        for b in ("Hybrid A*", "Regression"):
+            if b not in rows:
+                continue
+            ok = o["success_rate"] >= rows[b]["success_rate"]
+            out.append(
+                f"{m}'s success rate {_pct(o['success_rate'])} is "
+                f"{'at least' if ok else 'below'} {b}'s ({_pct(rows[b]['success_rate'])})."
+            )
+        if "Hybrid A*" in rows:
+            h = rows["Hybrid A*"]["collisions_per_km"]
+            ok = o["collisions_per_km"] <= h
+            out.append(
+                f"{m}'s collisions per km ({o['collisions_per_km']:.1f}) are "
+                f"{'no higher than' if ok else 'higher than'} hybrid A*'s ({h:.1f})."
+            )
+    return out
+
+
+def plot_closed_loop(closed: dict[str, Any], setting: str, path: Path) -> None:
+    """Top views of the closed-loop drives of one setting: the scene, the route and every
+    method's driven path, one panel per drive."""
+    from octopath.sim import draw_scene
+
+    plt = _plt()
+    names = list(dict.fromkeys(r["drive"] for r in closed["drives"] if r["setting"] == setting))
+    if not names:
+        return
+    fig, axes = plt.subplots(1, len(names), figsize=(7 * len(names), 6), dpi=100, squeeze=False)
+    for ax, name in zip(axes[0], names):
+        scene = closed["scenes"][name]
+        draw_scene(ax, scene)
+        route = scene["route"]
+        ax.plot(route[:, 0], route[:, 1], "--", color="tab:blue", lw=0.8, label="route")
+        for m in closed["methods"]:
+            xy = closed["paths"].get((m, name))
+            if xy is None:
+                continue
+            ax.plot(xy[:, 0], xy[:, 1], color=COLORS.get(m, "k"), lw=1.8 if m == "Expert" else 1.2,
+                    label=m, alpha=0.9)  # fmt: skip
+        ax.set_title(name, fontsize=9)
+        ax.legend(fontsize=7, loc="upper right")
+    _save(fig, path)
+
+
 def write(
     folder: Path,
     cfg: Any,
@@ -231,8 +307,11 @@ def write(
     ev: dict[str, Any],
     ablation: list[dict[str, Any]],
     stages: dict[str, float],
+    closed: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Writes the report into ``folder``; returns everything in ``results.json``."""
+    """Writes the report into ``folder``; returns everything in ``results.json``. ``closed``
+    is the closed-loop stage's output (:func:`octopath.evaluate.closed_loop.run`)."""
+    from octopath.evaluate.closed_loop import summarise
     from octopath.evaluate.experiment import METHODS
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -279,6 +358,27 @@ def write(
         "stays (its points are the origin).",
         "",
     ]
+    closed_summary: dict[str, Any] = {}
+    if closed is not None:
+        closed_summary = summarise(closed["drives"], closed["methods"])
+        lines += [
+            "# Closed loop: every method drives",
+            "",
+            "Held-out episodes driven again in the simulator's drive mode with the same seed "
+            "(scene, moving actors, noisy odometry and EKF), each method in an "
+            "`octopath.LocalPlanner` with the same `TrackingController`; the expert's own "
+            "drive is the reference row. Success: no collision and no stall (progress at "
+            "least half the expert's). Planning latency is one cycle: scan insert, window "
+            "and inference; a deadline miss is a cycle longer than the 100 ms LiDAR period. "
+            "(`octopath.closed_loop`.)",
+            "",
+        ]
+        for s, rows in closed_summary.items():
+            lines += [f"## {s}: closed loop", "", closed_loop_table(rows, closed["methods"]), ""]
+            lines += [f"- {v}" for v in closed_loop_verdict(rows)] + [""]
+            plot_closed_loop(closed, s, folder / f"closed_loop_{s}.png")
+            lines += [f"![closed-loop drives](closed_loop_{s}.png)", ""]
+        lines += ["# Open loop: predictions against the driven trajectory (Table 1)", ""]
     summary_rows = []
     for s, rows in per_setting.items():
         lo, hi = settings[s]
@@ -334,6 +434,8 @@ def write(
         "simulation": sim,
         "dataset": manifest,
         "samples": {g: b - a for g, (a, b) in groups.items()},
+        "closed_loop": closed_summary,
+        "closed_loop_drives": [] if closed is None else closed["drives"],
     }
     (folder / "results.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
     return results

@@ -109,6 +109,7 @@ def metadata(
         "tau_out": str(ds["tau_out"]), "dt": str(ds["dt"]), "resolution": str(ds["resolution"]),
         "z_band": json.dumps(ds["z_band"]), "route_spacing": str(ds["route_spacing"]),
         "route_speed": str(ds.get("route_speed", False)),
+        "max_range": str(ds.get("max_range", -1.0)),
         "start_class": str(meta["start_class"]), "model": json.dumps(meta["model"]),
         "layout": json.dumps(LAYOUT),
     }  # fmt: skip
