@@ -128,6 +128,9 @@ TINY = {
     "max_test_samples": 8,
     "plot_samples": 2,
     "workers": 1,
+    "closed_loop": {"episodes": 1, "duration": 4.0,
+                    "methods": ["OctoPath", "OctoPath greedy", "OctoPath masked", "Hybrid A*",
+                                "Regression", "Neural RRT*", "Follow route"]},
 }  # fmt: skip
 
 
@@ -168,6 +171,31 @@ def test_tiny_experiment_end_to_end(tmp_path, capsys):
             assert np.isfinite(rows[m]["collision_points"])
         assert "min_ade" in rows["OctoPath"]
     assert len(results["ablation"]) == 3
+    # closed loop: every method drove one held-out episode per setting, beside the expert
+    closed = results["closed_loop"]
+    for setting in ("streets", "indoor"):
+        assert f"## {setting}: closed loop" in report
+        assert (out / "report" / f"closed_loop_{setting}.png").stat().st_size > 1000
+        rows = closed[setting]
+        assert set(rows) == {"Expert", *TINY["closed_loop"]["methods"]}
+        assert rows["Expert"]["progress_pct"] == 100.0
+        assert rows["Expert"]["progress"] > 1.0 and rows["Follow route"]["progress"] > 1.0
+        for m, r in rows.items():
+            assert r["drives"] == 1 and 0.0 <= r["success_rate"] <= 1.0, m
+            assert np.isfinite(r["progress"]) and np.isfinite(r["min_clearance"]), m
+            if m != "Expert":
+                assert r["planning_cycles"] > 0 and np.isfinite(r["plan_ms_median"]), m
+    assert report.index("closed loop") < report.index("## streets (")
+    print(results["stages_seconds"])
+    # one drive from the command line, recorded, and its scans re-derived by replay
+    rec = tmp_path / "drive-rec"
+    assert main(["drive", str(out), "--family", "indoor", "--seed", "5", "--method", "octopath",
+                 "--mask-occupied", "--out", str(rec), "--duration", "3"]) == 0  # fmt: skip
+    printed = capsys.readouterr().out
+    assert "progress" in printed and "top view" in printed
+    assert (tmp_path / "drive-rec-octopath.png").stat().st_size > 1000
+    assert main(["replay", str(rec)]) == 0
+    assert "30 scans re-derived, 30 identical" in capsys.readouterr().out
     assert results["samples"]["corridor/recorded"] > 0  # no ground truth scene, so no collisions
     assert not np.isfinite(results["per_setting"]["corridor"]["OctoPath"]["collision_points"])
     assert json.loads((out / "config.json").read_text())["config"]["seed"] == 1

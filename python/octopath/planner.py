@@ -274,8 +274,11 @@ class LocalPlanner:
         pose = self.ring[-1].pose
         ego_route = route_points(r, pose, cfg, speed).astype(np.float32)
         plan_speed = float(speed) if self.cruise_speed is None else max(speed, self.cruise_speed)
+        path = None
+        if plan_speed != speed:
+            path = route_points(r, pose, cfg, plan_speed)
         return PlanInput(self.windows, ego_route, plan_speed, float(yaw_rate), cfg.grid,
-                         cfg.tau_out, cfg.dt)  # fmt: skip
+                         cfg.tau_out, cfg.dt, path)  # fmt: skip
 
     def plan(
         self, route: Any, speed: float, yaw_rate: float = 0.0, *, method: Method | None = None

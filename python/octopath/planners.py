@@ -33,7 +33,8 @@ class PlanInput:
     windows: np.ndarray
     """``(τi, rows, cols)`` float32 windows, oldest first (:meth:`octopath.Octree.dense_window`)."""
     route: np.ndarray
-    """``(τi + τo, 2)`` reference route points, a time sequence ``v·dt`` apart."""
+    """``(τi + τo, 2)`` reference route points, a time sequence ``v·dt`` apart at the measured
+    speed ``v``: the networks' input."""
     speed: float
     """Speed (m/s) at which path planners' paths become points."""
     yaw_rate: float
@@ -41,6 +42,14 @@ class PlanInput:
     grid: GridSpec
     tau_out: int
     dt: float
+    path: np.ndarray | None = None
+    """``(τi + τo, 2)`` the route points ``speed·dt`` apart, which path planners follow and
+    aim along (``route`` itself when ``speed`` is the measured speed)."""
+
+    @property
+    def ahead(self) -> np.ndarray:
+        """The route the path planners use: :attr:`path`, else :attr:`route`."""
+        return self.route if self.path is None else self.path
 
 
 @dataclass
@@ -125,7 +134,7 @@ class HybridAStarMethod:
         g, origin = inp.grid.planner_grid(inp.windows[-1])
         speed = max(inp.speed, 0.1)
         try:
-            route = np.asarray(inp.route, np.float64)
+            route = np.asarray(inp.ahead, np.float64)
             res = self.planner.plan_local_ex(
                 g, origin, inp.grid.cell, route, inp.tau_out, inp.dt, speed
             )
@@ -179,7 +188,7 @@ class NeuralRRTMethod:
         self.calls = 0
 
     def __call__(self, inp: PlanInput) -> MethodResult:
-        goal = route_goal(inp.route, self.tau_in)
+        goal = route_goal(inp.ahead, self.tau_in)
         if np.hypot(goal[0], goal[1]) < 0.25:  # already there: stay
             return MethodResult(np.zeros((inp.tau_out, 2)))
         path = self.planner.plan(inp.windows[-1], inp.route, goal, seed=self.calls)
@@ -191,7 +200,7 @@ class NeuralRRTMethod:
 
 def _follow_route(inp: PlanInput) -> MethodResult:
     motion = np.array([[inp.speed, inp.yaw_rate]])
-    return MethodResult(follow_route(inp.route[None], motion, inp.tau_out, inp.dt)[0])
+    return MethodResult(follow_route(inp.ahead[None], motion, inp.tau_out, inp.dt)[0])
 
 
 def _constant_motion(inp: PlanInput) -> MethodResult:
