@@ -267,8 +267,7 @@ def drive_from_run(
     import octopath as op
     from octopath.control import TrackingController
     from octopath.data.recording import RecordingWriter
-    from octopath.evaluate.config import config_from_dict
-    from octopath.evaluate.experiment import dataset_config
+    from octopath.evaluate.config import config_from_dict, dataset_config
     from octopath.planners import METHODS
     from octopath.progress import progress
     from octopath.sim import RATE_HZ, default_calibration, top_view

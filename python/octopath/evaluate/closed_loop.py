@@ -23,19 +23,8 @@ from typing import Any
 import numpy as np
 
 from octopath.atomic import write_atomic
+from octopath.evaluate.methods import CLOSED_LOOP
 from octopath.progress import progress as progress_bar
-
-METHODS = {
-    "OctoPath": "octopath",
-    "OctoPath greedy": "octopath-greedy",
-    "OctoPath masked": "octopath",
-    "Hybrid A*": "hybrid-astar",
-    "Regression": "regression",
-    "Neural RRT*": "neural-rrt",
-    "Follow route": "follow-route",
-}
-"""Closed-loop method (report name) → LocalPlanner method. "OctoPath masked" is beam search
-with the cells occupied in the latest window masked out of the search."""
 
 EXPERT = "Expert"
 
@@ -45,7 +34,7 @@ def planner_for(name: str, cfg: Any, root: Path, dcfg: Any) -> Any:
     import octopath as op
 
     models = root / "models"
-    kind = METHODS[name]
+    kind = CLOSED_LOOP[name]
     model: Any = None
     options: dict[str, Any] = {}
     if kind.startswith("octopath"):
@@ -91,7 +80,8 @@ def run(cfg: Any, drives: list[Any], root: Path, show: bool,
     import octopath as op
     from octopath.closed_loop import drive, drive_metrics, expert_drive
     from octopath.control import TrackingController
-    from octopath.evaluate.experiment import dataset_config, episode_seed
+    from octopath.evaluate.config import dataset_config
+    from octopath.evaluate.drives import episode_seed
     from octopath.sim import RATE_HZ, default_calibration
 
     cl = cfg.closed_loop

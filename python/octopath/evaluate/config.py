@@ -75,16 +75,16 @@ class ClosedLoopConfig:
     """Control commands per second (Hz)."""
 
     def __post_init__(self) -> None:
-        from octopath.evaluate.closed_loop import METHODS
+        from octopath.evaluate.methods import CLOSED_LOOP
 
         if not isinstance(self.episodes, int) or self.episodes < 0:
             raise ValueError(f"closed_loop.episodes must be a whole number >= 0, got "
                              f"{self.episodes!r}")  # fmt: skip
         if not (self.duration >= 0 and self.control_rate > 0):
             raise ValueError("closed_loop.duration must be >= 0 and control_rate > 0")
-        unknown = [m for m in self.methods if m not in METHODS]
+        unknown = [m for m in self.methods if m not in CLOSED_LOOP]
         if unknown:
-            raise ValueError(f"closed_loop.methods: unknown {unknown} (known: {list(METHODS)})")
+            raise ValueError(f"closed_loop.methods: unknown {unknown} (known: {list(CLOSED_LOOP)})")
         from octopath.control import TrackingController
 
         try:
@@ -172,3 +172,19 @@ def load_config(path: str | os.PathLike[str]) -> ExperimentConfig:
     except ValueError as e:
         raise ValueError(f"{p}: not valid JSON ({e})") from None
     return config_from_dict(d)
+
+
+def dataset_config(cfg: ExperimentConfig, resolution: float | None = None) -> Any:
+    """The :class:`~octopath.data.dataset.DatasetConfig` of the run (``resolution`` overrides)."""
+    from octopath.data.dataset import DatasetConfig
+    from octopath.grid import GridSpec
+
+    d = dict(cfg.dataset)
+    if resolution is not None:
+        d["resolution"] = resolution
+    if "grid" in d:
+        d["grid"] = GridSpec(**d["grid"])
+    for key in ("z_band", "splits"):
+        if key in d:
+            d[key] = tuple(d[key])
+    return DatasetConfig(seed=cfg.seed, **d)

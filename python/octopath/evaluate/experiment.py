@@ -24,69 +24,15 @@ from __future__ import annotations
 import json
 import os
 import time
-import zlib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from octopath.evaluate.config import ExperimentConfig
+from octopath.evaluate.config import ExperimentConfig, dataset_config
+from octopath.evaluate.drives import Drive, episode_seed, plan_drives
+from octopath.evaluate.methods import METHODS
 from octopath.progress import progress as progress_bar
-
-METHODS = (
-    "OctoPath",
-    "OctoPath greedy",
-    "Hybrid A*",
-    "Regression",
-    "Neural RRT*",
-    "Follow route",
-    "Constant motion",
-)
-"""Every method of the evaluation: OctoPath decoded with the configured beam (the paper's) and
-greedily, the paper's three baselines, and the two sanity baselines."""
-
-
-@dataclass(frozen=True)
-class Drive:
-    """One planned episode of the experiment."""
-
-    name: str
-    setting: str
-    family: str
-    group: str
-    shape: str
-    split: str
-    """``train``, ``val`` or ``test`` in the dataset."""
-
-    @property
-    def seed(self) -> int:
-        """A number stable across runs, from the name; :func:`episode_seed` combines it with
-        the experiment's seed into the simulator seed."""
-        return int(zlib.crc32(self.name.encode()))
-
-
-def plan_drives(cfg: ExperimentConfig) -> list[Drive]:
-    """Every episode of the config; the last training episode of each shape that has two or
-    more validates (training needs at least one such shape)."""
-    drives = []
-    for s in cfg.settings:
-        for group in ("train", "test", "heldout"):
-            for shape, n in getattr(s, group).items():
-                for k in range(n):
-                    split = (
-                        "test" if group != "train" else "val" if k == n - 1 and n > 1 else "train"
-                    )
-                    name = f"{s.name}-{group}-{shape}-{k}"
-                    drives.append(Drive(name, s.name, s.family, group, shape, split))
-    return drives
-
-
-def episode_seed(cfg: ExperimentConfig, drive: Drive) -> int:
-    """The simulator seed of a drive."""
-    from octopath.sim import episode_seed as derive
-
-    return derive(cfg.seed, drive.seed)
 
 
 def simulate_drives(
@@ -129,22 +75,6 @@ def simulate_drives(
         collisions += int(s["collisions"])
     bar.close()
     return {"recorded": len(todo), "expert_collisions": collisions}
-
-
-def dataset_config(cfg: ExperimentConfig, resolution: float | None = None) -> Any:
-    """The :class:`~octopath.data.dataset.DatasetConfig` of the run (``resolution`` overrides)."""
-    from octopath.data.dataset import DatasetConfig
-    from octopath.grid import GridSpec
-
-    d = dict(cfg.dataset)
-    if resolution is not None:
-        d["resolution"] = resolution
-    if "grid" in d:
-        d["grid"] = GridSpec(**d["grid"])
-    for key in ("z_band", "splits"):
-        if key in d:
-            d[key] = tuple(d[key])
-    return DatasetConfig(seed=cfg.seed, **d)
 
 
 def build(

@@ -23,6 +23,42 @@ from octopath.evaluate.baselines import path_to_points
 from octopath.grid import GridSpec
 
 
+@dataclass(frozen=True)
+class Entry:
+    """One method of the evaluation: its report name and colour, whether it runs on the
+    open-loop samples, and the :class:`~octopath.LocalPlanner` method that drives it in
+    closed loop (None: open loop only)."""
+
+    name: str
+    colour: str
+    open_loop: bool = True
+    planner: str | None = None
+
+
+REGISTRY = (
+    Entry("OctoPath", "tab:red", planner="octopath"),
+    Entry("OctoPath greedy", "tab:orange", planner="octopath-greedy"),
+    Entry("OctoPath masked", "tab:pink", open_loop=False, planner="octopath"),
+    Entry("Hybrid A*", "tab:blue", planner="hybrid-astar"),
+    Entry("Regression", "tab:purple", planner="regression"),
+    Entry("Neural RRT*", "tab:green", planner="neural-rrt"),
+    Entry("Follow route", "tab:gray", planner="follow-route"),
+    Entry("Constant motion", "tab:olive"),
+)
+"""Every method of the evaluation, in report order: the one list the experiment, the
+closed-loop stage and the report read. "OctoPath masked" is beam search with the cells occupied
+in the latest window masked out (closed loop)."""
+
+METHODS = tuple(e.name for e in REGISTRY if e.open_loop)
+"""The open-loop methods: OctoPath decoded with the configured beam (the paper's) and
+greedily, the paper's three baselines, and the two sanity baselines."""
+
+CLOSED_LOOP = {e.name: e.planner for e in REGISTRY if e.planner is not None}
+"""Closed-loop method (report name) → LocalPlanner method."""
+
+COLORS = {**{e.name: e.colour for e in REGISTRY}, "Expert": "black"}
+
+
 @dataclass
 class MethodOutput:
     """One method's predictions for N samples."""

@@ -18,19 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from octopath.evaluate.methods import COLORS, METHODS
 from octopath.evaluate.metrics import trajectory_metrics
-
-COLORS = {
-    "OctoPath": "tab:red",
-    "OctoPath greedy": "tab:orange",
-    "Hybrid A*": "tab:blue",
-    "Regression": "tab:purple",
-    "Neural RRT*": "tab:green",
-    "Follow route": "tab:gray",
-    "Constant motion": "tab:olive",
-    "OctoPath masked": "tab:pink",
-    "Expert": "black",
-}
 
 
 def _plt() -> Any:
@@ -312,7 +301,6 @@ def write(
     """Writes the report into ``folder``; returns everything in ``results.json``. ``closed``
     is the closed-loop stage's output (:func:`octopath.evaluate.closed_loop.run`)."""
     from octopath.evaluate.closed_loop import summarise
-    from octopath.evaluate.experiment import METHODS
 
     folder.mkdir(parents=True, exist_ok=True)
     methods = list(METHODS)
@@ -443,7 +431,6 @@ def write(
 
 def summary_table(results: dict[str, Any]) -> str:
     """The short table the demo prints: RMSE, ADE and collisions per setting and method."""
-    from octopath.evaluate.experiment import METHODS
 
     lines = [
         f"{'setting':<10} {'method':<16} {'RMSE':>6} {'ADE':>6} {'FDE':>6} {'coll.':>7} {'ms':>7}"
