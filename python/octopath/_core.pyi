@@ -639,6 +639,9 @@ class Simulator:
         max_range: float = 200.0,
         mount_height: float = 0.9,
         parallel: bool = True,
+        perturb_rate: float = 0.0,
+        perturb_duration: tuple[float, float] = (0.5, 1.2),
+        perturb_yaw_rate: float = 0.5,
     ) -> Simulator: ...
     def episode(self, seed: int, mode: str = "record") -> Episode:
         """Starts episode ``seed``: ``"record"`` (the expert drives) or ``"drive"``."""

@@ -215,7 +215,8 @@ def simulate(
 
 _REBUILD = ("route_shape", "duration", "obstacle_density", "on_route_fraction", "actor_count",
             "actor_speed_scale", "size", "azimuth_step", "range_noise", "dropout", "min_range",
-            "max_range", "mount_height")  # fmt: skip
+            "max_range", "mount_height", "perturb_rate", "perturb_duration",
+            "perturb_yaw_rate")  # fmt: skip
 
 
 def simulator_of(recording: Any, calibration: str | os.PathLike[str] | None = None) -> Simulator:

@@ -12,7 +12,8 @@ use numpy::PyArrayDyn;
 use octopath_lidar::Calibration;
 use octopath_sim::{
     scan_seed, ActorKind, Collider, Episode, Family, Frame, GridWindow, LidarConfig, Mode, Mount,
-    ObstacleKind, PathMode, Pose2, RouteShape, Scene, SceneParams, Shape, SimConfig, Simulator,
+    ObstacleKind, PathMode, Perturbation, Pose2, RouteShape, Scene, SceneParams, Shape, SimConfig,
+    Simulator,
 };
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
@@ -68,7 +69,9 @@ fn kind_name(k: ObstacleKind) -> &'static str {
 /// (None: the family's default), `azimuth_step` (deg, 360/step whole), `range_noise` (σ, m),
 /// `dropout` (probability), `min_range`/`max_range` (m), `mount_height` (sensor origin above
 /// the ground, m; level and centred), `parallel` (cast columns on every core; identical
-/// results either way).
+/// results either way). `perturb_rate` (per s; 0 = none), `perturb_duration` (s, a range) and
+/// `perturb_yaw_rate` (rad/s) perturb the expert's drive in record mode so the data show
+/// recoveries (the log's `perturbed` column marks the perturbed steps).
 #[pyclass(name = "Simulator", module = "octopath", frozen)]
 pub struct PySimulator {
     inner: Simulator,
@@ -84,7 +87,8 @@ impl PySimulator {
         obstacle_density = 6.0, on_route_fraction = 0.4, actor_count = 6,
         actor_speed_scale = 1.0, size = 1.0, route_shape = None, azimuth_step = 0.2,
         range_noise = 0.02, dropout = 0.0, min_range = 0.3, max_range = 200.0,
-        mount_height = 0.9, parallel = true))]
+        mount_height = 0.9, parallel = true, perturb_rate = 0.0, perturb_duration = (0.5, 1.2),
+        perturb_yaw_rate = 0.5))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         family: &str,
@@ -103,6 +107,9 @@ impl PySimulator {
         max_range: f64,
         mount_height: f64,
         parallel: bool,
+        perturb_rate: f64,
+        perturb_duration: (f64, f64),
+        perturb_yaw_rate: f64,
     ) -> PyResult<Self> {
         let fam = Family::from_str(family).map_err(value_error)?;
         let shape = match route_shape {
@@ -152,6 +159,12 @@ impl PySimulator {
         };
         let mut config = SimConfig::new(scene, lidar);
         config.duration = duration;
+        config.perturbation = Perturbation {
+            rate: perturb_rate,
+            duration: [perturb_duration.0, perturb_duration.1],
+            yaw_rate: perturb_yaw_rate,
+            ..Perturbation::default()
+        };
         let inner = Simulator::new(config).map_err(value_error)?;
         Ok(Self {
             inner,
@@ -211,6 +224,10 @@ impl PySimulator {
         d.set_item("actor_speed_scale", s.actor_speed_scale)?;
         d.set_item("size", s.size)?;
         d.set_item("physics_hz", c.robot.physics_hz)?;
+        let p = &c.perturbation;
+        d.set_item("perturb_rate", p.rate)?;
+        d.set_item("perturb_duration", (p.duration[0], p.duration[1]))?;
+        d.set_item("perturb_yaw_rate", p.yaw_rate)?;
         d.set_item(
             "calibration",
             self.calibration.as_ref().map(|p| p.display().to_string()),
@@ -521,6 +538,8 @@ impl PyEpisode {
         )?;
         let hit: Vec<bool> = log.iter().map(|s| s.in_collision).collect();
         d.set_item("in_collision", into_numpy(py, hit, vec![n])?)?;
+        let perturbed: Vec<bool> = log.iter().map(|s| s.perturbed).collect();
+        d.set_item("perturbed", into_numpy(py, perturbed, vec![n])?)?;
         Ok(d)
     }
 

@@ -23,6 +23,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::{check_range, SimError};
 use crate::expert::{Expert, ExpertConfig, ExpertStyle};
 use crate::lidar::{Lidar, LidarConfig, PoseTrack, Scan};
+use crate::perturb::{Perturbation, Perturber};
 use crate::robot::{Robot, RobotConfig};
 use crate::scene::{Scene, SceneParams};
 
@@ -48,6 +49,8 @@ pub struct SimConfig {
     pub expert: ExpertConfig,
     /// Episode length (s).
     pub duration: f64,
+    /// Perturbations of the expert's drive (record mode; none by default).
+    pub perturbation: Perturbation,
 }
 
 impl SimConfig {
@@ -59,6 +62,7 @@ impl SimConfig {
             robot: RobotConfig::default(),
             expert: ExpertConfig::default(),
             duration: 30.0,
+            perturbation: Perturbation::default(),
         }
     }
 }
@@ -85,6 +89,7 @@ impl Simulator {
         config.scene.validate()?;
         config.robot.validate()?;
         config.expert.validate()?;
+        config.perturbation.validate()?;
         check_range("duration", config.duration, 0.0, 1e6)?;
         let lidar = config.lidar.clone().map(Lidar::new).transpose()?;
         let rate = config.lidar.as_ref().map_or(10.0, |l| l.rate_hz);
@@ -139,6 +144,8 @@ impl Simulator {
         robot_rng.set_stream(1);
         let mut style_rng = ChaCha8Rng::seed_from_u64(seed);
         style_rng.set_stream(2);
+        let mut perturb_rng = ChaCha8Rng::seed_from_u64(seed);
+        perturb_rng.set_stream(4);
         let robot = Robot::new(self.config.robot, start, &mut robot_rng)?;
         let expert = match mode {
             Mode::Record => {
@@ -170,6 +177,8 @@ impl Simulator {
             stats: EpisodeStats::default(),
             route_s: pr.s,
             in_collision: false,
+            perturber: Perturber::new(self.config.perturbation, perturb_rng),
+            perturbed: false,
         };
         ep.record_sample((0.0, 0.0));
         Ok(ep)
@@ -258,6 +267,8 @@ pub struct StateSample {
     pub gyro: f64,
     /// Whether the footprint touches anything.
     pub in_collision: bool,
+    /// Whether the command was a perturbation, not the expert's ([`Perturbation`]).
+    pub perturbed: bool,
 }
 
 /// One LiDAR frame, handed out when its revolution is complete.
@@ -297,6 +308,8 @@ pub struct Episode {
     stats: EpisodeStats,
     route_s: f64,
     in_collision: bool,
+    perturber: Perturber,
+    perturbed: bool,
 }
 
 impl Episode {
@@ -380,6 +393,13 @@ impl Episode {
         let t = self.step as f64 / self.sim.config.robot.physics_hz;
         let cmd = expert.command(&self.scene, t, self.robot.pose, self.robot.control);
         self.stats.infeasible_plans = expert.infeasible_plans;
+        let dt = 1.0 / self.sim.config.robot.physics_hz;
+        let start = self.perturber.due(t, dt).then(|| {
+            let (a, b) = self.clearance();
+            a.min(b)
+        });
+        let (cmd, perturbed) = self.perturber.apply(t, cmd, start);
+        self.perturbed = perturbed;
         self.advance(cmd)
     }
 
@@ -501,6 +521,7 @@ impl Episode {
             wheels: self.robot.readings.wheels,
             gyro: self.robot.readings.gyro,
             in_collision: hit.is_some(),
+            perturbed: self.perturbed,
         };
         self.log.push(sample);
         self.revolution.push(sample);

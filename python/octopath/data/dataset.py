@@ -181,10 +181,18 @@ def samples_from_recording(
     out: dict[str, list] = {k: [] for k in ("t", "pose", "windows", "route", "labels", "future",
                                             "clamped", "motion")}  # fmt: skip
     t_end = states["t"][-1]
+    # Perturbed drives (octopath.Simulator's perturb_rate): a sample's future must be the
+    # expert's own driving, so samples whose future holds a perturbed step are left out; the
+    # ones right after a perturbation show the expert recovering.
+    perturbed_t = states["t"][states["perturbed"] > 0.5] if "perturbed" in states else None
     for k in range(cfg.tau_in - 1, len(windows), cfg.stride):
         t = snap_t[k]
         if t + cfg.tau_out * cfg.dt > t_end + 1e-9:
             break
+        if perturbed_t is not None and len(perturbed_t):
+            i = np.searchsorted(perturbed_t, t - 1e-9)
+            if i < len(perturbed_t) and perturbed_t[i] <= t + cfg.tau_out * cfg.dt + 1e-9:
+                continue
         pose = poses[k]
         future_world = _pose_at(t + cfg.dt * np.arange(1, cfg.tau_out + 1), states, keys)[:, :2]
         future = world_to_ego(future_world, pose)

@@ -122,6 +122,9 @@ class ExperimentConfig:
     workers: int | None = None
     recordings: dict[str, list[str]] = field(default_factory=dict)
     """Extra test groups of recorded drives (e.g. imported ROS 2 bags): name → folders."""
+    perturb: dict[str, Any] = field(default_factory=dict)
+    """Perturbations of the expert's training drives (:class:`~octopath.Simulator` keywords
+    ``perturb_rate``, ``perturb_duration``, ``perturb_yaw_rate``): recoveries in the data."""
     closed_loop: ClosedLoopConfig = field(default_factory=ClosedLoopConfig)
     """Closed-loop driving of held-out episodes by every method."""
 
@@ -149,6 +152,11 @@ def config_from_dict(d: dict[str, Any]) -> ExperimentConfig:
         raise ValueError(f"setting names must be distinct, got {names}")
     if "ablation" in d:
         d["ablation"] = _build(AblationConfig, d["ablation"], "ablation")
+    bad = sorted(set(d.get("perturb", {})) - {"perturb_rate", "perturb_duration",
+                                              "perturb_yaw_rate"})  # fmt: skip
+    if bad:
+        raise ValueError(f"perturb: unknown keys {bad} (known: perturb_rate, perturb_duration, "
+                         "perturb_yaw_rate)")  # fmt: skip
     if "closed_loop" in d:
         d["closed_loop"] = _build(ClosedLoopConfig, d["closed_loop"], "closed_loop")
     return _build(ExperimentConfig, d, "config")

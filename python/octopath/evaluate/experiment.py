@@ -52,10 +52,11 @@ def simulate_drives(
     todo = [d for d in drives if not (out / d.name / "manifest.json").exists()]
     frames = round(cfg.duration * RATE_HZ)
     bar = progress_bar(len(todo) * frames, "simulate", show, "frame")
-    sims: dict[tuple[str, str], Any] = {}
+    sims: dict[tuple[str, str, bool], Any] = {}
     collisions = 0
     for d in todo:
-        key = (d.family, d.shape)
+        perturb = cfg.perturb if d.group == "train" else {}
+        key = (d.family, d.shape, bool(perturb))
         if key not in sims:
             sims[key] = op.Simulator(
                 d.family,
@@ -63,6 +64,7 @@ def simulate_drives(
                 duration=cfg.duration,
                 azimuth_step=cfg.azimuth_step,
                 route_shape=d.shape,
+                **perturb,
             )
         target = out / d.name
         if target.exists():  # an interrupted recording: start it again
