@@ -640,7 +640,7 @@ class Simulator:
         mount_height: float = 0.9,
         parallel: bool = True,
         perturb_rate: float = 0.0,
-        perturb_duration: tuple[float, float] = (0.5, 1.2),
+        perturb_duration: tuple[float, float] = ...,
         perturb_yaw_rate: float = 0.5,
     ) -> Simulator: ...
     def episode(self, seed: int, mode: str = "record") -> Episode:
