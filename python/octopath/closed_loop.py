@@ -4,7 +4,9 @@
 The loop of :func:`drive`, per 100 Hz physics step: the controller's command at the control
 rate; every LiDAR frame (10 Hz) the scan goes into the planner at the robot's *estimated* pose
 (odometry + gyro EKF, as on the robot), and when a snapshot is due (every ``dt``) the planner
-plans. The route is the scene's reference route; path planners plan at the route's desired
+plans. Controller methods (DWA, MPPI) plan at every frame from the map at the robot's pose and
+command the robot directly, bypassing the tracking controller. The route is the scene's
+reference route; path planners plan at the route's desired
 speed. For the first ``(τi − 1)·dt`` seconds, until the ring holds τi windows, every method is
 driven by the same warm-up (following the route), so all methods take over from the same state.
 
@@ -189,7 +191,7 @@ def drive(
             if writer is not None:
                 _record(writer, frame)
             snaps = planner.observe(frame["points"], est[:3], float(frame["t"]))
-            if snaps:
+            if snaps or (planner.is_controller and frame["t"] >= warmup_until - 1e-9):
                 speed, yaw_rate = float(est[3]), float(est[4])
                 t0 = time.perf_counter()
                 if frame["t"] < warmup_until - 1e-9:
@@ -198,11 +200,14 @@ def drive(
                     plan = planner.plan(route, speed, yaw_rate)
                     cycles.append(plan.timings.get("cycle", time.perf_counter() - t0))
                 plans.append(plan)
+                if plan.command is not None:  # a controller: its command goes to the robot
+                    cmd = controller.saturate(*plan.command)
             if on_frame is not None:
                 on_frame(frame)
         if step % control_every == 0:
-            est = ep.estimate
-            cmd = controller.command(plan, est[:3], ep.time)
+            if plan is None or plan.command is None:
+                est = ep.estimate
+                cmd = controller.command(plan, est[:3], ep.time)
             clear.append(min(ep.clearance()))
     states = ep.log()
     stats = ep.stats()

@@ -85,6 +85,8 @@ class Plan:
     """Planned, but the cycle ran past the deadline."""
     warmup: bool = False
     """Planned before τi snapshots existed (the ring was padded)."""
+    command: tuple[float, float] | None = None
+    """``(v, ω)`` for the robot now, from a controller method (DWA, MPPI)."""
 
     def at(self, t: float) -> np.ndarray:
         """The world point ``(2,)`` at time ``t``, linear between points, from the ego origin
@@ -171,6 +173,12 @@ class LocalPlanner:
         self._stage = {"insert": 0.0, "window": 0.0}
 
     # -- the map and the ring ------------------------------------------------------------------
+
+    @property
+    def is_controller(self) -> bool:
+        """Whether the method is a controller (DWA, MPPI): it plans from the map at the latest
+        scan's pose, and its plans carry the robot's command."""
+        return bool(getattr(self.method, "controller", False))
 
     @property
     def grid(self) -> GridSpec:
@@ -272,13 +280,18 @@ class LocalPlanner:
             raise ValueError("no scan observed yet: call observe() first")
         cfg = self.config
         pose = self.ring[-1].pose
+        windows = self.windows
+        if self.is_controller:  # controllers see the map now, from the latest scan's pose
+            assert self._last is not None
+            pose = self._last[1]
+            windows = np.repeat(self.window_at(pose)[None], cfg.tau_in, axis=0)
         ego_route = route_points(r, pose, cfg, speed).astype(np.float32)
         plan_speed = float(speed) if self.cruise_speed is None else max(speed, self.cruise_speed)
         path = None
         if plan_speed != speed:
             path = route_points(r, pose, cfg, plan_speed)
-        return PlanInput(self.windows, ego_route, plan_speed, float(yaw_rate), cfg.grid,
-                         cfg.tau_out, cfg.dt, path)  # fmt: skip
+        return PlanInput(windows, ego_route, plan_speed, float(yaw_rate), cfg.grid,
+                         cfg.tau_out, cfg.dt, path, float(speed))  # fmt: skip
 
     def plan(
         self, route: Any, speed: float, yaw_rate: float = 0.0, *, method: Method | None = None
@@ -290,6 +303,9 @@ class LocalPlanner:
         inp = self.plan_input(route, speed, yaw_rate)
         run = self.method if method is None else method
         snap = self.ring[-1]
+        if self.is_controller:
+            assert self._last is not None
+            snap = Snapshot(self._last[0], self._last[1], inp.windows[-1])
         spent = self._stage["insert"] + self._stage["window"]
         timings = {**self._stage}
         if self.deadline is not None and self.last_plan is not None and self._inference:
@@ -313,7 +329,7 @@ class LocalPlanner:
             world=ego_to_world(res.points, snap.pose),
             times=snap.t + cfg.dt * np.arange(1, cfg.tau_out + 1), beams=res.beams,
             scores=res.scores, timings=timings, failed=res.failed, reason=res.reason,
-            late=late, warmup=not self.ready,
+            late=late, warmup=not self.ready, command=res.command,
         )  # fmt: skip
         self.last_plan = plan
         return plan
@@ -333,6 +349,9 @@ class LocalPlanner:
         """Forgets the map, the ring, the last plan and the counters (a new drive)."""
         self.tree.clear()
         self.ring.clear()
+        reset = getattr(self.method, "reset", None)
+        if reset is not None:
+            reset()
         self.last_plan = None
         self.misses = 0
         self._inference.clear()

@@ -10,8 +10,9 @@ returns the robot's own position τo times (it stays) with ``failed`` set, which
 core's own behaviour.
 
 Names (``METHODS``): ``octopath`` (beam search), ``octopath-greedy``, ``hybrid-astar``,
-``regression``, ``neural-rrt``, ``follow-route``, ``constant-motion``; :func:`make_method`
-builds one from its models and options.
+``regression``, ``neural-rrt``, ``follow-route``, ``constant-motion``, and the controllers
+``dwa`` and ``mppi`` (``CONTROLLERS``), whose answer is also a command for the robot;
+:func:`make_method` builds one from its models and options.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ class PlanInput:
     path: np.ndarray | None = None
     """``(τi + τo, 2)`` the route points ``speed·dt`` apart, which path planners follow and
     aim along (``route`` itself when ``speed`` is the measured speed)."""
+    measured_speed: float | None = None
+    """The robot's measured speed (m/s) when it differs from :attr:`speed`."""
 
     @property
     def ahead(self) -> np.ndarray:
@@ -66,6 +69,9 @@ class MethodResult:
     """True where the method found no plan (the points are the robot's own position)."""
     reason: str = "ok"
     """Why it failed (``"no_path"``, ``"start_occupied"``, ...), ``"ok"`` otherwise."""
+    command: tuple[float, float] | None = None
+    """``(v, ω)`` for the robot now, from the controllers (DWA, MPPI), which bypass the
+    tracking controller."""
 
 
 Method = Callable[[PlanInput], MethodResult]
@@ -79,8 +85,14 @@ METHODS = (
     "neural-rrt",
     "follow-route",
     "constant-motion",
+    "dwa",
+    "mppi",
 )
 """The method names :func:`make_method` knows."""
+
+CONTROLLERS = ("dwa", "mppi")
+"""Methods that are controllers: they plan from the window of the robot's latest pose at every
+scan and give the robot its command directly."""
 
 NEEDS = {
     "octopath": "an exported OctoPath model (an onnx folder or a Predictor)",
@@ -198,6 +210,41 @@ class NeuralRRTMethod:
         return MethodResult(path_to_points(path, inp.speed, inp.tau_out, inp.dt))
 
 
+class ControllerMethod:
+    """A local controller from the planning core (``"dwa"``: :class:`octopath.DWA`,
+    ``"mppi"``: :class:`octopath.MPPI`) on the latest window towards the route ahead; its
+    command goes straight to the robot, its rollout becomes the plan's τo points."""
+
+    controller = True
+
+    def __init__(self, kind: str, robot: Any = None, seed: int = 0, **options: Any) -> None:
+        import octopath as op
+
+        robot = robot or op.SkidSteer.scout2()
+        cls = getattr(op, kind.upper(), None)
+        if cls is None:
+            raise ValueError(f"method {kind!r} needs op.{kind.upper()}, missing in this build")
+        self.ctl = cls(robot, seed=seed, **options) if kind == "mppi" else cls(robot, **options)
+
+    def __call__(self, inp: PlanInput) -> MethodResult:
+        g, origin = inp.grid.planner_grid(inp.windows[-1])
+        v_now = inp.speed if inp.measured_speed is None else inp.measured_speed
+        route = np.ascontiguousarray(inp.ahead, np.float64)
+        cmd = self.ctl.command(g, origin, inp.grid.cell, (0.0, 0.0, 0.0),
+                               (v_now, inp.yaw_rate), route)  # fmt: skip
+        roll = np.asarray(cmd.rollout, np.float64)
+        ts = self.ctl.dt * np.arange(len(roll))
+        at = inp.dt * np.arange(1, inp.tau_out + 1)
+        pts = np.column_stack([np.interp(at, ts, roll[:, 0]), np.interp(at, ts, roll[:, 1])])
+        return MethodResult(pts, command=(float(cmd.v), float(cmd.omega)))
+
+    def reset(self) -> None:
+        """Drops a warm start (a new drive)."""
+        reset = getattr(self.ctl, "reset", None)
+        if reset is not None:
+            reset()
+
+
 def _follow_route(inp: PlanInput) -> MethodResult:
     motion = np.array([[inp.speed, inp.yaw_rate]])
     return MethodResult(follow_route(inp.ahead[None], motion, inp.tau_out, inp.dt)[0])
@@ -229,4 +276,6 @@ def make_method(name: str, grid: GridSpec, tau_in: int, model: Any = None,
         return RegressionMethod(model)
     if name == "neural-rrt":
         return NeuralRRTMethod(model, grid, tau_in, **options)
+    if name in CONTROLLERS:
+        return ControllerMethod(name, **options)
     return _follow_route if name == "follow-route" else _constant_motion
