@@ -231,7 +231,10 @@ def simulator_of(recording: Any, calibration: str | os.PathLike[str] | None = No
         )
     params = meta["params"]
     cal = calibration or params.get("calibration")
-    return Simulator(params["family"], cal, **{k: params[k] for k in _REBUILD if k in params})
+    kw = {k: params[k] for k in _REBUILD if k in params}
+    if "perturb_duration" in kw:  # JSON keeps the pair as a list
+        kw["perturb_duration"] = tuple(kw["perturb_duration"])
+    return Simulator(params["family"], cal, **kw)
 
 
 def replay(

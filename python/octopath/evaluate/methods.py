@@ -44,10 +44,13 @@ REGISTRY = (
     Entry("Neural RRT*", "tab:green", planner="neural-rrt"),
     Entry("Follow route", "tab:gray", planner="follow-route"),
     Entry("Constant motion", "tab:olive"),
+    Entry("DWA", "tab:cyan", open_loop=False, planner="dwa"),
+    Entry("MPPI", "tab:brown", open_loop=False, planner="mppi"),
 )
 """Every method of the evaluation, in report order: the one list the experiment, the
 closed-loop stage and the report read. "OctoPath masked" is beam search with the cells occupied
-in the latest window masked out (closed loop)."""
+in the latest window masked out; DWA and MPPI are the controllers a robot would run instead
+(Nav2's DWB and MPPI), closed loop only."""
 
 METHODS = tuple(e.name for e in REGISTRY if e.open_loop)
 """The open-loop methods: OctoPath decoded with the configured beam (the paper's) and
