@@ -330,9 +330,6 @@ impl Decoder {
             *t = packet_time_s + block_offset_us(first + r, packet.return_mode) * 1e-6;
         }
         for laser in 0..LASER_COUNT {
-            // Rotation by the laser's azimuth offset (angle addition).
-            let sin_az = sa * cal.cos_az_off[laser] + ca * cal.sin_az_off[laser];
-            let cos_az = ca * cal.cos_az_off[laser] - sa * cal.sin_az_off[laser];
             let laser_dt = LASER_FIRING_OFFSET_US[laser] * 1e-6;
             for (r, block) in group.iter().enumerate() {
                 let raw = block.distance[laser];
@@ -354,18 +351,34 @@ impl Decoder {
                     counts.duplicate += 1;
                     continue;
                 }
-                let xy = d * cal.cos_el[laser];
+                let [x, y, z] = firing_point(cal, laser, sa, ca, d);
                 let time = block_time.get(r).copied().unwrap_or(packet_time_s) + laser_dt;
                 counts.kept += 1;
                 sink(Point {
                     laser,
-                    x: (xy * sin_az) as f32,
-                    y: (xy * cos_az) as f32,
-                    z: (d * cal.sin_el[laser]) as f32,
+                    x,
+                    y,
+                    z,
                     intensity: refl,
                     time,
                 });
             }
         }
     }
+}
+
+/// The point of `laser` at distance `d` (m) in a firing whose block azimuth has sine `sa` and
+/// cosine `ca`: the decoder's geometry (see [`Decoder`]), shared with
+/// [`crate::RangeCodec`] so that points rebuilt from a range image are the decoder's to the bit.
+#[inline]
+pub(crate) fn firing_point(cal: &Calibration, laser: usize, sa: f64, ca: f64, d: f64) -> [f32; 3] {
+    // Rotation by the laser's azimuth offset (angle addition).
+    let sin_az = sa * cal.cos_az_off[laser] + ca * cal.sin_az_off[laser];
+    let cos_az = ca * cal.cos_az_off[laser] - sa * cal.sin_az_off[laser];
+    let xy = d * cal.cos_el[laser];
+    [
+        (xy * sin_az) as f32,
+        (xy * cos_az) as f32,
+        (d * cal.sin_el[laser]) as f32,
+    ]
 }

@@ -159,3 +159,14 @@ pub struct ConfigError {
     /// Why it was rejected.
     pub reason: String,
 }
+
+/// Why a range image or its codec was rejected.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RangeImageError {
+    /// The image's arrays do not fit its column count or the codec's model.
+    #[error("malformed range image: {0}")]
+    Shape(&'static str),
+    /// A grid step outside `[0.01, 10]` degrees or not dividing 360.
+    #[error("azimuth step must be in [0.01, 10] deg and divide 360, got {0}")]
+    Step(f64),
+}

@@ -8,6 +8,8 @@
 //!   intensity, time, ring) with range limits and dual-return de-duplication.
 //! * [`ScanAssembler`] — feeds packets in order and hands out whole [`Revolution`]s cut at an
 //!   azimuth, with [`DecodeStats`] counting every packet accepted or rejected and why.
+//! * [`RangeCodec`] — revolutions as range images (rings × columns of 4 mm ranges), lossless:
+//!   points rebuilt from one are the decoder's or the simulator's to the bit.
 //! * [`timing`] — per-point firing times from the Pandar40P manual's tables.
 //!
 //! Geometry and frame follow the independent decoder whose output is this crate's ground truth
@@ -37,14 +39,16 @@ mod calibration;
 mod decode;
 mod error;
 mod packet;
+mod range_image;
 mod scan;
 pub mod timing;
 
 pub use calibration::{Calibration, LaserAngles, LASER_COUNT};
 pub use decode::{Decoder, DecoderConfig, PointCloud, PointCounts};
-pub use error::{CalibrationError, ConfigError, PacketError};
+pub use error::{CalibrationError, ConfigError, PacketError, RangeImageError};
 pub use packet::{
     Block, DateTime, Packet, ReturnMode, BLOCKS_PER_PACKET, DISTANCE_UNIT_M, PACKET_LEN,
     PACKET_LEN_WITH_SEQUENCE,
 };
+pub use range_image::{grid_direction, ColumnModel, RangeCodec, RangeImage, RANGE_UNIT_M};
 pub use scan::{AssemblerConfig, DecodeStats, Revolution, ScanAssembler};

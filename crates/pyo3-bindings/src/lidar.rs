@@ -1,20 +1,22 @@
 //! Bindings of `octopath-lidar`: `PandarDecoder`, a Pandar40/40P packet decoder and
-//! revolution assembler.
+//! revolution assembler, and `RangeCodec`, lossless range images of its revolutions.
 
 use std::path::PathBuf;
 
-use numpy::PyArrayDyn;
+use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use octopath_lidar::{
-    AssemblerConfig, Calibration, DecodeStats, Decoder, DecoderConfig, PointCloud, ScanAssembler,
+    AssemblerConfig, Calibration, ColumnModel, DecodeStats, Decoder, DecoderConfig, PointCloud,
+    RangeCodec, ScanAssembler, LASER_COUNT,
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
-use crate::arrays::into_numpy;
+use crate::arrays::{as_points, into_numpy, points_f32};
 use crate::errors::value_error;
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_class::<PyPandarDecoder>()
+    m.add_class::<PyPandarDecoder>()?;
+    m.add_class::<PyRangeCodec>()
 }
 
 /// Moves a point cloud into NumPy: `xyz` `(N, 3)` float32 (interleaved once here, so the
@@ -187,5 +189,119 @@ impl PyPandarDecoder {
             c.max_range_m,
             self.assembler.config().cut_azimuth_deg
         )
+    }
+}
+
+/// A `u16` array as a contiguous slice, or a `ValueError` naming it.
+fn u16_slice<'a>(a: &'a PyReadonlyArrayDyn<'_, u16>, name: &str) -> PyResult<&'a [u16]> {
+    a.as_slice()
+        .map_err(|_| value_error(format!("`{name}` must be a C-contiguous uint16 array")))
+}
+
+/// Lossless range images of one sensor: 40 rings × `C` columns of ranges in 4 mm units
+/// (0 = no return). With `azimuth_step` the columns are the simulator's grid (`360 / step`
+/// of them); without, each column is one firing with its raw azimuth (0.01°), as decoded.
+#[pyclass(name = "RangeCodec", module = "octopath", frozen)]
+pub struct PyRangeCodec {
+    codec: RangeCodec,
+}
+
+#[pymethods]
+impl PyRangeCodec {
+    #[new]
+    #[pyo3(signature = (elevation_deg, azimuth_offset_deg, *, azimuth_step = None))]
+    fn new(
+        elevation_deg: Vec<f64>,
+        azimuth_offset_deg: Vec<f64>,
+        azimuth_step: Option<f64>,
+    ) -> PyResult<Self> {
+        let cal = Calibration::from_angles(&elevation_deg, &azimuth_offset_deg)
+            .map_err(value_error)?;
+        let codec = match azimuth_step {
+            Some(step) => RangeCodec::grid(cal, step).map_err(value_error)?,
+            None => RangeCodec::firing(cal),
+        };
+        Ok(Self { codec })
+    }
+
+    /// Columns of a grid codec; `None` for firings.
+    #[getter]
+    fn columns(&self) -> Option<usize> {
+        match self.codec.model() {
+            ColumnModel::Grid { columns, .. } => Some(columns),
+            ColumnModel::Firing => None,
+        }
+    }
+
+    /// The range image `(range (40, C) uint16, azimuth (C,) uint16)` of points `(N, 3)` float32
+    /// with their rings, or `None` when the image would not give back the same points to the
+    /// bit (then keep the points). `column` is each point's grid column where known.
+    #[pyo3(signature = (points, ring, column = None))]
+    fn encode<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+        ring: PyReadonlyArrayDyn<'py, u16>,
+        column: Option<PyReadonlyArrayDyn<'py, u16>>,
+    ) -> PyResult<Option<(Bound<'py, PyArrayDyn<u16>>, Bound<'py, PyArrayDyn<u16>>)>> {
+        let points = points_f32(points, "points")?;
+        let xyz = as_points(&points)?;
+        let ring = u16_slice(&ring, "ring")?;
+        let column = column.as_ref().map(|c| u16_slice(c, "column")).transpose()?;
+        if ring.len() != xyz.len() || column.is_some_and(|c| c.len() != xyz.len()) {
+            return Err(value_error("`ring` and `column` need one value per point"));
+        }
+        let codec = &self.codec;
+        let Some(image) = py.detach(|| codec.encode(xyz, ring, column)) else {
+            return Ok(None);
+        };
+        let c = image.columns;
+        Ok(Some((
+            into_numpy(py, image.range, vec![LASER_COUNT, c])?,
+            into_numpy(py, image.azimuth.clone(), vec![image.azimuth.len()])?,
+        )))
+    }
+
+    /// Points `(N, 3)` float32 and rings `(N,)` uint16 of a range image, column by column and
+    /// rings ascending; `ValueError` for an image that does not fit the codec.
+    #[pyo3(signature = (range, azimuth = None))]
+    fn decode<'py>(
+        &self,
+        py: Python<'py>,
+        range: PyReadonlyArrayDyn<'py, u16>,
+        azimuth: Option<PyReadonlyArrayDyn<'py, u16>>,
+    ) -> PyResult<(Bound<'py, PyArrayDyn<f32>>, Bound<'py, PyArrayDyn<u16>>)> {
+        let shape = range.shape();
+        if shape.len() != 2 || shape[0] != LASER_COUNT {
+            return Err(value_error(format!(
+                "`range` must have shape (40, C), got {shape:?}"
+            )));
+        }
+        let c = shape[1];
+        let range = u16_slice(&range, "range")?;
+        let azimuth = match &azimuth {
+            Some(a) => u16_slice(a, "azimuth")?,
+            None => &[],
+        };
+        let codec = &self.codec;
+        let (xyz, ring) = py
+            .detach(|| {
+                let (mut xyz, mut ring) = (Vec::new(), Vec::new());
+                codec
+                    .decode_slices(c, range, azimuth, &mut xyz, &mut ring)
+                    .map(|()| (xyz, ring))
+            })
+            .map_err(value_error)?;
+        let n = xyz.len();
+        Ok((into_numpy(py, xyz.into_flattened(), vec![n, 3])?, into_numpy(py, ring, vec![n])?))
+    }
+
+    fn __repr__(&self) -> String {
+        match self.codec.model() {
+            ColumnModel::Grid {
+                azimuth_step_deg, ..
+            } => format!("RangeCodec(grid, azimuth_step={azimuth_step_deg})"),
+            ColumnModel::Firing => "RangeCodec(firing)".into(),
+        }
     }
 }

@@ -32,7 +32,11 @@
 //! traversal serves each such group ([`crate::Scene::cast_group`]); a tilted mount casts beam by
 //! beam. Either way the intersections are exact and analytic.
 //!
-//! # Noise and determinism
+//! # Resolution, noise and determinism
+//!
+//! Ranges are rounded to `range_unit`, by default the Pandar40P's 4 mm ([`RANGE_UNIT_M`]),
+//! after the range limits are applied, so a scan is exactly a range image of
+//! [`octopath_lidar::RangeCodec::grid`].
 //!
 //! Range noise is Gaussian (σ = `range_noise`), dropouts are independent with probability
 //! `dropout`; both come from a ChaCha8 stream seeded with the scan seed, one stream per column,
@@ -40,7 +44,9 @@
 //! are bit-identical.
 
 use octopath_kinematics::Pose2;
-use octopath_lidar::{timing::LASER_FIRING_OFFSET_US, Calibration, LASER_COUNT};
+use octopath_lidar::{
+    grid_direction, timing::LASER_FIRING_OFFSET_US, Calibration, LASER_COUNT, RANGE_UNIT_M,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -108,6 +114,10 @@ pub struct LidarConfig {
     pub range_noise: f64,
     /// Probability that a beam returns nothing.
     pub dropout: f64,
+    /// Ranges are rounded to whole multiples of this (m): the Pandar40P's 4 mm
+    /// ([`RANGE_UNIT_M`], the default) makes every scan a lossless range image; 0 keeps exact
+    /// ranges.
+    pub range_unit: f64,
     /// Returns nearer than this are dropped (m).
     pub min_range: f64,
     /// Returns farther than this are dropped (m).
@@ -120,7 +130,8 @@ pub struct LidarConfig {
 
 impl LidarConfig {
     /// The Pandar40P's defaults for a calibration: 10 Hz, 0.2° step (1800 × 40 = 72 000 beams),
-    /// default mount, 2 cm range noise, no dropouts, 0.3–200 m, frozen world, parallel.
+    /// default mount, 2 cm range noise, no dropouts, 4 mm range unit, 0.3–200 m, frozen world,
+    /// parallel.
     pub fn pandar40p(calibration: Calibration) -> Self {
         Self {
             calibration,
@@ -129,6 +140,7 @@ impl LidarConfig {
             mount: Mount::default(),
             range_noise: 0.02,
             dropout: 0.0,
+            range_unit: RANGE_UNIT_M,
             min_range: 0.3,
             max_range: 200.0,
             motion: SweepMotion::Frozen,
@@ -243,6 +255,7 @@ impl Lidar {
         }
         check_range("range_noise", config.range_noise, 0.0, 10.0)?;
         check_range("dropout", config.dropout, 0.0, 1.0)?;
+        check_range("range_unit", config.range_unit, 0.0, 1.0)?;
         check_range("min_range", config.min_range, 0.0, 1e4)?;
         check_positive("max_range", config.max_range)?;
         if config.max_range <= config.min_range {
@@ -269,7 +282,7 @@ impl Lidar {
         let lasers = config.calibration.lasers();
         for k in 0..columns {
             for laser in lasers.iter() {
-                let d = direction(
+                let d = grid_direction(
                     laser.elevation_deg,
                     k as f64 * config.azimuth_step_deg + laser.azimuth_offset_deg,
                 );
@@ -483,6 +496,14 @@ impl Lidar {
                 if dropped || range < self.config.min_range || range > self.config.max_range {
                     continue;
                 }
+                // The sensor's resolution: a whole number of units (4 mm, as a Pandar40P
+                // reports it, so that a recording stores the scan as a lossless range image).
+                let unit = self.config.range_unit;
+                let range = if unit > 0.0 {
+                    (range / unit).round() * unit
+                } else {
+                    range
+                };
                 let ds = self.dirs_sensor[idx];
                 out.push((
                     [
@@ -541,10 +562,3 @@ type LaserGroup = (f64, Vec<usize>, Vec<(f64, f64)>);
 
 /// One return before it is split into the scan's arrays: point, ring, column, time.
 type Return = ([f32; 3], u8, u16, f64);
-
-/// Unit direction in the REP-103 sensor frame for an elevation and a Hesai azimuth (deg).
-fn direction(elevation_deg: f64, azimuth_deg: f64) -> [f64; 3] {
-    let (se, ce) = elevation_deg.to_radians().sin_cos();
-    let (sa, ca) = azimuth_deg.to_radians().sin_cos();
-    [ce * ca, -ce * sa, se]
-}

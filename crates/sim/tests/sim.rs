@@ -30,6 +30,7 @@ fn exact_lidar(cal: Calibration) -> LidarConfig {
     let mut c = LidarConfig::pandar40p(cal);
     c.range_noise = 0.0;
     c.dropout = 0.0;
+    c.range_unit = 0.0;
     c.mount.translation = [0.0, 0.0, 1.0];
     c
 }
@@ -560,5 +561,26 @@ fn tilted_mount_points_land_on_the_ground() {
         let p = [p[0] as f64, p[1] as f64, p[2] as f64];
         let z = r[2][0] * p[0] + r[2][1] * p[1] + r[2][2] * p[2] + c.mount.translation[2];
         assert!(z.abs() < 1e-4, "z = {z}");
+    }
+}
+
+#[test]
+fn default_scans_are_lossless_range_images() {
+    // With the default 4 mm range unit (and noise on) a scan is exactly a grid range image:
+    // encoding it and decoding the image gives back every point to the bit, in order.
+    let cal = calibration();
+    let mut c = LidarConfig::pandar40p(cal.clone());
+    c.azimuth_step_deg = 1.0;
+    let lidar = Lidar::new(c).unwrap();
+    let scan = lidar.scan(&wall_box_scene(), &Pose2::new(0.3, -0.2, 0.4), 0.0, 7);
+    assert!(scan.len() > 1000);
+    let codec = octopath_lidar::RangeCodec::grid(cal, 1.0).unwrap();
+    let ring: Vec<u16> = scan.ring.iter().map(|&r| u16::from(r)).collect();
+    for column in [Some(scan.column.as_slice()), None] {
+        let image = codec.encode(&scan.points, &ring, column).expect("an exact image");
+        let (mut xyz, mut back_ring) = (Vec::new(), Vec::new());
+        codec.decode(&image, &mut xyz, &mut back_ring).unwrap();
+        assert_eq!(xyz, scan.points);
+        assert_eq!(back_ring, ring);
     }
 }

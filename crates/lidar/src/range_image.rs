@@ -1,0 +1,391 @@
+//! Range images: a revolution stored as the sensor measures it, 40 rings × `C` columns of
+//! ranges in the Pandar40P's own unit (4 mm, `u16`, 0 = no return), with the beam directions
+//! coming from the [`Calibration`] (stored once per recording).
+//!
+//! Two column models cover the scans OctoPath writes:
+//!
+//! * [`ColumnModel::Firing`] — the decoder's: each column is one firing with its raw block
+//!   azimuth (0.01°), and a point is computed exactly as [`crate::Decoder`] computes it.
+//! * [`ColumnModel::Grid`] — the simulator's: column `k` points at azimuth `k · step` (plus each
+//!   laser's offset), directions from [`grid_direction`], a point is `(range · dir) as f32`.
+//!
+//! [`RangeCodec::encode`] turns a point cloud into an image only when decoding the image gives
+//! back the very same `f32` bits in the same order (it checks by decoding); otherwise it says
+//! `None` and the caller keeps the points as they are. So a stored image is lossless by
+//! construction. The point order is column by column, rings ascending within a column.
+
+use crate::calibration::{Calibration, LASER_COUNT};
+use crate::decode::firing_point;
+use crate::error::RangeImageError;
+use crate::packet::DISTANCE_UNIT_M;
+
+/// One range-image unit in metres (the Pandar40P's 4 mm).
+pub const RANGE_UNIT_M: f64 = DISTANCE_UNIT_M;
+
+/// How columns map to azimuths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ColumnModel {
+    /// Each column is a firing with its own raw azimuth (0.01°), as decoded from packets.
+    Firing,
+    /// `columns` columns every `azimuth_step_deg` degrees, as the simulator casts them.
+    Grid {
+        /// Azimuth step between columns (deg).
+        azimuth_step_deg: f64,
+        /// Columns per revolution (`360 / step`).
+        columns: usize,
+    },
+}
+
+/// A revolution as a range image.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RangeImage {
+    /// Number of columns `C`.
+    pub columns: usize,
+    /// Ranges in [`RANGE_UNIT_M`], ring-major: `range[ring * C + column]`; 0 = no return.
+    pub range: Vec<u16>,
+    /// Raw azimuth (0.01°) of each column for [`ColumnModel::Firing`]; empty for a grid.
+    pub azimuth: Vec<u16>,
+}
+
+/// Unit direction in the REP-103 sensor frame (x forward, y left, z up) of a beam with an
+/// elevation and a Hesai azimuth (deg, clockwise from forward): the simulator's beams.
+pub fn grid_direction(elevation_deg: f64, azimuth_deg: f64) -> [f64; 3] {
+    let (se, ce) = elevation_deg.to_radians().sin_cos();
+    let (sa, ca) = azimuth_deg.to_radians().sin_cos();
+    [ce * ca, -ce * sa, se]
+}
+
+/// Encodes point clouds as range images and decodes them back, for one calibration and column
+/// model.
+#[derive(Debug, Clone)]
+pub struct RangeCodec {
+    calibration: Calibration,
+    model: ColumnModel,
+    /// Grid directions, column-major `dirs[k * 40 + l]` (empty for firings).
+    dirs: Vec<[f64; 3]>,
+}
+
+impl RangeCodec {
+    /// A codec for firing columns (decoded Pandar40P packets).
+    pub fn firing(calibration: Calibration) -> Self {
+        Self {
+            calibration,
+            model: ColumnModel::Firing,
+            dirs: Vec::new(),
+        }
+    }
+
+    /// A codec for a grid of `360 / azimuth_step_deg` columns (the simulator's); the step must
+    /// be in `[0.01, 10]` degrees and divide 360.
+    pub fn grid(calibration: Calibration, azimuth_step_deg: f64) -> Result<Self, RangeImageError> {
+        let columns_f = 360.0 / azimuth_step_deg;
+        if !(0.01..=10.0).contains(&azimuth_step_deg) || (columns_f - columns_f.round()).abs() > 1e-6
+        {
+            return Err(RangeImageError::Step(azimuth_step_deg));
+        }
+        let columns = columns_f.round() as usize;
+        let mut dirs = Vec::with_capacity(columns * LASER_COUNT);
+        for k in 0..columns {
+            for laser in calibration.lasers() {
+                dirs.push(grid_direction(
+                    laser.elevation_deg,
+                    k as f64 * azimuth_step_deg + laser.azimuth_offset_deg,
+                ));
+            }
+        }
+        Ok(Self {
+            calibration,
+            model: ColumnModel::Grid {
+                azimuth_step_deg,
+                columns,
+            },
+            dirs,
+        })
+    }
+
+    /// The column model.
+    pub fn model(&self) -> ColumnModel {
+        self.model
+    }
+
+    /// The calibration.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration
+    }
+
+    /// The point of `laser` in `column` at `units` of range (grid only).
+    #[inline]
+    fn grid_point(&self, column: usize, laser: usize, units: u16) -> [f32; 3] {
+        let d = self.dirs[column * LASER_COUNT + laser];
+        let r = f64::from(units) * RANGE_UNIT_M;
+        [(r * d[0]) as f32, (r * d[1]) as f32, (r * d[2]) as f32]
+    }
+
+    /// Decodes an image into points (column by column, rings ascending) and their rings,
+    /// appended to `xyz` and `ring`. Fails on an image whose shape or azimuths do not fit the
+    /// model.
+    pub fn decode(
+        &self,
+        image: &RangeImage,
+        xyz: &mut Vec<[f32; 3]>,
+        ring: &mut Vec<u16>,
+    ) -> Result<(), RangeImageError> {
+        self.decode_slices(image.columns, &image.range, &image.azimuth, xyz, ring)
+    }
+
+    /// [`RangeCodec::decode`] of an image given as borrowed arrays (no copies).
+    pub fn decode_slices(
+        &self,
+        c: usize,
+        range: &[u16],
+        azimuth: &[u16],
+        xyz: &mut Vec<[f32; 3]>,
+        ring: &mut Vec<u16>,
+    ) -> Result<(), RangeImageError> {
+        xyz.reserve(range.iter().filter(|&&u| u != 0).count());
+        let cells = c
+            .checked_mul(LASER_COUNT)
+            .ok_or(RangeImageError::Shape("columns overflow"))?;
+        if range.len() != cells {
+            return Err(RangeImageError::Shape("range is not 40 × columns"));
+        }
+        match self.model {
+            ColumnModel::Grid { columns, .. } => {
+                if c != columns || !azimuth.is_empty() {
+                    return Err(RangeImageError::Shape(
+                        "a grid image has the grid's columns and no azimuths",
+                    ));
+                }
+                for k in 0..c {
+                    for l in 0..LASER_COUNT {
+                        let u = range[l * c + k];
+                        if u != 0 {
+                            xyz.push(self.grid_point(k, l, u));
+                            ring.push(l as u16);
+                        }
+                    }
+                }
+            }
+            ColumnModel::Firing => {
+                if azimuth.len() != c {
+                    return Err(RangeImageError::Shape("one azimuth per column"));
+                }
+                if azimuth.iter().any(|&a| a >= 36_000) {
+                    return Err(RangeImageError::Shape("azimuth >= 360 deg"));
+                }
+                for (k, &az) in azimuth.iter().enumerate() {
+                    let (sa, ca) = (f64::from(az) * 0.01).to_radians().sin_cos();
+                    for l in 0..LASER_COUNT {
+                        let u = range[l * c + k];
+                        if u != 0 {
+                            let d = f64::from(u) * RANGE_UNIT_M;
+                            xyz.push(firing_point(&self.calibration, l, sa, ca, d));
+                            ring.push(l as u16);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The range image of a point cloud, or `None` when the points are not exactly such an
+    /// image of this codec (other sensor, other order, a range that is not a whole number of
+    /// units, a ring ≥ 40). `column` gives each point's grid column when the caller knows it
+    /// (the simulator does); otherwise it is found from the point's azimuth.
+    pub fn encode(
+        &self,
+        xyz: &[[f32; 3]],
+        ring: &[u16],
+        column: Option<&[u16]>,
+    ) -> Option<RangeImage> {
+        if ring.len() != xyz.len() || column.is_some_and(|c| c.len() != xyz.len()) {
+            return None;
+        }
+        let image = match self.model {
+            ColumnModel::Grid {
+                azimuth_step_deg,
+                columns,
+            } => self.encode_grid(xyz, ring, column, azimuth_step_deg, columns)?,
+            ColumnModel::Firing => self.encode_firing(xyz, ring)?,
+        };
+        let (mut back, mut back_ring) = (Vec::with_capacity(xyz.len()), Vec::new());
+        self.decode(&image, &mut back, &mut back_ring).ok()?;
+        let same = back.len() == xyz.len()
+            && back
+                .iter()
+                .zip(xyz)
+                .all(|(a, b)| a.iter().zip(b).all(|(u, v)| u.to_bits() == v.to_bits()))
+            && back_ring == ring;
+        same.then_some(image)
+    }
+
+    fn encode_grid(
+        &self,
+        xyz: &[[f32; 3]],
+        ring: &[u16],
+        column: Option<&[u16]>,
+        step: f64,
+        columns: usize,
+    ) -> Option<RangeImage> {
+        let mut range = vec![0u16; columns * LASER_COUNT];
+        let mut last: Option<(usize, usize)> = None;
+        for (i, (p, &l)) in xyz.iter().zip(ring).enumerate() {
+            let l = usize::from(l);
+            if l >= LASER_COUNT {
+                return None;
+            }
+            let k = match column {
+                Some(c) => usize::from(c[i]),
+                None => {
+                    let az = f64::from(-p[1]).atan2(f64::from(p[0])).to_degrees();
+                    let off = self.calibration.lasers()[l].azimuth_offset_deg;
+                    ((az - off) / step).round().rem_euclid(columns as f64) as usize
+                }
+            };
+            if k >= columns || last.is_some_and(|prev| prev >= (k, l)) {
+                return None;
+            }
+            last = Some((k, l));
+            range[l * columns + k] = units(p)?;
+        }
+        Some(RangeImage {
+            columns,
+            range,
+            azimuth: Vec::new(),
+        })
+    }
+
+    fn encode_firing(&self, xyz: &[[f32; 3]], ring: &[u16]) -> Option<RangeImage> {
+        // Columns in order of appearance: a new one whenever the azimuth changes or the ring
+        // does not increase (a dual return, or the next firing at the same azimuth).
+        let mut cols: Vec<(u16, Vec<(usize, u16)>)> = Vec::new();
+        for (p, &l) in xyz.iter().zip(ring) {
+            let l = usize::from(l);
+            if l >= LASER_COUNT {
+                return None;
+            }
+            let az = f64::from(p[0]).atan2(f64::from(p[1])).to_degrees();
+            let off = self.calibration.lasers()[l].azimuth_offset_deg;
+            let raw = ((az - off) * 100.0).round().rem_euclid(36_000.0) as u16;
+            let u = units(p)?;
+            match cols.last_mut() {
+                Some((a, cells)) if *a == raw && cells.last().is_some_and(|&(pl, _)| pl < l) => {
+                    cells.push((l, u));
+                }
+                _ => cols.push((raw, vec![(l, u)])),
+            }
+        }
+        let c = cols.len();
+        let mut range = vec![0u16; c * LASER_COUNT];
+        let mut azimuth = Vec::with_capacity(c);
+        for (k, (a, cells)) in cols.iter().enumerate() {
+            azimuth.push(*a);
+            for &(l, u) in cells {
+                range[l * c + k] = u;
+            }
+        }
+        Some(RangeImage {
+            columns: c,
+            range,
+            azimuth,
+        })
+    }
+}
+
+/// The range of a point in whole units, if it is 1..=65535 of them.
+#[inline]
+fn units(p: &[f32; 3]) -> Option<u16> {
+    let (x, y, z) = (f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+    let u = ((x * x + y * y + z * z).sqrt() / RANGE_UNIT_M).round();
+    (1.0..=f64::from(u16::MAX)).contains(&u).then_some(u as u16)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn calibration() -> Calibration {
+        let el: Vec<f64> = (0..LASER_COUNT).map(|l| 15.0 - l as f64).collect();
+        let az: Vec<f64> = (0..LASER_COUNT)
+            .map(|l| [-1.042, 3.125, 1.042][l % 3])
+            .collect();
+        Calibration::from_angles(&el, &az).expect("valid angles")
+    }
+
+    #[test]
+    fn grid_round_trip_is_bit_exact() {
+        let codec = RangeCodec::grid(calibration(), 2.0).expect("valid step");
+        let (mut xyz, mut ring, mut col) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..180usize {
+            for l in 0..LASER_COUNT {
+                if (k * 7 + l) % 5 == 0 {
+                    continue; // no return
+                }
+                let u = (300 + k * 37 + l * 11) as u16;
+                xyz.push(codec.grid_point(k, l, u));
+                ring.push(l as u16);
+                col.push(k as u16);
+            }
+        }
+        for column in [Some(col.as_slice()), None] {
+            let image = codec.encode(&xyz, &ring, column).expect("an exact image");
+            let (mut back, mut back_ring) = (Vec::new(), Vec::new());
+            codec.decode(&image, &mut back, &mut back_ring).expect("decodes");
+            assert_eq!(back, xyz);
+            assert_eq!(back_ring, ring);
+        }
+    }
+
+    #[test]
+    fn points_off_the_grid_are_refused() {
+        let codec = RangeCodec::grid(calibration(), 2.0).expect("valid step");
+        let mut p = codec.grid_point(3, 4, 1000);
+        p[0] += 1e-3;
+        assert!(codec.encode(&[p], &[4], Some(&[3])).is_none());
+        // Out of order (ring decreasing within a column) and bad rings are refused too.
+        let a = codec.grid_point(3, 4, 1000);
+        let b = codec.grid_point(3, 2, 1000);
+        assert!(codec.encode(&[a, b], &[4, 2], Some(&[3, 3])).is_none());
+        assert!(codec.encode(&[a], &[40], Some(&[3])).is_none());
+    }
+
+    #[test]
+    fn firing_round_trip_matches_the_decoder_formula() {
+        let cal = calibration();
+        let codec = RangeCodec::firing(cal.clone());
+        let (mut xyz, mut ring) = (Vec::new(), Vec::new());
+        for (k, az) in [35_990u16, 10, 30, 30].into_iter().enumerate() {
+            let (sa, ca) = (f64::from(az) * 0.01).to_radians().sin_cos();
+            for l in (k % 2..LASER_COUNT).step_by(2) {
+                let d = f64::from(75 + 1000 * l as u16) * RANGE_UNIT_M;
+                xyz.push(firing_point(&cal, l, sa, ca, d));
+                ring.push(l as u16);
+            }
+        }
+        let image = codec.encode(&xyz, &ring, None).expect("an exact image");
+        assert_eq!(image.azimuth, vec![35_990, 10, 30, 30]);
+        let (mut back, mut back_ring) = (Vec::new(), Vec::new());
+        codec.decode(&image, &mut back, &mut back_ring).expect("decodes");
+        assert_eq!((back, back_ring), (xyz, ring));
+    }
+
+    #[test]
+    fn malformed_images_are_errors() {
+        let codec = RangeCodec::firing(calibration());
+        let bad = RangeImage {
+            columns: 2,
+            range: vec![1; 79],
+            azimuth: vec![0, 0],
+        };
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        assert!(codec.decode(&bad, &mut a, &mut b).is_err());
+        let bad = RangeImage {
+            columns: 1,
+            range: vec![1; 40],
+            azimuth: vec![36_000],
+        };
+        assert!(codec.decode(&bad, &mut a, &mut b).is_err());
+        assert!(RangeCodec::grid(calibration(), 0.7).is_err());
+    }
+}
