@@ -13,7 +13,7 @@ import pytest
 from octopath.data import rosbag
 from octopath.data.importer import HESAI_MOUNT, import_bag, interpolate_pose, resample_path
 from octopath.data.pandar import bag_revolutions
-from octopath.data.recording import Recording
+from octopath.data.recording import Recording, layout_counts
 
 from . import bags
 
@@ -63,10 +63,14 @@ def test_import_pandar_drive(tmp_path: Path, drive, pandar_dir: Path):
     np.testing.assert_allclose(rec.sensor_mount, HESAI_MOUNT)
     expected = list(bag_revolutions(pandar_dir / "bag", pandar_dir / "Pandar40P.csv"))
     scans = list(rec.scans())
+    # Both revolutions are stored as range images, and the points rebuilt from them are the
+    # decoder's to the bit, in the decoder's order, with its rings and intensities.
+    assert layout_counts(rec) == {"image": 2, "points": 0}
     for scan, (stamp, rev) in zip(scans, expected):
         assert scan.t == pytest.approx(stamp * 1e-9, abs=1e-9)
-        np.testing.assert_array_equal(scan.points, rev["xyz"])
+        np.testing.assert_array_equal(scan.points.view(np.uint32), rev["xyz"].view(np.uint32))
         np.testing.assert_array_equal(scan.ring, rev["ring"])
+        np.testing.assert_array_equal(scan.intensity, rev["intensity"].astype(np.float32))
         # The pose is the odometry interpolated at the scan time: on the arc within the
         # linear-interpolation error of 20 ms steps.
         np.testing.assert_allclose(scan.pose, motion(scan.t - t0 * 1e-9), atol=1e-3)

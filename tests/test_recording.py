@@ -1,65 +1,93 @@
-"""The recording format: write a drive, read it back, refuse broken folders."""
+"""The recording format: write a drive, read it back exactly, refuse broken folders."""
 
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import polars as pl
 import pytest
 
-from octopath.data.recording import Recording, RecordingWriter, Scan
+import octopath as op
+from octopath.data.convert import convert, folder_bytes
+from octopath.data.recording import LidarModel, Recording, RecordingWriter, Scan, layout_counts
 from octopath.errors import FormatError
+from octopath.sim import default_calibration, record_episode
+
+from .recordings_v1 import write_v1
+
+needs_calibration = pytest.mark.skipif(default_calibration() is None,
+                                       reason="no Pandar40P calibration")  # fmt: skip
 
 
-def _drive(path: Path, n_scans: int = 57, seed: int = 0) -> list[Scan]:
+def _scans(n_scans: int = 57, seed: int = 0) -> list[Scan]:
     rng = np.random.default_rng(seed)
     scans = []
-    writer = RecordingWriter(path, source="test", seed=seed, scenario="unit", route_id="r1",
-                             params={"seed": seed})  # fmt: skip
     for k in range(n_scans):
         n = int(rng.integers(0, 300))
-        scans.append(
-            Scan(
-                t=0.1 * k,
-                pose=np.array([k * 0.05, 0.0, 0.01 * k]),
-                points=rng.normal(size=(n, 3)).astype(np.float32),
-                intensity=rng.uniform(0, 255, n).astype(np.float32),
-                ring=rng.integers(0, 40, n).astype(np.uint16),
-                true_pose=None if k % 2 else np.array([k * 0.05, 0.01, 0.01 * k]),
-                wheel_speeds=None if k % 3 == 0 else (1.0 + k, 2.0 + k),
-                gyro=0.01 * k,
-            )
-        )
-        writer.add_scan(scans[-1])
-    t = np.arange(10 * n_scans) * 0.01
-    states = {c: np.sin(t + i) for i, c in enumerate(("x", "y", "yaw", "v", "omega"))}
-    writer.finish({"t": t, **states}, np.column_stack([t, t**2]))
+        scans.append(Scan(
+            t=0.1 * k, pose=np.array([k * 0.05, 0.0, 0.01 * k]),
+            points=rng.normal(size=(n, 3)).astype(np.float32),
+            intensity=rng.uniform(0, 255, n).astype(np.float32),
+            ring=rng.integers(0, 40, n).astype(np.uint16),
+            true_pose=None if k % 2 else np.array([k * 0.05, 0.01, 0.01 * k]),
+            wheel_speeds=None if k % 3 == 0 else (1.0 + k, 2.0 + k), gyro=0.01 * k,
+        ))  # fmt: skip
     return scans
 
 
-def test_round_trip(tmp_path: Path):
-    written = _drive(tmp_path / "d")
-    rec = Recording(tmp_path / "d")
-    assert rec.num_scans == len(written)
-    assert rec.meta["params"] == {"seed": 0} and rec.meta["seed"] == 0
-    read = list(rec.scans())
+def _states(n: int) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    t = np.arange(10 * n) * 0.01
+    states = {c: np.sin(t + i) for i, c in enumerate(("x", "y", "yaw", "v", "omega"))}
+    return {"t": t, **states}, np.column_stack([t, t**2])
+
+
+def _drive(path: Path, n_scans: int = 57, seed: int = 0, **kw) -> list[Scan]:
+    scans = _scans(n_scans, seed)
+    writer = RecordingWriter(path, source="test", seed=seed, scenario="unit", route_id="r1",
+                             params={"seed": seed}, **kw)  # fmt: skip
+    for s in scans:
+        writer.add_scan(s)
+    writer.finish(*_states(n_scans))
+    return scans
+
+
+def _same_scans(written, read) -> None:
     assert len(read) == len(written)
     for a, b in zip(written, read):
         assert a.t == b.t and a.gyro == pytest.approx(b.gyro)
         np.testing.assert_array_equal(a.pose, b.pose)
-        np.testing.assert_array_equal(a.points, b.points)
-        np.testing.assert_array_equal(a.intensity, b.intensity)
-        np.testing.assert_array_equal(a.ring, b.ring)
+        assert b.points.dtype == np.float32 and b.points.shape == (len(a.points), 3)
+        np.testing.assert_array_equal(b.points.view(np.uint32),
+                                      np.asarray(a.points, np.float32).view(np.uint32))
+        n = len(a.points)  # absent intensity and ring read as zeros, as in version 1
+        np.testing.assert_array_equal(np.zeros(n) if a.intensity is None else a.intensity,
+                                      b.intensity)  # fmt: skip
+        np.testing.assert_array_equal(np.zeros(n) if a.ring is None else a.ring, b.ring)
         assert a.wheel_speeds == b.wheel_speeds
         if a.true_pose is None:
             assert b.true_pose is None
         else:
             np.testing.assert_array_equal(a.true_pose, b.true_pose)
-    # Points come back as views of the memory-mapped file, not copies.
-    big = max(read, key=lambda s: len(s.points))
-    assert not big.points.flags.owndata and isinstance(big.points.base, np.memmap)
+
+
+@pytest.mark.parametrize("compress", [True, False])
+def test_round_trip(tmp_path: Path, compress: bool):
+    written = _drive(tmp_path / "d", compress=compress)
+    rec = Recording(tmp_path / "d")
+    assert rec.num_scans == len(written) and rec.version == 2
+    assert rec.meta["params"] == {"seed": 0} and rec.meta["seed"] == 0
+    read = list(rec.scans())
+    _same_scans(written, read)
+    assert layout_counts(rec) == {"image": 0, "points": len(written)}  # no sensor model given
+    if not compress:  # raw chunks are read as views of the mapped file, not copies
+        big = max(read, key=lambda s: len(s.points))
+        assert not big.points.flags.owndata
     np.testing.assert_array_equal(rec.scan_times(), [s.t for s in written])
     frames = rec.frames()
     assert set(frames["scenario"]) == {"unit"} and set(frames["route_id"]) == {"r1"}
@@ -68,33 +96,99 @@ def test_round_trip(tmp_path: Path):
     assert rec.route().shape == (10 * len(written), 2)
     meta = pl.read_parquet_metadata(tmp_path / "d" / "states.parquet")
     assert json.loads(meta["octopath"])["format"] == "octopath-recording"
-    assert np.load(tmp_path / "d" / "points.npy").shape == (rec.meta["points"], 3)
+    rec.verify()
 
 
 def test_same_input_same_bytes(tmp_path: Path):
     _drive(tmp_path / "a", 20, seed=3)
     _drive(tmp_path / "b", 20, seed=3)
-    for name in ("frames.parquet", "points.npy", "intensity.npy", "ring.npy", "states.parquet",
-                 "route.parquet", "manifest.json"):  # fmt: skip
+    names = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert names == sorted(p.name for p in (tmp_path / "b").iterdir())
+    for name in names:
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
 
 
-def test_refuses_unfinished_and_corrupt_recordings(tmp_path: Path):
+@needs_calibration
+def test_simulated_scans_round_trip_as_range_images(tmp_path: Path):
+    """Every simulated frame comes back bit-identical (points, rings) from its range image,
+    and the recording is >= 10x smaller than the version-1 layout of the same scans."""
+    sim = op.Simulator("streets", default_calibration(), duration=0.6, parallel=False)
+    record_episode(sim, 5, tmp_path / "rec")
+    ep = sim.episode(5)
+    frames = [f for f in iter(ep.next_frame, None)]
+    rec = Recording(tmp_path / "rec")
+    assert rec.num_scans == len(frames) > 0
+    assert layout_counts(rec) == {"image": len(frames), "points": 0}
+    for f, s in zip(frames, rec.scans()):
+        np.testing.assert_array_equal(s.points.view(np.uint32), f["points"].view(np.uint32))
+        np.testing.assert_array_equal(s.ring, f["ring"])
+        assert not s.intensity.any()  # simulated scans carry none, and none is stored
+    v1 = [Scan(s.t, s.pose, s.points, ring=s.ring) for s in rec.scans()]
+    write_v1(tmp_path / "v1", v1, rec.states(), rec.route())
+    assert folder_bytes(tmp_path / "v1") >= 10 * folder_bytes(tmp_path / "rec")
+
+
+def test_version_1_recordings_open_and_convert(tmp_path: Path):
+    scans = _scans(23, seed=4)
+    write_v1(tmp_path / "old", scans, *_states(23))
+    old = Recording(tmp_path / "old")
+    assert old.version == 1
+    _same_scans(scans, list(old.scans()))
+    # Version 1 points are views of the memory-mapped files, as before.
+    assert isinstance(old.scan(3).points.base, np.memmap)
+    report = convert(tmp_path / "old", tmp_path / "new")
+    assert report["frames"] == 23 and report["points"] == 23
+    new = Recording(tmp_path / "new")
+    assert new.version == 2
+    _same_scans(scans, list(new.scans()))
+    np.testing.assert_array_equal(new.route(), old.route())
+    assert new.states().keys() == old.states().keys()
+
+
+@needs_calibration
+def test_convert_stores_exact_range_images(tmp_path: Path):
+    """A version-1 recording of simulated scans converts to range images (given the sensor),
+    and a recording of scans that are no images of it keeps its points."""
+    sim = op.Simulator("indoor", default_calibration(), duration=0.3, parallel=False)
+    ep = sim.episode(2)
+    scans = [Scan(f["t"], f["estimate"][:3], f["points"], ring=f["ring"].astype(np.uint16))
+             for f in iter(ep.next_frame, None)]  # fmt: skip
+    write_v1(tmp_path / "old", scans, *_states(len(scans)), source="octopath-sim",
+             params=sim.params)  # fmt: skip
+    report = convert(tmp_path / "old", tmp_path / "new")
+    assert report["image"] == len(scans) and report["bytes_out"] * 10 <= report["bytes_in"]
+    _same_scans(scans, list(Recording(tmp_path / "new").scans()))
+
+
+def test_writer_is_atomic(tmp_path: Path):
     w = RecordingWriter(tmp_path / "u", source="test")
     w.add_scan(Scan(0.0, np.zeros(3), np.zeros((5, 3), np.float32)))
+    assert not (tmp_path / "u").exists()  # nothing at the destination until finished
     with pytest.raises(FormatError, match="not a finished recording"):
         Recording(tmp_path / "u")
-    _drive(tmp_path / "d", 5)
-    (tmp_path / "d" / "manifest.json").write_text("{ nope")
-    with pytest.raises(FormatError, match="JSON"):
-        Recording(tmp_path / "d")
-    _drive(tmp_path / "e", 9)
-    raw = (tmp_path / "e" / "points.npy").read_bytes()
-    (tmp_path / "e" / "points.npy").write_bytes(raw[:-24])
-    with pytest.raises(FormatError, match="point files"):
-        Recording(tmp_path / "e")
+    w.abort()
+    assert list(tmp_path.iterdir()) == []
     with pytest.raises(FileExistsError):
-        RecordingWriter(tmp_path / "e", source="again")
+        _drive(tmp_path / "d", 3)
+        RecordingWriter(tmp_path / "d", source="again")
+
+
+def test_a_killed_writer_leaves_no_recording(tmp_path: Path):
+    code = (
+        "import numpy as np, sys\n"
+        "from octopath.data.recording import RecordingWriter, Scan\n"
+        f"w = RecordingWriter({str(tmp_path / 'k')!r}, source='test')\n"
+        "for i in range(10**6):\n"
+        "    w.add_scan(Scan(float(i), np.zeros(3), np.ones((500, 3), np.float32)))\n"
+        "    if i == 20: print('writing', flush=True)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE)
+    assert proc.stdout is not None and proc.stdout.readline().strip() == b"writing"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / "k").exists()
+    for folder in tmp_path.iterdir():  # only the hidden temporary folder, which no reader takes
+        assert folder.name.startswith(".k.") and not (folder / "manifest.json").exists()
 
 
 def test_rejects_bad_scans(tmp_path: Path):
@@ -105,8 +199,19 @@ def test_rejects_bad_scans(tmp_path: Path):
     bad[2, 1] = np.nan
     with pytest.raises(ValueError, match="finite"):
         w.add_scan(Scan(0.0, np.zeros(3), bad))
+    with pytest.raises(ValueError, match="pose"):
+        w.add_scan(Scan(0.0, np.array([0.0, np.nan, 0.0]), np.zeros((5, 3), np.float32)))
     w.add_scan(Scan(1.0, np.zeros(3), np.zeros((5, 3), np.float32)))
     with pytest.raises(ValueError, match="increase"):
         w.add_scan(Scan(1.0, np.zeros(3), np.zeros((5, 3), np.float32)))
     with pytest.raises(ValueError, match="states lack"):
         w.finish({"t": np.zeros(3)}, np.zeros((2, 2)))
+    w.abort()
+
+
+def test_lidar_model_round_trips_through_the_manifest(tmp_path: Path):
+    model = LidarModel(tuple(np.linspace(-25, 15, 40)), tuple([1.0, -3.0] * 20), 0.4)
+    assert LidarModel.from_json(json.loads(json.dumps(model.to_json())), tmp_path) == model
+    with pytest.raises(FormatError, match="lidar"):
+        LidarModel.from_json({"elevation_deg": [0.0] * 3, "azimuth_offset_deg": [0.0] * 3,
+                              "azimuth_step": None}, tmp_path)  # fmt: skip

@@ -17,6 +17,7 @@ __all__ = [
     "Octree",
     "OdometryEKF",
     "PandarDecoder",
+    "RangeCodec",
     "RRTStar",
     "ReedsShepp",
     "Simulator",
@@ -298,6 +299,34 @@ class PandarDecoder:
     def elevations(self) -> _FloatArray: ...
     @property
     def azimuth_offsets(self) -> _FloatArray: ...
+
+@final
+class RangeCodec:
+    """Lossless range images of one sensor: 40 rings × C columns of ranges in 4 mm units
+    (0 = no return). With ``azimuth_step`` the columns are the simulator's grid; without, each
+    column is one decoded firing with its raw azimuth (0.01°)."""
+
+    def __new__(
+        cls,
+        elevation_deg: Sequence[float],
+        azimuth_offset_deg: Sequence[float],
+        *,
+        azimuth_step: float | None = None,
+    ) -> RangeCodec: ...
+    @property
+    def columns(self) -> int | None:
+        """Columns of a grid codec; None for firings."""
+    def encode(
+        self,
+        points: _F32,
+        ring: npt.NDArray[np.uint16],
+        column: npt.NDArray[np.uint16] | None = None,
+    ) -> tuple[npt.NDArray[np.uint16], npt.NDArray[np.uint16]] | None:
+        """``(range (40, C), azimuth (C,))`` or None when not exact to the bit."""
+    def decode(
+        self, range: npt.NDArray[np.uint16], azimuth: npt.NDArray[np.uint16] | None = None
+    ) -> tuple[_F32, npt.NDArray[np.uint16]]:
+        """Points ``(N, 3)`` and rings, column by column, rings ascending."""
 
 # ---- planner ---------------------------------------------------------------------------------
 # Grids: 2-D arrays ``grid[row, col]``, rows along y, ``origin`` the world (x, y) of the outer

@@ -4,7 +4,8 @@ everything is written as an :mod:`octopath.data.recording` (record mode, as Grid
 Each recording's ``pose`` columns are the odometry EKF's estimate, ``gt_*`` the simulator's
 ground truth; scan points are in the LiDAR's REP-103 sensor frame and ``sensor_mount`` is the
 simulator's mount, so :func:`octopath.data.dataset.sensor_to_world` places them in the world.
-The manifest holds the episode seed and every simulator parameter.
+The manifest holds the episode seed and every simulator parameter; scans are stored as
+lossless range images of the simulator's grid (its ranges come in the Pandar40P's 4 mm unit).
 
 Episode ``k`` of a run with seed ``S`` uses the seed ``numpy.random.SeedSequence([S, k])``
 draws (:func:`episode_seed`) and is written to ``OUT/<family>-<S>-<k>``.
@@ -58,7 +59,7 @@ def record_episode(
     not hold a recording). With ``picture`` a top view is written there too. ``on_frame()`` is
     called after every frame (progress bars). Returns a summary: ``path``, ``seed``,
     ``frames``, ``points``, ``sim_seconds``, ``wall_seconds``, and the episode's stats."""
-    from octopath.data.recording import RecordingWriter, Scan
+    from octopath.data.recording import LidarModel, RecordingWriter, Scan
 
     if not sim.has_lidar:
         raise ValueError("recording needs a simulator with a LiDAR (give a calibration)")
@@ -68,9 +69,12 @@ def record_episode(
     ep = sim.episode(seed)
     scene = ep.scene()
     family = sim.family
+    params = sim.params
+    lidar = LidarModel.from_calibration(params["calibration"], params["azimuth_step"])
     writer = RecordingWriter(
         out_dir, source="octopath-sim", sensor_mount=mount, seed=int(seed), scenario=family,
-        route_id=route_id or f"{family}/{scene['route_shape']}/{seed}", params=sim.params,
+        route_id=route_id or f"{family}/{scene['route_shape']}/{seed}", params=params,
+        lidar=lidar,
     )  # fmt: skip
     show_at = round(sim.duration * RATE_HZ) // 2
     shown: dict[str, Any] | None = None
@@ -81,7 +85,7 @@ def record_episode(
             t=f["t"], pose=est[:3], points=f["points"], ring=f["ring"].astype(np.uint16),
             true_pose=f["pose_true"], wheel_speeds=(float(f["wheels"][0]),
                                                     float(f["wheels"][1])),
-            gyro=f["gyro"],
+            gyro=f["gyro"], column=f["column"],
         ))  # fmt: skip
         frames += 1
         points += len(f["points"])

@@ -24,7 +24,7 @@ import numpy as np
 
 from octopath import PandarDecoder
 from octopath.data import rosbag
-from octopath.data.recording import RecordingWriter, Scan
+from octopath.data.recording import LidarModel, RecordingWriter, Scan
 from octopath.progress import progress as progress_bar
 
 HESAI_MOUNT = (0.0, 0.0, 0.0, 0.0, 0.0, -math.pi / 2)
@@ -123,23 +123,31 @@ def import_bag(
     mount = sensor_mount or (HESAI_MOUNT if lidar_type == rosbag.PANDAR_SCAN else (0.0,) * 6)
     params = {"bag": str(Path(bag).resolve()), "topics": report.topics,
               "route": "given" if route is not None else "driven path, 0.5 m"}  # fmt: skip
-    writer = RecordingWriter(out, source="rosbag2", sensor_mount=tuple(mount), params=params)
+    # Decoded Pandar revolutions are stored as range images of its calibration (lossless).
+    model = None if lidar_type != rosbag.PANDAR_SCAN else LidarModel.from_calibration(calibration)
+    writer = RecordingWriter(out, source="rosbag2", sensor_mount=tuple(mount), params=params,
+                             lidar=model)  # fmt: skip
 
     total = next(t.count for t in info.topics if t.name == lidar)
     bar = progress_bar(total, "import", progress, unit="msg")
-    for t_ns, points in _lidar_scans(bag, str(lidar), str(lidar_type), calibration, bar):
-        t = t_ns * 1e-9
-        if not (od["t"][0] <= t <= od["t"][-1]):
-            report.dropped_outside_odometry += 1
-            continue
-        pose = interpolate_pose(t, od["t"], od["x"], od["y"], yaw_u)
-        gyro = None if gyro_at is None else gyro_at(t)
-        writer.add_scan(Scan(t, pose, points["xyz"], points.get("intensity"), points.get("ring"),
-                             gyro=gyro))  # fmt: skip
-        report.scans += 1
-    bar.close()
-    path_xy = np.column_stack([od["x"], od["y"]])
-    writer.finish(states, resample_path(path_xy) if route is None else np.asarray(route))
+    try:
+        for t_ns, points in _lidar_scans(bag, str(lidar), str(lidar_type), calibration, bar):
+            t = t_ns * 1e-9
+            if not (od["t"][0] <= t <= od["t"][-1]):
+                report.dropped_outside_odometry += 1
+                continue
+            pose = interpolate_pose(t, od["t"], od["x"], od["y"], yaw_u)
+            gyro = None if gyro_at is None else gyro_at(t)
+            writer.add_scan(Scan(t, pose, points["xyz"], points.get("intensity"),
+                                 points.get("ring"), gyro=gyro))  # fmt: skip
+            report.scans += 1
+        path_xy = np.column_stack([od["x"], od["y"]])
+        writer.finish(states, resample_path(path_xy) if route is None else np.asarray(route))
+    except BaseException:
+        writer.abort()  # no unfinished folder is left behind
+        raise
+    finally:
+        bar.close()
     return report
 
 

@@ -1,43 +1,63 @@
 """The recording format: one drive, simulated or real, as the rest of the pipeline reads it.
 
-A recording is a folder::
+A recording is a folder (format version 2)::
 
     drive/
-      manifest.json     what it is: format, version, source, seed, sensor and its mount, every
-                        parameter, counts; written last, so a folder without it is unfinished
+      manifest.json     what it is: format, version, source, seed, sensor and its mount, the
+                        LiDAR's calibration (``lidar``, once), every parameter, counts, and each
+                        file's size and SHA-256 (``files``)
       frames.parquet    one row per LiDAR frame (polars): time ``t`` (s), estimated base pose
                         ``x, y, yaw`` (world/odometry frame), ground truth ``gt_x, gt_y, gt_yaw``
                         (null when unknown), ``wheel_l, wheel_r`` (rad/s), ``gyro`` (rad/s),
-                        ``scenario``, ``route_id``, and where its points are: ``offset, count``
-      points.npy        every frame's points, ``(P, 3)`` float32 in the *sensor* frame
-      intensity.npy     ``(P,)`` float32;  ring.npy ``(P,)`` uint16
+                        ``scenario``, ``route_id``, ``offset, count`` (the frame's first point
+                        and number of points), and where its chunk of ``scans.bin`` is
+      scans.bin         one chunk per frame (:mod:`octopath.data.frame_store`): a range image
+                        of 40 rings × C columns in 4 mm units when the scan is one (decoded
+                        Pandar40P revolutions, simulated scans), else the points themselves;
+                        zstd-compressed when that helps, CRC-32 checked on every read
       states.parquet    the high-rate state log (``t, x, y, yaw, v, omega`` at least)
       route.parquet     the reference route ``x, y`` in the world frame
 
-The point files are NumPy ``.npy`` (NEP 1), appended frame by frame behind a header reserved at
-the start and completed when the recording is finished; they are read memory-mapped, so a
-frame's points come back as a view, without copies. Every Parquet file carries the manifest in
-its schema metadata (key ``octopath``). Interrupted recordings are refused, and never touch
-other recordings: each lives in its own folder.
+Range images are lossless: points rebuilt from one (in Rust, :class:`octopath.RangeCodec`) are
+bit-identical to the decoder's or the simulator's, in the same order, or the frame is stored as
+points. A recording is written into a hidden temporary folder beside its destination and
+renamed into place when finished, so a folder at the destination is always complete.
+
+Version 1 (``points.npy`` float32 ``(P, 3)``, ``intensity.npy``, ``ring.npy``, memory-mapped)
+still reads, checked on open; ``octopath convert`` rewrites it as version 2.
+
+Everything read is checked before it is trusted: the manifest's schema, file sizes and
+checksums, the frame table's columns, offsets and counts against the point data, finite poses
+and routes, increasing times. Any problem is a :class:`octopath.FormatError` naming the file
+(and the frame); errors of the libraries underneath never escape.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
+import shutil
+import tempfile
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, BinaryIO, Iterator, Mapping
 
 import numpy as np
 
+from octopath.data import checks, frame_store
 from octopath.errors import FormatError
 
 FORMAT = "octopath-recording"
-VERSION = 1
+VERSION = 2
+READS = (1, 2)
 STATE_COLUMNS = ("t", "x", "y", "yaw", "v", "omega")
 _GT = ("gt_x", "gt_y", "gt_yaw")
-_HEADER_BYTES = 128  # room for any shape up to 10^15 rows
+_FLOATS = ("t", "x", "y", "yaw", *_GT, "wheel_l", "wheel_r", "gyro")
+_CHUNK = {"layout": "int", "columns": "int", "has_intensity": "bool", "has_ring": "bool",
+          "codec": "int", "chunk_offset": "int", "chunk_bytes": "int", "raw_bytes": "int",
+          "crc32": "int"}  # fmt: skip
 
 
 def _polars() -> Any:
@@ -62,49 +82,83 @@ class Scan:
     true_pose: np.ndarray | None = None
     wheel_speeds: tuple[float, float] | None = None
     gyro: float | None = None
+    column: np.ndarray | None = None
+    """Writing only, optional: each point's range-image column where the sensor model knows
+    it (the simulator does); it saves finding columns from the points' azimuths."""
 
 
-class _NpyAppender:
-    """Appends rows to a ``.npy`` file whose header is rewritten with the final length."""
+@dataclass(frozen=True)
+class LidarModel:
+    """A spinning 40-laser LiDAR's geometry, stored once in a recording's manifest: per-laser
+    elevations and azimuth offsets (deg, laser order) and, for the simulator's grid of columns,
+    its azimuth step (deg); without a step each column is a decoded firing."""
 
-    def __init__(self, path: Path, dtype: np.dtype, row: tuple[int, ...]) -> None:
-        self.path, self.dtype, self.row, self.rows = path, np.dtype(dtype), row, 0
-        self.file: BinaryIO = path.open("wb")
-        self.file.write(self._header())
+    elevation_deg: tuple[float, ...]
+    azimuth_offset_deg: tuple[float, ...]
+    azimuth_step: float | None = None
 
-    def _header(self) -> bytes:
-        shape = (self.rows, *self.row)
-        text = f"{{'descr': '{self.dtype.str}', 'fortran_order': False, 'shape': {shape}, }}"
-        pad = _HEADER_BYTES - 10 - len(text) - 1
-        return (
-            b"\x93NUMPY\x01\x00"
-            + (_HEADER_BYTES - 10).to_bytes(2, "little")
-            + (text + " " * pad + "\n").encode("latin1")
-        )
+    @classmethod
+    def from_calibration(cls, csv: str | os.PathLike[str],
+                         azimuth_step: float | None = None) -> LidarModel:  # fmt: skip
+        """From a Pandar40P calibration CSV."""
+        from octopath import PandarDecoder
 
-    def append(self, values: np.ndarray) -> None:
-        self.file.write(np.ascontiguousarray(values, dtype=self.dtype).tobytes())
-        self.rows += len(values)
+        dec = PandarDecoder(Path(csv))
+        return cls(tuple(map(float, dec.elevations)), tuple(map(float, dec.azimuth_offsets)),
+                   azimuth_step)  # fmt: skip
 
-    def close(self) -> None:
-        self.file.seek(0)
-        self.file.write(self._header())
-        self.file.close()
+    @classmethod
+    def from_json(cls, data: Any, where: Path) -> LidarModel:
+        """From a manifest's ``lidar`` entry; ``FormatError`` when it is not one."""
+        try:
+            step = data["azimuth_step"]
+            model = cls(tuple(float(v) for v in data["elevation_deg"]),
+                        tuple(float(v) for v in data["azimuth_offset_deg"]),
+                        None if step is None else float(step))  # fmt: skip
+            model.codec  # noqa: B018 - validates the angles
+        except (KeyError, TypeError, ValueError) as e:
+            raise FormatError(f"{where}: bad 'lidar' entry: {e}") from None
+        return model
+
+    def to_json(self) -> dict[str, Any]:
+        """The manifest's ``lidar`` entry."""
+        return {"elevation_deg": list(self.elevation_deg),
+                "azimuth_offset_deg": list(self.azimuth_offset_deg),
+                "azimuth_step": self.azimuth_step, "unit_m": 0.004}  # fmt: skip
+
+    @cached_property
+    def codec(self) -> Any:
+        """The :class:`octopath.RangeCodec` of this geometry."""
+        from octopath import RangeCodec
+
+        return RangeCodec(list(self.elevation_deg), list(self.azimuth_offset_deg),
+                          azimuth_step=self.azimuth_step)  # fmt: skip
 
 
 def _write_parquet(df: Any, path: Path, meta: Mapping[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    df.write_parquet(tmp, metadata={"octopath": json.dumps(dict(meta), sort_keys=True)})
-    os.replace(tmp, path)
+    df.write_parquet(path, metadata={"octopath": json.dumps(dict(meta), sort_keys=True)})
 
 
-def _column(values: np.ndarray | None, n: int, dtype: type) -> np.ndarray:
-    """``values`` as ``dtype``, or zeros when absent."""
-    return np.zeros(n, dtype) if values is None else np.asarray(values, dtype)
+def _byte_intensity(intensity: np.ndarray | None, n: int) -> tuple[bool, np.ndarray | None]:
+    """(fits an image, uint8 values or None when uninformative) of a scan's intensity."""
+    if intensity is None:
+        return True, None
+    a = np.asarray(intensity)
+    if len(a) != n:
+        return False, None
+    if not a.any():
+        return True, None
+    b = a.astype(np.uint8)
+    return bool(np.array_equal(b, a)), b
 
 
 class RecordingWriter:
-    """Writes a recording frame by frame, then the state log and route, then the manifest."""
+    """Writes a recording frame by frame, then the state log and route, then the manifest.
+
+    With ``lidar`` (a :class:`LidarModel`) each scan that is exactly a range image of that
+    sensor is stored as one; every other scan (or all, without ``lidar``) is stored as points.
+    ``compress=False`` stores chunks raw. Everything goes to a temporary folder beside ``path``
+    that :meth:`finish` renames to ``path``."""
 
     def __init__(
         self,
@@ -117,13 +171,20 @@ class RecordingWriter:
         scenario: str = "",
         route_id: str = "",
         params: Mapping[str, Any] | None = None,
+        lidar: LidarModel | None = None,
+        compress: bool = True,
     ) -> None:
         self.path = Path(path)
         if (self.path / "manifest.json").exists():
             raise FileExistsError(f"{self.path} already holds a recording")
+        if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
+            raise FileExistsError(f"{self.path} exists and is not an empty folder")
         if len(sensor_mount) != 6 or not np.all(np.isfinite(sensor_mount)):
             raise ValueError("sensor_mount must be 6 finite numbers: x, y, z, roll, pitch, yaw")
-        self.path.mkdir(parents=True, exist_ok=True)
+        self.lidar, self.compress = lidar, compress
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".partial",
+                                          dir=self.path.parent))  # fmt: skip
         self.meta: dict[str, Any] = {
             "format": FORMAT,
             "version": VERSION,
@@ -134,44 +195,79 @@ class RecordingWriter:
             "scenario": scenario,
             "route_id": route_id,
             "params": dict(params or {}),
+            "lidar": None if lidar is None else lidar.to_json(),
+            "compression": "zstd" if compress else "none",
         }
         self._frames: list[dict[str, Any]] = []
-        self._points = _NpyAppender(self.path / "points.npy", np.float32, (3,))
-        self._intensity = _NpyAppender(self.path / "intensity.npy", np.float32, ())
-        self._ring = _NpyAppender(self.path / "ring.npy", np.uint16, ())
+        self._bin: BinaryIO = (self._tmp / "scans.bin").open("wb")
+        self._at = self._points = 0
         self._last_t = -np.inf
+
+    def _image(self, pts: np.ndarray, scan: Scan) -> frame_store.Chunk | None:
+        if self.lidar is None or scan.ring is None:
+            return None
+        fits, inten = _byte_intensity(scan.intensity, len(pts))
+        if not fits:
+            return None
+        ring = np.ascontiguousarray(scan.ring, np.uint16)
+        col = None if scan.column is None else np.ascontiguousarray(scan.column, np.uint16)
+        image = self.lidar.codec.encode(pts, ring, col)
+        if image is None:
+            return None
+        rng, azimuth = image
+        img_i = None
+        if inten is not None:
+            img_i = np.zeros((rng.shape[1], frame_store.RINGS), np.uint8)
+            img_i[rng.T != 0] = inten
+            img_i = img_i.T
+        return frame_store.image_chunk(rng, azimuth, img_i, self.compress)
 
     def add_scan(self, scan: Scan) -> None:
         """Appends a frame; times must increase, points must be finite ``(N, 3)``."""
-        pts = np.asarray(scan.points, dtype=np.float32)
+        pts = np.ascontiguousarray(scan.points, dtype=np.float32)
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise ValueError(f"scan points must have shape (N, 3), got {pts.shape}")
         if not np.isfinite(pts).all():
             raise ValueError("scan points must be finite")
-        if not scan.t > self._last_t:
+        if not scan.t > self._last_t or not math.isfinite(scan.t):
             raise ValueError(f"scan times must increase: {scan.t} after {self._last_t}")
+        pose = np.asarray(scan.pose, dtype=np.float64)
+        if pose.shape != (3,) or not np.isfinite(pose).all():
+            raise ValueError(f"scan pose must be 3 finite numbers, got {scan.pose}")
         n = len(pts)
-        for name, a in (("intensity", scan.intensity), ("ring", scan.ring)):
+        for name, a in (("intensity", scan.intensity), ("ring", scan.ring),
+                        ("column", scan.column)):  # fmt: skip
             if a is not None and len(a) != n:
                 raise ValueError(f"scan {name} has {len(a)} values for {n} points")
+        chunk = self._image(pts, scan)
+        if chunk is None:
+            inten = None
+            if scan.intensity is not None and np.any(scan.intensity):
+                inten = np.asarray(scan.intensity, np.float32)
+            ring = None if scan.ring is None else np.asarray(scan.ring, np.uint16)
+            chunk = frame_store.points_chunk(pts, inten, ring, self.compress)
         gt, wheels = scan.true_pose, scan.wheel_speeds
         self._frames.append({
-            "t": float(scan.t), "x": float(scan.pose[0]), "y": float(scan.pose[1]),
-            "yaw": float(scan.pose[2]),
+            "t": float(scan.t), "x": float(pose[0]), "y": float(pose[1]), "yaw": float(pose[2]),
             **{k: None if gt is None else float(gt[i]) for i, k in enumerate(_GT)},
             "wheel_l": None if wheels is None else float(wheels[0]),
             "wheel_r": None if wheels is None else float(wheels[1]),
             "gyro": None if scan.gyro is None else float(scan.gyro),
-            "offset": self._points.rows, "count": n,
+            "offset": self._points, "count": n,
+            "layout": chunk.layout, "columns": chunk.columns,
+            "has_intensity": chunk.has_intensity, "has_ring": chunk.has_ring,
+            "codec": chunk.codec, "chunk_offset": self._at, "chunk_bytes": len(chunk.data),
+            "raw_bytes": chunk.raw_bytes, "crc32": chunk.crc32,
         })  # fmt: skip
-        self._points.append(pts)
-        self._intensity.append(_column(scan.intensity, n, np.float32))
-        self._ring.append(_column(scan.ring, n, np.uint16))
+        pad = -len(chunk.data) % frame_store.ALIGN
+        self._bin.write(chunk.data + b"\0" * pad)
+        self._at += len(chunk.data) + pad
+        self._points += n
         self._last_t = scan.t
 
     def finish(self, states: Mapping[str, np.ndarray], route: np.ndarray) -> None:
         """Writes the state log (``t, x, y, yaw, v, omega`` at least), the reference route
-        ``(K, 2)``, the frame table, and last the manifest."""
+        ``(K, 2)``, the frame table and the manifest, then moves the folder into place."""
         pl = _polars()
         missing = [c for c in STATE_COLUMNS if c not in states]
         if missing:
@@ -183,50 +279,149 @@ class RecordingWriter:
         route = np.asarray(route, dtype=np.float64)
         if route.ndim != 2 or route.shape[1] != 2 or not np.isfinite(route).all():
             raise ValueError(f"route must be finite with shape (K, 2), got {route.shape}")
-        for f in (self._points, self._intensity, self._ring):
-            f.close()
-        floats = ("t", "x", "y", "yaw", *_GT, "wheel_l", "wheel_r", "gyro")
-        schema = {**dict.fromkeys(floats, pl.Float64), "offset": pl.Int64, "count": pl.Int64}
+        self._bin.close()
+        schema = {**dict.fromkeys(_FLOATS, pl.Float64), "offset": pl.Int64, "count": pl.Int64,
+                  **{k: pl.Boolean if v == "bool" else pl.Int64 for k, v in _CHUNK.items()}}  # fmt: skip
         frames = pl.DataFrame(self._frames, schema=schema).with_columns(
             pl.lit(self.meta["scenario"]).alias("scenario"),
             pl.lit(self.meta["route_id"]).alias("route_id"),
         )
-        self.meta.update(frames=len(self._frames), points=self._points.rows)
-        _write_parquet(frames, self.path / "frames.parquet", self.meta)
-        _write_parquet(pl.DataFrame(cols), self.path / "states.parquet", self.meta)
-        route_df = pl.DataFrame({"x": route[:, 0], "y": route[:, 1]})
-        _write_parquet(route_df, self.path / "route.parquet", self.meta)
-        tmp = self.path / ".manifest.json.tmp"
-        tmp.write_text(json.dumps(self.meta, indent=2, sort_keys=True) + "\n")
-        os.replace(tmp, self.path / "manifest.json")
+        self.meta.update(frames=len(self._frames), points=self._points)
+        tmp = self._tmp
+        _write_parquet(frames, tmp / "frames.parquet", self.meta)
+        _write_parquet(pl.DataFrame(cols), tmp / "states.parquet", self.meta)
+        _write_parquet(pl.DataFrame({"x": route[:, 0], "y": route[:, 1]}),
+                       tmp / "route.parquet", self.meta)  # fmt: skip
+        self.meta["files"] = {name: checks.file_entry(tmp / name) for name in
+                              ("frames.parquet", "states.parquet", "route.parquet", "scans.bin")}  # fmt: skip
+        (tmp / "manifest.json").write_text(json.dumps(self.meta, indent=2, sort_keys=True) + "\n")
+        if self.path.exists():
+            self.path.rmdir()  # an empty folder (checked in __init__)
+        os.replace(tmp, self.path)
+
+    def abort(self) -> None:
+        """Discards everything written so far."""
+        if not self._bin.closed:
+            self._bin.close()
+        shutil.rmtree(self._tmp, ignore_errors=True)
 
 
 class Recording:
-    """A finished recording; frames are read lazily and points memory-mapped."""
+    """A finished recording, checked on open; frames are read lazily."""
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
         manifest = self.path / "manifest.json"
         if not manifest.is_file():
             raise FormatError(f"{self.path}: not a finished recording (no manifest.json)")
+        with checks.reading(manifest):
+            text = manifest.read_text()
         try:
-            self.meta: dict[str, Any] = json.loads(manifest.read_text())
+            self.meta: dict[str, Any] = json.loads(text)
         except ValueError as e:
             raise FormatError(f"{manifest}: not JSON: {e}") from None
-        if self.meta.get("format") != FORMAT:
-            raise FormatError(f"{manifest}: format is {self.meta.get('format')!r}, not {FORMAT}")
-        if self.meta.get("version") != VERSION:
-            raise FormatError(f"{manifest}: version {self.meta.get('version')} is not {VERSION}")
-        try:
-            self._points = np.load(self.path / "points.npy", mmap_mode="r")
-            self._intensity = np.load(self.path / "intensity.npy", mmap_mode="r")
-            self._ring = np.load(self.path / "ring.npy", mmap_mode="r")
-        except (OSError, ValueError) as e:
-            raise FormatError(f"{self.path}: unreadable point files: {e}") from None
-        if not (len(self._points) == len(self._intensity) == len(self._ring)
-                == self.meta.get("points")):  # fmt: skip
-            raise FormatError(f"{self.path}: point files disagree with the manifest")
-        self._frames: Any = None
+        if not isinstance(self.meta, dict) or self.meta.get("format") != FORMAT:
+            fmt = self.meta.get("format") if isinstance(self.meta, dict) else None
+            raise FormatError(f"{manifest}: format is {fmt!r}, not {FORMAT}")
+        if self.meta.get("version") not in READS:
+            raise FormatError(f"{manifest}: version {self.meta.get('version')} is not one of "
+                              f"{READS}")  # fmt: skip
+        checks.check_manifest(self.meta, manifest)
+        self.version = int(self.meta["version"])
+        self.lidar: LidarModel | None = None
+        if self.version == 1:
+            self._open_v1()
+        else:
+            self._open_v2(manifest)
+        self._frames = self._read_frames()
+
+    # ---- opening -----------------------------------------------------------------------------
+
+    def _open_v1(self) -> None:
+        p = self.path
+        rows = [checks.npy_rows(p / "points.npy", "<f4", (3,)),
+                checks.npy_rows(p / "intensity.npy", "<f4", ()),
+                checks.npy_rows(p / "ring.npy", "<u2", ())]  # fmt: skip
+        if not rows[0] == rows[1] == rows[2] == self.meta["points"]:
+            raise FormatError(f"{p}: point files disagree with the manifest "
+                              f"({rows} rows, {self.meta['points']} points)")  # fmt: skip
+        with checks.reading(p / "points.npy"):
+            self._points = np.load(p / "points.npy", mmap_mode="r")
+            self._intensity = np.load(p / "intensity.npy", mmap_mode="r")
+            self._ring = np.load(p / "ring.npy", mmap_mode="r")
+
+    def _open_v2(self, manifest: Path) -> None:
+        files = self.meta.get("files")
+        names = ("frames.parquet", "states.parquet", "route.parquet", "scans.bin")
+        if not isinstance(files, dict) or any(n not in files for n in names):
+            raise FormatError(f"{manifest}: 'files' must list {', '.join(names)}")
+        for name in names:
+            # scans.bin is checked chunk by chunk as frames are read (CRC-32 in the frame
+            # table, itself checksummed); verify() hashes it whole.
+            checks.check_file(self.path / name, files[name], hash_it=name != "scans.bin")
+        if self.meta.get("lidar") is not None:
+            self.lidar = LidarModel.from_json(self.meta["lidar"], manifest)
+        self._bin_path = self.path / "scans.bin"
+        size = self._bin_path.stat().st_size
+        self._bin: Any = (np.memmap(self._bin_path, np.uint8, "r") if size
+                          else np.zeros(0, np.uint8))  # fmt: skip
+
+    def _read_frames(self) -> Any:
+        pl = _polars()
+        where = self.path / "frames.parquet"
+        with checks.reading(where):
+            df = pl.read_parquet(where)
+        need = {**dict.fromkeys(_FLOATS, "float"), "offset": "int", "count": "int"}
+        if self.version >= 2:
+            need.update(_CHUNK)
+        checks.check_columns(df, where, need)
+        if len(df) != self.num_scans:
+            raise FormatError(f"{where}: {len(df)} frames, the manifest says {self.num_scans}")
+        t = df["t"].to_numpy()
+        for c in ("t", "x", "y", "yaw"):
+            if df[c].null_count():
+                raise FormatError(f"{where}: {c} has nulls")
+            checks.check_finite(df[c].to_numpy(), where, c)
+        for c in (*_GT, "wheel_l", "wheel_r", "gyro"):
+            checks.check_finite(df[c].to_numpy(), where, c, nulls=True)
+        checks.check_increasing(t, where, "frame times", strict=True)
+        count, offset = df["count"].to_numpy(), df["offset"].to_numpy()
+        if (count < 0).any():
+            raise FormatError(f"{where}: negative count at frame {int(np.argmax(count < 0))}")
+        starts = np.concatenate([[0], np.cumsum(count)[:-1]]) if len(count) else count
+        bad = offset != starts
+        if bad.any():
+            raise FormatError(f"{where}: offset of frame {int(np.argmax(bad))} is "
+                              "not where the previous frame ends")  # fmt: skip
+        if int(count.sum()) != self.meta["points"]:
+            raise FormatError(f"{where}: counts add up to {int(count.sum())} points, the "
+                              f"manifest says {self.meta['points']}")  # fmt: skip
+        if self.version >= 2:
+            self._check_chunks(df, where)
+        return df
+
+    def _check_chunks(self, df: Any, where: Path) -> None:
+        a = {k: df[k].to_numpy() for k in _CHUNK}
+        end = a["chunk_offset"] + a["chunk_bytes"]
+        firing = self.lidar is not None and self.lidar.azimuth_step is None
+        for i in range(len(df)):
+            layout, cols = int(a["layout"][i]), int(a["columns"][i])
+            n = int(df["count"][i])
+            bad = None
+            if layout not in (frame_store.POINTS, frame_store.IMAGE):
+                bad = f"layout {layout}"
+            elif layout == frame_store.IMAGE and (self.lidar is None or cols < 0
+                                                  or n > frame_store.RINGS * cols):  # fmt: skip
+                bad = f"a range image of {cols} columns for {n} points"
+            elif a["chunk_offset"][i] < 0 or a["chunk_bytes"][i] < 0 or end[i] > len(self._bin):
+                bad = "chunk outside scans.bin"
+            elif a["raw_bytes"][i] != frame_store.expected_raw_bytes(
+                    layout, n, cols, firing, bool(a["has_intensity"][i]), bool(a["has_ring"][i])):
+                bad = f"raw size {a['raw_bytes'][i]} does not fit its points"
+            if bad:
+                raise FormatError(f"{where}, frame {i}: {bad}")
+
+    # ---- reading -----------------------------------------------------------------------------
 
     @property
     def num_scans(self) -> int:
@@ -239,40 +434,111 @@ class Recording:
         return np.asarray(self.meta["sensor_mount"], dtype=np.float64)
 
     def frames(self) -> Any:
-        """The frame table (a polars DataFrame)."""
-        if self._frames is None:
-            self._frames = _polars().read_parquet(self.path / "frames.parquet")
-            if len(self._frames) != self.num_scans:
-                raise FormatError(f"{self.path}: frames.parquet disagrees with the manifest")
+        """The frame table (a polars DataFrame), checked on open."""
         return self._frames
 
+    def _table(self, name: str) -> Any:
+        where = self.path / name
+        with checks.reading(where):
+            return _polars().read_parquet(where)
+
     def states(self) -> dict[str, np.ndarray]:
-        """The state log as float64 columns."""
-        df = _polars().read_parquet(self.path / "states.parquet")
-        return {c: df[c].to_numpy() for c in df.columns}
+        """The state log as float64 columns (checked: finite pose, times not decreasing)."""
+        where = self.path / "states.parquet"
+        df = self._table("states.parquet")
+        checks.check_columns(df, where, dict.fromkeys(STATE_COLUMNS, "float"))
+        out = {}
+        with checks.reading(where):
+            for c in df.columns:
+                out[c] = df[c].cast(_polars().Float64).to_numpy()
+        for c in ("t", "x", "y", "yaw"):
+            checks.check_finite(out[c], where, c)
+        checks.check_increasing(out["t"], where, "state times", strict=False)
+        return out
 
     def route(self) -> np.ndarray:
-        """The reference route, ``(K, 2)`` world frame."""
-        df = _polars().read_parquet(self.path / "route.parquet")
-        return np.column_stack([df["x"].to_numpy(), df["y"].to_numpy()])
+        """The reference route, ``(K, 2)`` world frame (checked finite)."""
+        where = self.path / "route.parquet"
+        df = self._table("route.parquet")
+        checks.check_columns(df, where, {"x": "float", "y": "float"})
+        route = np.column_stack([df["x"].to_numpy(), df["y"].to_numpy()]).astype(np.float64)
+        checks.check_finite(route, where, "route")
+        return route
 
     def scan_times(self) -> np.ndarray:
         """Times of all frames."""
-        return self.frames()["t"].to_numpy()
+        return self._frames["t"].to_numpy()
+
+    def _points_v1(self, row: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        lo, hi = row["offset"], row["offset"] + row["count"]
+        return self._points[lo:hi], self._intensity[lo:hi], self._ring[lo:hi]
+
+    def _points_v2(self, i: int, row: dict[str, Any]) -> tuple[np.ndarray, np.ndarray,
+                                                                np.ndarray]:  # fmt: skip
+        where = f"{self._bin_path}, frame {i}"
+        lo = row["chunk_offset"]
+        raw = frame_store.unpack(memoryview(self._bin[lo:lo + row["chunk_bytes"]]), row, where)
+        n = row["count"]
+        if row["layout"] == frame_store.POINTS:
+            pts, inten, ring = frame_store.points_arrays(raw, n, row["has_intensity"],
+                                                         row["has_ring"])  # fmt: skip
+            return (pts, np.zeros(n, np.float32) if inten is None else inten,
+                    np.zeros(n, np.uint16) if ring is None else ring)  # fmt: skip
+        assert self.lidar is not None  # checked on open
+        firing = self.lidar.azimuth_step is None
+        rng, azimuth, inten_img = frame_store.image_arrays(raw, row["columns"], firing,
+                                                           row["has_intensity"])  # fmt: skip
+        try:
+            pts, ring = self.lidar.codec.decode(rng, azimuth)
+        except ValueError as e:
+            raise FormatError(f"{where}: bad range image: {e}") from None
+        if len(pts) != n:
+            raise FormatError(f"{where}: the range image holds {len(pts)} points, not {n}")
+        if inten_img is None:
+            inten = np.zeros(n, np.float32)
+        else:
+            inten = inten_img.T[rng.T != 0].astype(np.float32)
+        return pts, inten, ring
 
     def scan(self, i: int) -> Scan:
-        """Frame ``i``; its point arrays are views of the memory-mapped files."""
-        row = self.frames().row(i, named=True)
-        lo, hi = row["offset"], row["offset"] + row["count"]
+        """Frame ``i``. Version 1 points are views of the memory-mapped files; version 2
+        points are rebuilt from the range image (or are views of the chunk when raw)."""
+        if not -self.num_scans <= i < self.num_scans:
+            raise IndexError(f"frame {i} of a recording with {self.num_scans}")
+        i %= max(self.num_scans, 1)
+        row = self._frames.row(i, named=True)
+        if self.version == 1:
+            pts, inten, ring = self._points_v1(row)
+        else:
+            pts, inten, ring = self._points_v2(i, row)
         gt = None if row["gt_x"] is None else np.array([row[k] for k in _GT])
         wheels = None if row["wheel_l"] is None else (row["wheel_l"], row["wheel_r"])
         return Scan(
-            t=row["t"], pose=np.array([row["x"], row["y"], row["yaw"]]),
-            points=self._points[lo:hi], intensity=self._intensity[lo:hi],
-            ring=self._ring[lo:hi], true_pose=gt, wheel_speeds=wheels, gyro=row["gyro"],
+            t=row["t"], pose=np.array([row["x"], row["y"], row["yaw"]]), points=pts,
+            intensity=inten, ring=ring, true_pose=gt, wheel_speeds=wheels, gyro=row["gyro"],
         )  # fmt: skip
 
     def scans(self) -> Iterator[Scan]:
         """Yields the frames in time order."""
         for i in range(self.num_scans):
             yield self.scan(i)
+
+    def verify(self) -> None:
+        """Checks every file against the manifest's checksums (version 2) and reads every
+        frame; raises ``FormatError`` on the first problem."""
+        if self.version >= 2:
+            checks.check_file(self._bin_path, self.meta["files"]["scans.bin"], hash_it=True)
+        for _ in self.scans():
+            pass
+        self.states()
+        self.route()
+
+
+def layout_counts(rec: Recording) -> dict[str, int]:
+    """How many frames of a recording are range images and how many plain points."""
+    if rec.version == 1:
+        return {"image": 0, "points": rec.num_scans}
+    layouts = rec.frames()["layout"].to_numpy()
+    return {"image": int((layouts == frame_store.IMAGE).sum()),
+            "points": int((layouts == frame_store.POINTS).sum())}  # fmt: skip
+
