@@ -44,10 +44,13 @@ def write_v1(path: Path, scans: Sequence[Any], states: dict[str, np.ndarray],
     schema = {**dict.fromkeys(floats, pl.Float64), "offset": pl.Int64, "count": pl.Int64}
     md = {"octopath": json.dumps(m, sort_keys=True)}
     frames = pl.DataFrame(rows, schema=schema).with_columns(
-        pl.lit(m["scenario"]).alias("scenario"), pl.lit(m["route_id"]).alias("route_id"))
+        pl.lit(m["scenario"]).alias("scenario"), pl.lit(m["route_id"]).alias("route_id")
+    )
     frames.write_parquet(path / "frames.parquet", metadata=md)
     pl.DataFrame({k: np.asarray(v, np.float64) for k, v in states.items()}).write_parquet(
-        path / "states.parquet", metadata=md)
+        path / "states.parquet", metadata=md
+    )
     pl.DataFrame({"x": route[:, 0], "y": route[:, 1]}).write_parquet(
-        path / "route.parquet", metadata=md)
+        path / "route.parquet", metadata=md
+    )
     (path / "manifest.json").write_text(json.dumps(m, indent=2, sort_keys=True) + "\n")

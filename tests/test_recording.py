@@ -63,8 +63,9 @@ def _same_scans(written, read) -> None:
         assert a.t == b.t and a.gyro == pytest.approx(b.gyro)
         np.testing.assert_array_equal(a.pose, b.pose)
         assert b.points.dtype == np.float32 and b.points.shape == (len(a.points), 3)
-        np.testing.assert_array_equal(b.points.view(np.uint32),
-                                      np.asarray(a.points, np.float32).view(np.uint32))
+        np.testing.assert_array_equal(
+            b.points.view(np.uint32), np.asarray(a.points, np.float32).view(np.uint32)
+        )
         n = len(a.points)  # absent intensity and ring read as zeros, as in version 1
         np.testing.assert_array_equal(np.zeros(n) if a.intensity is None else a.intensity,
                                       b.intensity)  # fmt: skip

@@ -137,8 +137,10 @@ def _convert(args: argparse.Namespace) -> int:
     from octopath.data.convert import convert
 
     r = convert(args.recording, args.out, calibration=args.calibration)
-    print(f"wrote {args.out}: {r['frames']} frames ({r['image']} range images, {r['points']} "
-          f"point clouds), {r['bytes_in'] / 1e6:.1f} MB -> {r['bytes_out'] / 1e6:.1f} MB")
+    print(
+        f"wrote {args.out}: {r['frames']} frames ({r['image']} range images, {r['points']} "
+        f"point clouds), {r['bytes_in'] / 1e6:.1f} MB -> {r['bytes_out'] / 1e6:.1f} MB"
+    )
     return 0
 
 
@@ -254,8 +256,11 @@ def build_parser() -> argparse.ArgumentParser:
     cv = sub.add_parser("convert", help="rewrite a recording in the current (compact) format")
     cv.add_argument("recording")
     cv.add_argument("out")
-    cv.add_argument("--calibration", help="Pandar40P CSV, to store a real drive's decoded "
-                    "scans as range images (default: the recording's own or the simulator's)")
+    cv.add_argument(
+        "--calibration",
+        help="Pandar40P CSV, to store a real drive's decoded "
+        "scans as range images (default: the recording's own or the simulator's)",
+    )
     cv.set_defaults(func=_convert)
 
     insp = sub.add_parser(

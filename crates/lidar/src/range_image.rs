@@ -79,7 +79,8 @@ impl RangeCodec {
     /// be in `[0.01, 10]` degrees and divide 360.
     pub fn grid(calibration: Calibration, azimuth_step_deg: f64) -> Result<Self, RangeImageError> {
         let columns_f = 360.0 / azimuth_step_deg;
-        if !(0.01..=10.0).contains(&azimuth_step_deg) || (columns_f - columns_f.round()).abs() > 1e-6
+        if !(0.01..=10.0).contains(&azimuth_step_deg)
+            || (columns_f - columns_f.round()).abs() > 1e-6
         {
             return Err(RangeImageError::Step(azimuth_step_deg));
         }
@@ -156,15 +157,14 @@ impl RangeCodec {
                         "a grid image has the grid's columns and no azimuths",
                     ));
                 }
-                for k in 0..c {
-                    for l in 0..LASER_COUNT {
-                        let u = range[l * c + k];
+                for_each_column(range, c, |k, col| {
+                    for (l, &u) in col.iter().enumerate() {
                         if u != 0 {
                             xyz.push(self.grid_point(k, l, u));
                             ring.push(l as u16);
                         }
                     }
-                }
+                });
             }
             ColumnModel::Firing => {
                 if azimuth.len() != c {
@@ -173,17 +173,16 @@ impl RangeCodec {
                 if azimuth.iter().any(|&a| a >= 36_000) {
                     return Err(RangeImageError::Shape("azimuth >= 360 deg"));
                 }
-                for (k, &az) in azimuth.iter().enumerate() {
-                    let (sa, ca) = (f64::from(az) * 0.01).to_radians().sin_cos();
-                    for l in 0..LASER_COUNT {
-                        let u = range[l * c + k];
+                for_each_column(range, c, |k, col| {
+                    let (sa, ca) = (f64::from(azimuth[k]) * 0.01).to_radians().sin_cos();
+                    for (l, &u) in col.iter().enumerate() {
                         if u != 0 {
                             let d = f64::from(u) * RANGE_UNIT_M;
                             xyz.push(firing_point(&self.calibration, l, sa, ca, d));
                             ring.push(l as u16);
                         }
                     }
-                }
+                });
             }
         }
         Ok(())
@@ -293,6 +292,25 @@ impl RangeCodec {
     }
 }
 
+/// Calls `f(k, ranges of column k)` for every column of a ring-major image of `c` columns,
+/// transposing blocks of columns first so that the image is read sequentially.
+fn for_each_column(range: &[u16], c: usize, mut f: impl FnMut(usize, &[u16; LASER_COUNT])) {
+    const BLOCK: usize = 32;
+    let mut block = [[0u16; LASER_COUNT]; BLOCK];
+    for k0 in (0..c).step_by(BLOCK) {
+        let w = BLOCK.min(c - k0);
+        for l in 0..LASER_COUNT {
+            let row = &range[l * c + k0..l * c + k0 + w];
+            for (col, &u) in block.iter_mut().zip(row) {
+                col[l] = u;
+            }
+        }
+        for (j, col) in block.iter().enumerate().take(w) {
+            f(k0 + j, col);
+        }
+    }
+}
+
 /// The range of a point in whole units, if it is 1..=65535 of them.
 #[inline]
 fn units(p: &[f32; 3]) -> Option<u16> {
@@ -331,7 +349,9 @@ mod tests {
         for column in [Some(col.as_slice()), None] {
             let image = codec.encode(&xyz, &ring, column).expect("an exact image");
             let (mut back, mut back_ring) = (Vec::new(), Vec::new());
-            codec.decode(&image, &mut back, &mut back_ring).expect("decodes");
+            codec
+                .decode(&image, &mut back, &mut back_ring)
+                .expect("decodes");
             assert_eq!(back, xyz);
             assert_eq!(back_ring, ring);
         }
@@ -366,7 +386,9 @@ mod tests {
         let image = codec.encode(&xyz, &ring, None).expect("an exact image");
         assert_eq!(image.azimuth, vec![35_990, 10, 30, 30]);
         let (mut back, mut back_ring) = (Vec::new(), Vec::new());
-        codec.decode(&image, &mut back, &mut back_ring).expect("decodes");
+        codec
+            .decode(&image, &mut back, &mut back_ring)
+            .expect("decodes");
         assert_eq!((back, back_ring), (xyz, ring));
     }
 

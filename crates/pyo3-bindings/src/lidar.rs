@@ -192,6 +192,9 @@ impl PyPandarDecoder {
     }
 }
 
+/// A NumPy array handed to Python.
+type Array<'py, T> = Bound<'py, PyArrayDyn<T>>;
+
 /// A `u16` array as a contiguous slice, or a `ValueError` naming it.
 fn u16_slice<'a>(a: &'a PyReadonlyArrayDyn<'_, u16>, name: &str) -> PyResult<&'a [u16]> {
     a.as_slice()
@@ -215,8 +218,8 @@ impl PyRangeCodec {
         azimuth_offset_deg: Vec<f64>,
         azimuth_step: Option<f64>,
     ) -> PyResult<Self> {
-        let cal = Calibration::from_angles(&elevation_deg, &azimuth_offset_deg)
-            .map_err(value_error)?;
+        let cal =
+            Calibration::from_angles(&elevation_deg, &azimuth_offset_deg).map_err(value_error)?;
         let codec = match azimuth_step {
             Some(step) => RangeCodec::grid(cal, step).map_err(value_error)?,
             None => RangeCodec::firing(cal),
@@ -243,11 +246,14 @@ impl PyRangeCodec {
         points: &Bound<'py, PyAny>,
         ring: PyReadonlyArrayDyn<'py, u16>,
         column: Option<PyReadonlyArrayDyn<'py, u16>>,
-    ) -> PyResult<Option<(Bound<'py, PyArrayDyn<u16>>, Bound<'py, PyArrayDyn<u16>>)>> {
+    ) -> PyResult<Option<(Array<'py, u16>, Array<'py, u16>)>> {
         let points = points_f32(points, "points")?;
         let xyz = as_points(&points)?;
         let ring = u16_slice(&ring, "ring")?;
-        let column = column.as_ref().map(|c| u16_slice(c, "column")).transpose()?;
+        let column = column
+            .as_ref()
+            .map(|c| u16_slice(c, "column"))
+            .transpose()?;
         if ring.len() != xyz.len() || column.is_some_and(|c| c.len() != xyz.len()) {
             return Err(value_error("`ring` and `column` need one value per point"));
         }
@@ -270,7 +276,7 @@ impl PyRangeCodec {
         py: Python<'py>,
         range: PyReadonlyArrayDyn<'py, u16>,
         azimuth: Option<PyReadonlyArrayDyn<'py, u16>>,
-    ) -> PyResult<(Bound<'py, PyArrayDyn<f32>>, Bound<'py, PyArrayDyn<u16>>)> {
+    ) -> PyResult<(Array<'py, f32>, Array<'py, u16>)> {
         let shape = range.shape();
         if shape.len() != 2 || shape[0] != LASER_COUNT {
             return Err(value_error(format!(
@@ -293,7 +299,10 @@ impl PyRangeCodec {
             })
             .map_err(value_error)?;
         let n = xyz.len();
-        Ok((into_numpy(py, xyz.into_flattened(), vec![n, 3])?, into_numpy(py, ring, vec![n])?))
+        Ok((
+            into_numpy(py, xyz.into_flattened(), vec![n, 3])?,
+            into_numpy(py, ring, vec![n])?,
+        ))
     }
 
     fn __repr__(&self) -> String {

@@ -577,7 +577,9 @@ fn default_scans_are_lossless_range_images() {
     let codec = octopath_lidar::RangeCodec::grid(cal, 1.0).unwrap();
     let ring: Vec<u16> = scan.ring.iter().map(|&r| u16::from(r)).collect();
     for column in [Some(scan.column.as_slice()), None] {
-        let image = codec.encode(&scan.points, &ring, column).expect("an exact image");
+        let image = codec
+            .encode(&scan.points, &ring, column)
+            .expect("an exact image");
         let (mut xyz, mut back_ring) = (Vec::new(), Vec::new());
         codec.decode(&image, &mut xyz, &mut back_ring).unwrap();
         assert_eq!(xyz, scan.points);

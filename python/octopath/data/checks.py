@@ -22,7 +22,7 @@ def reading(where: str | Path) -> Iterator[None]:
         yield
     except (FormatError, MemoryError, KeyboardInterrupt, SystemExit, GeneratorExit):
         raise
-    except BaseException as e:  # noqa: BLE001 - the reader boundary: nothing else escapes
+    except BaseException as e:
         raise FormatError(f"{where}: unreadable: {type(e).__name__}: {e}") from None
 
 

@@ -60,13 +60,15 @@ class Chunk:
 
 
 def _planes(rng: np.ndarray) -> bytes:
-    return np.ascontiguousarray(rng.astype("<u2").view(np.uint8).reshape(RINGS, -1, 2)
-                                .transpose(2, 0, 1)).tobytes()  # fmt: skip
+    rng = np.asarray(rng, np.uint16)
+    return (rng & 0xFF).astype(np.uint8).tobytes() + (rng >> 8).astype(np.uint8).tobytes()
 
 
 def _unplanes(buf: memoryview | bytes, columns: int) -> np.ndarray:
-    planes = np.frombuffer(buf, np.uint8, 2 * RINGS * columns).reshape(2, RINGS, columns)
-    return np.ascontiguousarray(planes.transpose(1, 2, 0)).view("<u2").reshape(RINGS, columns)
+    cells = RINGS * columns
+    lo = np.frombuffer(buf, np.uint8, cells).astype(np.uint16)
+    hi = np.frombuffer(buf, np.uint8, cells, cells).astype(np.uint16)
+    return (lo | (hi << 8)).reshape(RINGS, columns)
 
 
 def _compress(raw: bytes, compress: bool) -> tuple[bytes, int]:
@@ -128,8 +130,11 @@ def unpack(stored: memoryview, row: dict[str, Any], where: str) -> memoryview | 
     return raw
 
 
+_Arrays = tuple[np.ndarray, np.ndarray | None, np.ndarray | None]
+
+
 def image_arrays(raw: memoryview | bytes, columns: int, firing: bool,
-                 has_intensity: bool) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:  # fmt: skip
+                 has_intensity: bool) -> _Arrays:  # fmt: skip
     """``(range (40, C), azimuth (C,) or None, intensity (40, C) or None)`` of an image."""
     rng = _unplanes(raw, columns)
     at = 2 * RINGS * columns
@@ -143,8 +148,8 @@ def image_arrays(raw: memoryview | bytes, columns: int, firing: bool,
     return rng, azimuth, inten
 
 
-def points_arrays(raw: memoryview | bytes, count: int, has_intensity: bool, has_ring: bool
-                  ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:  # fmt: skip
+def points_arrays(raw: memoryview | bytes, count: int, has_intensity: bool,
+                  has_ring: bool) -> _Arrays:  # fmt: skip
     """``(points (N, 3), intensity or None, ring or None)``, views of ``raw``."""
     pts = np.frombuffer(raw, "<f4", 3 * count).reshape(count, 3)
     at = 12 * count

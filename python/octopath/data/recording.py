@@ -280,8 +280,9 @@ class RecordingWriter:
         if route.ndim != 2 or route.shape[1] != 2 or not np.isfinite(route).all():
             raise ValueError(f"route must be finite with shape (K, 2), got {route.shape}")
         self._bin.close()
+        chunk = {k: pl.Boolean if v == "bool" else pl.Int64 for k, v in _CHUNK.items()}
         schema = {**dict.fromkeys(_FLOATS, pl.Float64), "offset": pl.Int64, "count": pl.Int64,
-                  **{k: pl.Boolean if v == "bool" else pl.Int64 for k, v in _CHUNK.items()}}  # fmt: skip
+                  **chunk}  # fmt: skip
         frames = pl.DataFrame(self._frames, schema=schema).with_columns(
             pl.lit(self.meta["scenario"]).alias("scenario"),
             pl.lit(self.meta["route_id"]).alias("route_id"),
@@ -292,8 +293,8 @@ class RecordingWriter:
         _write_parquet(pl.DataFrame(cols), tmp / "states.parquet", self.meta)
         _write_parquet(pl.DataFrame({"x": route[:, 0], "y": route[:, 1]}),
                        tmp / "route.parquet", self.meta)  # fmt: skip
-        self.meta["files"] = {name: checks.file_entry(tmp / name) for name in
-                              ("frames.parquet", "states.parquet", "route.parquet", "scans.bin")}  # fmt: skip
+        names = ("frames.parquet", "states.parquet", "route.parquet", "scans.bin")
+        self.meta["files"] = {name: checks.file_entry(tmp / name) for name in names}
         (tmp / "manifest.json").write_text(json.dumps(self.meta, indent=2, sort_keys=True) + "\n")
         if self.path.exists():
             self.path.rmdir()  # an empty folder (checked in __init__)
@@ -416,7 +417,8 @@ class Recording:
             elif a["chunk_offset"][i] < 0 or a["chunk_bytes"][i] < 0 or end[i] > len(self._bin):
                 bad = "chunk outside scans.bin"
             elif a["raw_bytes"][i] != frame_store.expected_raw_bytes(
-                    layout, n, cols, firing, bool(a["has_intensity"][i]), bool(a["has_ring"][i])):
+                layout, n, cols, firing, bool(a["has_intensity"][i]), bool(a["has_ring"][i])
+            ):
                 bad = f"raw size {a['raw_bytes'][i]} does not fit its points"
             if bad:
                 raise FormatError(f"{where}, frame {i}: {bad}")
@@ -477,7 +479,7 @@ class Recording:
                                                                 np.ndarray]:  # fmt: skip
         where = f"{self._bin_path}, frame {i}"
         lo = row["chunk_offset"]
-        raw = frame_store.unpack(memoryview(self._bin[lo:lo + row["chunk_bytes"]]), row, where)
+        raw = frame_store.unpack(memoryview(self._bin[lo : lo + row["chunk_bytes"]]), row, where)
         n = row["count"]
         if row["layout"] == frame_store.POINTS:
             pts, inten, ring = frame_store.points_arrays(raw, n, row["has_intensity"],
@@ -541,4 +543,3 @@ def layout_counts(rec: Recording) -> dict[str, int]:
     layouts = rec.frames()["layout"].to_numpy()
     return {"image": int((layouts == frame_store.IMAGE).sum()),
             "points": int((layouts == frame_store.POINTS).sum())}  # fmt: skip
-

@@ -1,0 +1,134 @@
+"""Recordings, version 2 (range images, zstd chunks) against version 1 (float32 points.npy,
+intensity.npy, ring.npy), on the same simulated drives at full Pandar40P resolution (0.2 deg,
+10 Hz): size on disk, write and read speed, the dataset builder's time on each, and the
+simulator with recording writes on one thread (target >= 20x real time per family).
+
+Version 1 is written by the independent old-layout writer of ``tests/recordings_v1.py``.
+Best of ``REPEATS`` runs where timed (the machine is shared).
+"""
+
+from __future__ import annotations
+
+import itertools
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import octopath as op  # noqa: E402
+from octopath.data.convert import folder_bytes  # noqa: E402
+from octopath.data.dataset import DatasetConfig, samples_from_recording  # noqa: E402
+from octopath.data.recording import LidarModel, Recording, RecordingWriter, Scan  # noqa: E402
+from octopath.sim import default_calibration, record_episode  # noqa: E402
+from tests.recordings_v1 import write_v1  # noqa: E402
+
+DURATION = 5.0
+REPEATS = 2
+FAMILIES = ("indoor", "streets", "outdoor")
+_RUN = itertools.count()  # a fresh folder name per timed run
+
+
+def _best(fn) -> float:
+    walls = []
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        fn()
+        walls.append(time.perf_counter() - t0)
+    return min(walls)
+
+
+def _once(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def _read_points(path: Path) -> float:
+    """Reads every frame's points and touches them (a sum), as a consumer does."""
+    rec = Recording(path)
+    total = 0.0
+    for s in rec.scans():
+        total += float(s.points[:, 2].sum())
+    return total
+
+
+def main() -> str:
+    if default_calibration() is None:
+        return "skipped: no Pandar40P calibration next to the repository"
+    cal = default_calibration()
+    sizes = ["| family | frames | points/frame | v1 MB | v2 MB | smaller | v2 write ms/frame "
+             "| v1 read ms/frame | v2 read ms/frame | read v1/v2 | dataset v1 s "
+             "| dataset v2 s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    speed = ["| family | threads | simulated s | no writes x real time "
+             "| with v2 writes x real time |",
+             "|---|---|---|---|---|"]  # fmt: skip
+    cfg = DatasetConfig(stride=4)
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        for family in FAMILIES:
+            sim = op.Simulator(family, cal, duration=DURATION, parallel=False)
+
+            def bare(sim=sim) -> None:
+                ep = sim.episode(1)
+                while ep.next_frame() is not None:
+                    pass
+
+            t_bare = _best(bare)
+            t_rec = _best(lambda sim=sim, family=family: record_episode(
+                sim, 1, root / f"{family}-{next(_RUN)}"))  # fmt: skip
+            speed.append(f"| {family} | 1 | {DURATION:.0f} | {DURATION / t_bare:.1f}x | "
+                         f"{DURATION / t_rec:.1f}x |")  # fmt: skip
+            v2 = next(root.glob(f"{family}-[0-9]*"))
+            rec = Recording(v2)
+            scans = list(rec.scans())
+            frames, pts = len(scans), sum(len(s.points) for s in scans)
+            v1 = root / f"{family}-v1"
+            old = [Scan(s.t, s.pose, np.ascontiguousarray(s.points), ring=s.ring,
+                        true_pose=s.true_pose, wheel_speeds=s.wheel_speeds, gyro=s.gyro)
+                   for s in scans]  # fmt: skip
+            write_v1(v1, old, rec.states(), rec.route())
+            ep = sim.episode(1)
+            raw = [f for f in iter(ep.next_frame, None)]
+            lidar = LidarModel.from_calibration(cal, 0.2)
+            states, route = rec.states(), rec.route()
+
+            def write(raw=raw, lidar=lidar, family=family, states=states,
+                      route=route) -> None:  # fmt: skip
+                w = RecordingWriter(root / f"{family}-w{next(_RUN)}", source="bench", lidar=lidar)
+                for f in raw:
+                    w.add_scan(
+                        Scan(
+                            f["t"],
+                            f["estimate"][:3],
+                            f["points"],
+                            ring=f["ring"].astype(np.uint16),
+                            column=f["column"],
+                        )
+                    )
+                w.finish(states, route)
+
+            t_write = _best(write)
+            t_r1 = _best(lambda v1=v1: _read_points(v1))
+            t_r2 = _best(lambda v2=v2: _read_points(v2))
+            t_d1 = _once(lambda v1=v1: samples_from_recording(v1, cfg))
+            t_d2 = _once(lambda v2=v2: samples_from_recording(v2, cfg))
+            b1, b2 = folder_bytes(v1), folder_bytes(v2)
+            print(family, "done", file=sys.stderr, flush=True)
+            sizes.append(
+                f"| {family} | {frames} | {pts / frames:.0f} | {b1 / 1e6:.1f} | {b2 / 1e6:.2f} "
+                f"| {b1 / b2:.1f}x | {1e3 * t_write / frames:.2f} | {1e3 * t_r1 / frames:.2f} "
+                f"| {1e3 * t_r2 / frames:.2f} | {t_r1 / t_r2:.2f} | {t_d1:.2f} | {t_d2:.2f} |"
+            )
+    return "\n".join(["Size, write, read, dataset builder (same scans, v1 against v2):", "",
+                      *sizes, "", "Simulator with recording writes (one thread):", "",
+                      *speed])  # fmt: skip
+
+
+if __name__ == "__main__":
+    print(main())
