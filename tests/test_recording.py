@@ -216,3 +216,16 @@ def test_lidar_model_round_trips_through_the_manifest(tmp_path: Path):
     with pytest.raises(FormatError, match="lidar"):
         LidarModel.from_json({"elevation_deg": [0.0] * 3, "azimuth_offset_deg": [0.0] * 3,
                               "azimuth_step": None}, tmp_path)  # fmt: skip
+
+
+def test_convert_command(tmp_path: Path, capsys):
+    from octopath.cli import main
+
+    scans = _scans(5, seed=6)
+    write_v1(tmp_path / "old", scans, *_states(5))
+    assert main(["convert", str(tmp_path / "old"), str(tmp_path / "new")]) == 0
+    assert "5 frames" in capsys.readouterr().out
+    _same_scans(scans, list(Recording(tmp_path / "new").scans()))
+    (tmp_path / "bad").mkdir()
+    assert main(["convert", str(tmp_path / "bad"), str(tmp_path / "x")]) == 1
+    assert "not a finished recording" in capsys.readouterr().err
