@@ -79,22 +79,26 @@ def record_episode(
     show_at = round(sim.duration * RATE_HZ) // 2
     shown: dict[str, Any] | None = None
     frames = points = 0
-    while (f := ep.next_frame()) is not None:
-        est = f["estimate"]
-        writer.add_scan(Scan(
-            t=f["t"], pose=est[:3], points=f["points"], ring=f["ring"].astype(np.uint16),
-            true_pose=f["pose_true"], wheel_speeds=(float(f["wheels"][0]),
-                                                    float(f["wheels"][1])),
-            gyro=f["gyro"], column=f["column"],
-        ))  # fmt: skip
-        frames += 1
-        points += len(f["points"])
-        if picture is not None and (shown is None or f["index"] <= show_at):
-            shown = f
-        if on_frame is not None:
-            on_frame()
-    states = ep.log()
-    writer.finish(states, scene["route"])
+    try:
+        while (f := ep.next_frame()) is not None:
+            est = f["estimate"]
+            writer.add_scan(Scan(
+                t=f["t"], pose=est[:3], points=f["points"], ring=f["ring"].astype(np.uint16),
+                true_pose=f["pose_true"], wheel_speeds=(float(f["wheels"][0]),
+                                                        float(f["wheels"][1])),
+                gyro=f["gyro"], column=f["column"],
+            ))  # fmt: skip
+            frames += 1
+            points += len(f["points"])
+            if picture is not None and (shown is None or f["index"] <= show_at):
+                shown = f
+            if on_frame is not None:
+                on_frame()
+        states = ep.log()
+        writer.finish(states, scene["route"])
+    except BaseException:
+        writer.abort()  # nothing is left behind
+        raise
     stats = ep.stats()
     if picture is not None:
         top_view(picture, scene, states, ep.actor_tracks(states["t"][::10].tolist()),
