@@ -30,7 +30,7 @@ def test_same_seed_gives_byte_identical_recordings(tmp_path: Path):
     assert sorted(fa) == sorted(fb) and "manifest.json" in fa
     assert all(fa[k] == fb[k] for k in fa)
     other = record_episode(sim, 8, tmp_path / "c")
-    assert files_of(tmp_path / "c")["points.npy"] != fa["points.npy"] or other["seed"] == 7
+    assert files_of(tmp_path / "c")["scans.bin"] != fa["scans.bin"] or other["seed"] == 7
 
 
 @needs_cal
