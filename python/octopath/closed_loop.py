@@ -230,7 +230,7 @@ def _record(writer: Any, f: dict[str, Any]) -> None:
     writer.add_scan(Scan(
         t=f["t"], pose=est[:3], points=f["points"], ring=f["ring"].astype(np.uint16),
         true_pose=f["pose_true"], wheel_speeds=(float(f["wheels"][0]), float(f["wheels"][1])),
-        gyro=f["gyro"],
+        gyro=f["gyro"], column=f["column"],
     ))  # fmt: skip
 
 
@@ -271,7 +271,7 @@ def drive_from_run(
 
     import octopath as op
     from octopath.control import TrackingController
-    from octopath.data.recording import RecordingWriter
+    from octopath.data.recording import LidarModel, RecordingWriter
     from octopath.evaluate.config import config_from_dict, dataset_config
     from octopath.planners import METHODS
     from octopath.progress import progress
@@ -309,16 +309,24 @@ def drive_from_run(
     planner = LocalPlanner(method, model=model, config=dataset_config(cfg), **options)
     writer = None
     if out is not None:
+        params = sim.params
         writer = RecordingWriter(
             out, source="octopath-sim", sensor_mount=sim.mount, seed=int(seed),
             scenario=sim.family, route_id=f"{sim.family}/drive/{method}/{seed}",
-            params=sim.params,
+            params=params,
+            lidar=LidarModel.from_calibration(params["calibration"], params["azimuth_step"]),
         )  # fmt: skip
     bar = progress(round(duration * RATE_HZ), f"drive {method}", show, "frame")
-    result = drive(sim, seed, planner, TrackingController(**cfg.closed_loop.controller),
-                   control_rate=cfg.closed_loop.control_rate,
-                   on_frame=lambda _f: bar.update(1), writer=writer)  # fmt: skip
-    bar.close()
+    try:
+        result = drive(sim, seed, planner, TrackingController(**cfg.closed_loop.controller),
+                       control_rate=cfg.closed_loop.control_rate,
+                       on_frame=lambda _f: bar.update(1), writer=writer)  # fmt: skip
+    except BaseException:
+        if writer is not None:
+            writer.abort()  # no half-written recording is left behind
+        raise
+    finally:
+        bar.close()
     expert = expert_drive(op.Simulator(family, None, duration=duration, route_shape=shape), seed)
     result.metrics = drive_metrics(result, expert.metrics["progress"])
     if picture is not None:
