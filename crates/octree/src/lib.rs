@@ -21,6 +21,7 @@
 
 #![deny(missing_docs)]
 
+mod clear;
 mod error;
 mod insert;
 mod io;

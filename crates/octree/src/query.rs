@@ -215,7 +215,11 @@ impl Octree {
         }
     }
 
-    fn bbx_keys(&self, min: [f32; 3], max: [f32; 3]) -> Result<([u16; 3], [u16; 3]), OctreeError> {
+    pub(crate) fn bbx_keys(
+        &self,
+        min: [f32; 3],
+        max: [f32; 3],
+    ) -> Result<([u16; 3], [u16; 3]), OctreeError> {
         let mut lo = [0u16; 3];
         let mut hi = [0u16; 3];
         for i in 0..3 {

@@ -421,7 +421,7 @@ impl Octree {
     }
 
     /// Give leaf `n` 8 children carrying its value (OctoMap `expandNode`).
-    fn expand_node(&mut self, n: usize) {
+    pub(crate) fn expand_node(&mut self, n: usize) {
         let v = self.nodes[n].val;
         let g = self.alloc_group(0xff);
         self.nodes[g + 1..g + 9].fill(Node {
