@@ -263,3 +263,28 @@ def test_dense_window_with_wide_cells_and_slices_matches_point_queries(street_tr
                 expected[r, c, s] = np.clip(best / lmax if best > 0 else best / -lmin, -1, 1)
     np.testing.assert_allclose(win, expected, atol=1e-6)
     assert (win != 0).sum() > 20
+
+
+def test_clear_outside_forgets_the_outside_only():
+    tree = op.Octree(0.1)
+    for k in range(3):
+        tree.insert_point_cloud(street_scan(30 + k, 600, (k, 0.0, 1.8)), (k, 0.0, 1.8))
+    probe = np.random.default_rng(2).uniform(-25, 25, (200_000, 3)).astype(np.float32)
+    probe[:, 2] = np.random.default_rng(3).uniform(-1, 6, len(probe))
+    before = tree.log_odds(probe)
+    lo, hi = np.array([-10.0, -6.0, 0.0]), np.array([14.0, 8.0, 3.0])
+    nodes, memory = tree.num_nodes(), tree.memory_bytes()
+    removed = tree.clear_outside(lo, hi)
+    after = tree.log_odds(probe)
+    cell = np.floor(probe.astype(np.float64) / 0.1)
+    inside = np.all((cell >= np.floor(lo / 0.1)) & (cell <= np.floor(hi / 0.1)), axis=1)
+    assert inside.sum() > 10_000 and (~inside & ~np.isnan(before)).sum() > 10_000
+    np.testing.assert_array_equal(after[inside], before[inside])
+    assert np.all(np.isnan(after[~inside]))
+    assert removed > 0 and tree.num_nodes() < nodes and tree.memory_bytes() < memory
+    assert tree.clear_outside(lo, hi) == 0
+    for bad in ([np.nan, 0, 0], [1, 2]):
+        with pytest.raises(ValueError, match="bbx_min"):
+            tree.clear_outside(bad, hi)
+    with pytest.raises(ValueError, match="bbx_min"):
+        tree.clear_outside(hi, lo)

@@ -113,3 +113,46 @@ def test_files_are_read_both_ways_and_bt_bytes_match(tmp_path: Path, pandar_pcd:
     back = op.Octree.read_bt(tmp_path / "theirs.bt")
     assert back.num_nodes() == ml.size()
     np.testing.assert_array_equal(back.classify(probe), ml.getLabels(probe.astype(np.float64)))
+
+
+def octomap_clear_outside(tree, lo_key, hi_key) -> int:
+    """Truth for ``clear_outside``: OctoMap's ``deleteNode`` on every leaf cube outside the key
+    box (a cube crossing it is split into octants first), then ``updateInnerOccupancy``."""
+    res = tree.getResolution()
+    lo, hi = [int(v) for v in lo_key], [int(v) for v in hi_key]
+    out = []
+
+    def split(corner, span, depth):
+        if any(corner[a] > hi[a] or corner[a] + span - 1 < lo[a] for a in range(3)):
+            out.append((np.array([(c - 32768 + span / 2) * res for c in corner]), depth))
+        elif not all(corner[a] >= lo[a] and corner[a] + span - 1 <= hi[a] for a in range(3)):
+            h = span // 2
+            for i in range(8):
+                split([corner[a] + h * ((i >> a) & 1) for a in range(3)], h, depth + 1)
+
+    for leaf in tree.begin_leafs():
+        depth, key = leaf.getDepth(), leaf.getKey()
+        span = 1 << (16 - depth)
+        split([key[a] // span * span for a in range(3)], span, depth)
+    for centre, depth in out:
+        tree.deleteNode(centre, depth)
+    tree.updateInnerOccupancy()
+    return len(out)
+
+
+def test_clear_outside_equals_octomap_delete_node(tmp_path: Path):
+    scans = [(street_scan(20 + k, 150, (0.5 * k, 0.0, 1.8)), (0.5 * k, 0.0, 1.8)) for k in range(3)]
+    ours, theirs = build(scans, 0.2, max_range=10.0)
+    bbx_min = np.array([-7.3, -4.1, 0.3], np.float32).astype(np.float64)  # what Rust sees
+    bbx_max = np.array([9.7, 6.25, 2.9], np.float32).astype(np.float64)
+    factor = 1.0 / 0.2
+    lo = np.floor(bbx_min * factor).astype(np.int64) + 32768
+    hi = np.floor(bbx_max * factor).astype(np.int64) + 32768
+    before = ours.memory_bytes()
+    removed = ours.clear_outside(bbx_min, bbx_max)
+    assert removed == octomap_clear_outside(theirs, lo, hi) > 1000
+    assert ours.memory_bytes() < before
+    assert_same_tree(ours, theirs, 15.0)
+    ours.write_ot(tmp_path / "ours.ot")
+    theirs.write(str(tmp_path / "theirs.ot").encode())
+    assert (tmp_path / "ours.ot").read_bytes() == (tmp_path / "theirs.ot").read_bytes()

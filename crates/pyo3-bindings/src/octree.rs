@@ -182,6 +182,27 @@ impl PyOctree {
         self.inner.clear();
     }
 
+    /// Forgets the map outside the box `[bbx_min, bbx_max]` (world, metres): every cell not
+    /// intersecting it becomes unknown, cells inside keep their exact log-odds, inner nodes
+    /// hold the max of their children again, and freed memory is returned. Returns the number
+    /// of leaves removed (a pruned leaf crossing the boundary is split first).
+    fn clear_outside(
+        &mut self,
+        py: Python<'_>,
+        bbx_min: &Bound<'_, PyAny>,
+        bbx_max: &Bound<'_, PyAny>,
+    ) -> PyResult<usize> {
+        let (lo, hi) = (point3(bbx_min, "bbx_min")?, point3(bbx_max, "bbx_max")?);
+        if (0..3).any(|a| lo[a] > hi[a]) {
+            return Err(PyValueError::new_err(
+                "`bbx_min` must not exceed `bbx_max` on any axis",
+            ));
+        }
+        let tree = &mut self.inner;
+        py.detach(|| tree.clear_outside(lo, hi))
+            .map_err(octree_error)
+    }
+
     /// Occupancy probability at each point, NaN where unknown; `depth < 16` reads the coarser
     /// map of the tree cut at that depth (inner nodes hold the max of their children).
     #[pyo3(signature = (points, depth = 16))]
