@@ -67,16 +67,30 @@ def test_same_tree_as_octomap(name):
     assert_same_tree(ours, theirs, 30.0)
 
 
-def test_threads_do_not_change_the_tree():
-    scans = [(street_scan(7, 600), (0.0, 0.0, 1.8))]
-    serial, _ = build(scans, 0.1, threads=1)
-    parallel = op.Octree(0.1, threads=2)
-    parallel.insert_point_cloud(*scans[0])
-    assert serial.num_nodes() == parallel.num_nodes()
-    c_s, _, l_s = serial.leaves_in_bbox([-100] * 3, [100] * 3)
-    c_p, _, l_p = parallel.leaves_in_bbox([-100] * 3, [100] * 3)
-    np.testing.assert_array_equal(c_s, c_p)
-    np.testing.assert_array_equal(l_s, l_p)
+def same_ot_bytes(ours, theirs, tmp_path: Path) -> bool:
+    """Every node's log-odds to the float and the tree's shape, via OctoMap's ``.ot`` format."""
+    ours.write_ot(tmp_path / "ours.ot")
+    theirs.write(str(tmp_path / "theirs.ot").encode())
+    return (tmp_path / "ours.ot").read_bytes() == (tmp_path / "theirs.ot").read_bytes()
+
+
+def test_thread_counts_and_saturated_cells_match_octomap(tmp_path: Path):
+    # The same scan again and again: free cells reach the lower clamp after 5 misses and hits
+    # the upper one after 5 hits, so later inserts run the skip-if-clamped path (OctoMap's
+    # early abort), inside pruned leaves too; a last, shifted scan partly un-saturates them.
+    scans = [(street_scan(7, 300), (0.0, 0.0, 1.8))] * 7
+    scans.append((street_scan(8, 300) + 0.3, (0.3, 0.3, 2.1)))
+    ours = {threads: op.Octree(0.2, threads=threads) for threads in (1, 2, 4)}
+    theirs = octomap.OcTree(0.2)
+    for k, (points, origin) in enumerate(scans):
+        for tree in ours.values():
+            tree.insert_point_cloud(points, origin, max_range=15.0)
+        theirs.insertPointCloud(points.astype(np.float64), np.asarray(origin, np.float64),
+                                maxrange=15.0)  # fmt: skip
+        if k in (6, 7):
+            for tree in ours.values():
+                assert tree.num_nodes() == theirs.size()
+                assert same_ot_bytes(tree, theirs, tmp_path)
 
 
 def test_real_pandar_revolution_at_10cm(pandar_pcd: Path):
