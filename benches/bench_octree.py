@@ -1,17 +1,22 @@
 """The octree against OctoMap 1.10 (``octomap-python``) in the same process, on the same scans.
 
-Insert: a 40 x 1800 street scan (Pandar40P-like beams) at 0.2 m and 0.1 m, single-threaded and
-with every thread, interleaved runs, best CPU (process) time and wall time; the trees are
-checked equal first. Memory: bytes per node (our allocation vs OctoMap's ``memoryUsage``).
-Queries: classes of 1 M points (OctoMap's batched ``getLabels``). Dense export: a 256 x 256 x 32
-window vs filling the same grid from OctoMap's bounding-box leaf iterator.
-Targets: >= 15x single-thread insert at 0.1 m, <= 16 bytes per node, >= 5x dense export.
+Insert, two scans: the Pandar40P-like street scan of the planning cycle
+(``octopath.latency.synthetic_scan``, sensor at 1.8 m) and a dense close-range scan (a frame of
+the simulator's indoor family with the real Pandar40P calibration, sensor frame, median range
+about 3 m), at 0.2 m and 0.1 m, on one and two threads; interleaved runs, best CPU (process) and
+wall time; the trees are checked equal first. Memory: bytes per node (our allocation vs
+OctoMap's ``memoryUsage``). The planning-cycle figure: the street scan at 0.1 m with
+``max_range = 20`` on two threads, into a fresh tree and into a map holding ten earlier scans
+from nearby poses. Queries: classes of 1 M points (OctoMap's batched ``getLabels``). Dense
+export: a 256 x 256 x 32 window vs filling the same grid from OctoMap's bounding-box leaf
+iterator. Targets (issue 14): >= 50x at 0.1 m and >= 25x at 0.2 m on one thread for both
+scans, two threads >= 1.7x one thread, <= 16 bytes per node, the cycle's insert <= 25 ms.
 """
 
 from __future__ import annotations
 
 import math
-import os
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -23,9 +28,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import octomap
 
 import octopath as op
-from tests.scans import street_scan
+from octopath.latency import synthetic_scan
 
-ORIGIN = (0.0, 0.0, 1.8)
+STREET_ORIGIN = (0.0, 0.0, 1.8)
+CALIBRATION = Path(__file__).resolve().parents[2] / "shared/data/lidar/pandar40p/Pandar40P.csv"
+
+
+def dense_scan() -> np.ndarray:
+    """Frame 5 of indoor episode 0 (sensor frame, float32 ``(N, 3)``)."""
+    calibration = CALIBRATION
+    if not calibration.exists():
+        calibration = Path("/work/shared/data/lidar/pandar40p/Pandar40P.csv")
+    episode = op.Simulator("indoor", calibration).episode(0)
+    frame = None
+    for _ in range(6):
+        frame = episode.next_frame()
+    assert frame is not None
+    return np.ascontiguousarray(frame["points"], np.float32)
 
 
 def timed(fn):
@@ -34,12 +53,11 @@ def timed(fn):
     return time.process_time() - c0, time.perf_counter() - w0, out
 
 
-def insert_rows(points: np.ndarray, res: float, repeats: int) -> list[tuple]:
+def insert_rows(label: str, points: np.ndarray, origin, res: float, repeats: int):
     p64 = points.astype(np.float64)
-    o64 = np.asarray(ORIGIN, np.float64)
-    threads = os.cpu_count() or 1
+    o64 = np.asarray(origin, np.float64)
     best = {"octomap": [math.inf, math.inf], "ours 1": [math.inf, math.inf],
-            f"ours {threads}": [math.inf, math.inf]}  # fmt: skip
+            "ours 2": [math.inf, math.inf]}  # fmt: skip
     trees = {}
     for _ in range(repeats):  # interleaved, so load changes hit every contender alike
         for name in best:
@@ -48,7 +66,7 @@ def insert_rows(points: np.ndarray, res: float, repeats: int) -> list[tuple]:
                 cpu, wall, _ = timed(lambda t=tree: t.insertPointCloud(p64, o64))
             else:
                 tree = op.Octree(res, threads=int(name.split()[1]))
-                cpu, wall, _ = timed(lambda t=tree: t.insert_point_cloud(points, ORIGIN))
+                cpu, wall, _ = timed(lambda t=tree: t.insert_point_cloud(points, origin))
             best[name] = [min(best[name][0], cpu), min(best[name][1], wall)]
             trees[name] = tree
     om = trees["octomap"]
@@ -58,29 +76,102 @@ def insert_rows(points: np.ndarray, res: float, repeats: int) -> list[tuple]:
     rows = []
     base_cpu, base_wall = best["octomap"]
     for name, (cpu, wall) in best.items():
-        rows.append((f"insert {len(points)} pts @ {res} m, {name} thread(s)"
-                     if name != "octomap" else f"insert {len(points)} pts @ {res} m, OctoMap",
-                     cpu, wall, base_cpu / cpu, base_wall / wall))  # fmt: skip
+        task = f"insert {label} ({len(points)} pts) @ {res} m, "
+        task += "OctoMap" if name == "octomap" else f"ours {name.split()[1]} thread(s)"
+        rows.append((task, cpu, wall, base_cpu / cpu, base_wall / wall))
+    scaling = best["ours 1"][1] / best["ours 2"][1]
     memory = (
         trees["ours 1"].memory_bytes() / trees["ours 1"].num_nodes(),
         om.memoryUsage() / om.size(),
     )
-    return rows, memory, trees["ours 1"], om
+    return rows, scaling, memory, trees["ours 1"], om
+
+
+def cycle_insert_ms(points: np.ndarray, repeats: int = 15) -> dict[str, float]:
+    """The planning cycle's insert (0.1 m, max_range 20, two threads): median wall and CPU
+    (both threads) ms into a fresh tree and into a map already holding ten nearby scans."""
+
+    def moved(dx: float, dy: float) -> tuple[np.ndarray, tuple[float, ...]]:
+        shift = np.array([dx, dy, 0.0], np.float32)
+        return points + shift, tuple(float(c) for c in np.float32(STREET_ORIGIN) + shift)
+
+    fresh = []
+    for _ in range(repeats):
+        tree = op.Octree(0.1, threads=2)
+        fresh.append(timed(lambda t=tree: t.insert_point_cloud(points, STREET_ORIGIN, 20.0)))
+    tree = op.Octree(0.1, threads=2)
+    for k in range(10):
+        tree.insert_point_cloud(*moved(0.4 * k, 0.05 * k), 20.0)
+    warm = []
+    for k in range(repeats):
+        scan = moved(4.0 + 0.01 * k, 0.5)
+        warm.append(timed(lambda s=scan: tree.insert_point_cloud(*s, 20.0)))
+
+    def med(runs: list, i: int) -> float:
+        return statistics.median(r[i] for r in runs) * 1e3
+
+    return {"fresh wall": med(fresh, 1), "fresh cpu": med(fresh, 0),
+            "warm wall": med(warm, 1), "warm cpu": med(warm, 0)}  # fmt: skip
+
+
+def clear_outside_note(points: np.ndarray) -> str:
+    """``clear_outside`` as the runtime uses it: a 36 m drive (ten scans, 0.1 m, max_range 20),
+    everything outside a 40 m box around the robot forgotten; then once per 1 m of driving."""
+    tree = op.Octree(0.1, threads=2)
+
+    def drive_to(x: float) -> None:
+        shift = np.array([x, 0.0, 0.0], np.float32)
+        origin = tuple(float(c) for c in np.float32(STREET_ORIGIN) + shift)
+        tree.insert_point_cloud(points + shift, origin, 20.0)
+
+    def box(x: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        return (x - 20.0, -20.0, -5.0), (x + 20.0, 20.0, 15.0)
+
+    for k in range(10):
+        drive_to(4.0 * k)
+    nodes, memory = tree.num_nodes(), tree.memory_bytes()
+    cpu, wall, removed = timed(lambda: tree.clear_outside(*box(36.0)))
+    after = (tree.num_nodes(), tree.memory_bytes())
+    steady = []
+    for k in range(1, 11):
+        drive_to(36.0 + k)
+        steady.append(timed(lambda x=36.0 + k: tree.clear_outside(*box(x)))[:2])
+    s_cpu = statistics.median(c for c, _ in steady) * 1e3
+    s_wall = statistics.median(w for _, w in steady) * 1e3
+    return (f"clear_outside, 40 m box after a 36 m drive: {cpu * 1e3:.1f} ms CPU "
+            f"({wall * 1e3:.1f} wall), {removed} leaves removed, nodes {nodes} -> {after[0]}, "
+            f"memory {memory / 2**20:.1f} -> {after[1] / 2**20:.1f} MiB; then after each 1 m "
+            f"of driving: {s_cpu:.1f} ms CPU ({s_wall:.1f} wall) median, memory "
+            f"{tree.memory_bytes() / 2**20:.1f} MiB after 10 m")  # fmt: skip
 
 
 def main() -> str:
-    points = street_scan(0, 1800)
     lines = [
         "| task | CPU s | wall s | speed-up (CPU) | speed-up (wall) |",
         "|---|---|---|---|---|",
     ]
     notes = []
-    for res, repeats in ((0.2, 3), (0.1, 3)):
-        rows, (ours_b, om_b), ours, om = insert_rows(points, res, repeats)
-        for task, cpu, wall, s_cpu, s_wall in rows:
-            lines.append(f"| {task} | {cpu:.3f} | {wall:.3f} | {s_cpu:.1f}x | {s_wall:.1f}x |")
-        notes.append(f"bytes per node @ {res} m: ours {ours_b:.1f}, OctoMap {om_b:.1f} "
-                     f"({ours.num_nodes()} nodes)")  # fmt: skip
+    street = synthetic_scan()
+    scans = [("street", street, STREET_ORIGIN), ("dense indoor", dense_scan(), (0.0, 0.0, 0.0))]
+    for label, points, origin in scans:
+        for res, repeats in ((0.2, 3), (0.1, 3)):
+            rows, scaling, (ours_b, om_b), ours, om = insert_rows(
+                label, points, origin, res, repeats
+            )
+            for task, cpu, wall, s_cpu, s_wall in rows:
+                lines.append(f"| {task} | {cpu:.3f} | {wall:.3f} | {s_cpu:.1f}x | {s_wall:.1f}x |")
+            notes.append(f"{label} @ {res} m: two threads {scaling:.2f}x one thread (wall); "
+                         f"bytes per node ours {ours_b:.1f}, OctoMap {om_b:.1f} "
+                         f"({ours.num_nodes()} nodes)")  # fmt: skip
+            if label == "street" and res == 0.1:
+                street_tree, street_om = ours, om
+    c = cycle_insert_ms(street)
+    notes.append(f"planning cycle: street scan ({len(street)} pts) @ 0.1 m, max_range 20, "
+                 f"2 threads (target 25 ms): into a fresh tree {c['fresh wall']:.1f} ms wall, "
+                 f"{c['fresh cpu']:.1f} ms CPU; into a map of ten earlier scans "
+                 f"{c['warm wall']:.1f} ms wall, {c['warm cpu']:.1f} ms CPU (medians)")  # fmt: skip
+    notes.append(clear_outside_note(street))
+    ours, om = street_tree, street_om
 
     # Queries on the 0.1 m trees.
     rng = np.random.default_rng(0)
@@ -124,7 +215,7 @@ def main() -> str:
     )
     lines.append(f"| dense 256x256x32, ours dense_window, 1 thread | {c_ours:.3f} | {w_ours:.3f} | "
                  f"{c_om / c_ours:.1f}x | {w_om / w_ours:.1f}x |")  # fmt: skip
-    ours.threads = os.cpu_count() or 1
+    ours.threads = 2
     c_par, w_par, _ = timed(lambda: ours.dense_window((0.0, 0.0), 0.0, shape, cell, z))
     lines.append(f"| dense 256x256x32, ours dense_window, {ours.threads} threads | {c_par:.3f} | "
                  f"{w_par:.3f} | {c_om / c_par:.1f}x | {w_om / w_par:.1f}x |")  # fmt: skip

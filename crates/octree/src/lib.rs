@@ -8,6 +8,9 @@
 //!   de-duplicates cells in sparse 8x8x8 bitmaps and applies all updates in
 //!   one ordered depth-first pass; the result equals OctoMap's sequential
 //!   `insertPointCloud` (see the `insert` module docs for the argument).
+//! * [`Octree::clear_outside`] forgets everything outside a box (OctoMap's
+//!   `deleteNode` per outside cell, done in one pass), for maps that follow
+//!   a robot on drives of any length with bounded memory.
 //! * Nodes are 8 bytes (`f32` log-odds + `u32` child-block index) stored in
 //!   blocks of 8 with block reuse.
 //!
