@@ -35,7 +35,11 @@ fn main() {
         .iter()
         .map(|s| s.parse().expect("origin"))
         .collect();
-    let origin = if o.len() == 3 { [o[0], o[1], o[2]] } else { [0.0; 3] };
+    let origin = if o.len() == 3 {
+        [o[0], o[1], o[2]]
+    } else {
+        [0.0; 3]
+    };
     let mut best = f64::INFINITY;
     let mut best_cpu = f64::INFINITY;
     let mut nodes = 0;
