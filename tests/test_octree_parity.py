@@ -67,16 +67,30 @@ def test_same_tree_as_octomap(name):
     assert_same_tree(ours, theirs, 30.0)
 
 
-def test_threads_do_not_change_the_tree():
-    scans = [(street_scan(7, 600), (0.0, 0.0, 1.8))]
-    serial, _ = build(scans, 0.1, threads=1)
-    parallel = op.Octree(0.1, threads=2)
-    parallel.insert_point_cloud(*scans[0])
-    assert serial.num_nodes() == parallel.num_nodes()
-    c_s, _, l_s = serial.leaves_in_bbox([-100] * 3, [100] * 3)
-    c_p, _, l_p = parallel.leaves_in_bbox([-100] * 3, [100] * 3)
-    np.testing.assert_array_equal(c_s, c_p)
-    np.testing.assert_array_equal(l_s, l_p)
+def same_ot_bytes(ours, theirs, tmp_path: Path) -> bool:
+    """Every node's log-odds to the float and the tree's shape, via OctoMap's ``.ot`` format."""
+    ours.write_ot(tmp_path / "ours.ot")
+    theirs.write(str(tmp_path / "theirs.ot").encode())
+    return (tmp_path / "ours.ot").read_bytes() == (tmp_path / "theirs.ot").read_bytes()
+
+
+def test_thread_counts_and_saturated_cells_match_octomap(tmp_path: Path):
+    # The same scan again and again: free cells reach the lower clamp after 5 misses and hits
+    # the upper one after 5 hits, so later inserts run the skip-if-clamped path (OctoMap's
+    # early abort), inside pruned leaves too; a last, shifted scan partly un-saturates them.
+    scans = [(street_scan(7, 300), (0.0, 0.0, 1.8))] * 7
+    scans.append((street_scan(8, 300) + 0.3, (0.3, 0.3, 2.1)))
+    ours = {threads: op.Octree(0.2, threads=threads) for threads in (1, 2, 4)}
+    theirs = octomap.OcTree(0.2)
+    for k, (points, origin) in enumerate(scans):
+        for tree in ours.values():
+            tree.insert_point_cloud(points, origin, max_range=15.0)
+        theirs.insertPointCloud(points.astype(np.float64), np.asarray(origin, np.float64),
+                                maxrange=15.0)  # fmt: skip
+        if k in (6, 7):
+            for tree in ours.values():
+                assert tree.num_nodes() == theirs.size()
+                assert same_ot_bytes(tree, theirs, tmp_path)
 
 
 def test_real_pandar_revolution_at_10cm(pandar_pcd: Path):
@@ -113,3 +127,46 @@ def test_files_are_read_both_ways_and_bt_bytes_match(tmp_path: Path, pandar_pcd:
     back = op.Octree.read_bt(tmp_path / "theirs.bt")
     assert back.num_nodes() == ml.size()
     np.testing.assert_array_equal(back.classify(probe), ml.getLabels(probe.astype(np.float64)))
+
+
+def octomap_clear_outside(tree, lo_key, hi_key) -> int:
+    """Truth for ``clear_outside``: OctoMap's ``deleteNode`` on every leaf cube outside the key
+    box (a cube crossing it is split into octants first), then ``updateInnerOccupancy``."""
+    res = tree.getResolution()
+    lo, hi = [int(v) for v in lo_key], [int(v) for v in hi_key]
+    out = []
+
+    def split(corner, span, depth):
+        if any(corner[a] > hi[a] or corner[a] + span - 1 < lo[a] for a in range(3)):
+            out.append((np.array([(c - 32768 + span / 2) * res for c in corner]), depth))
+        elif not all(corner[a] >= lo[a] and corner[a] + span - 1 <= hi[a] for a in range(3)):
+            h = span // 2
+            for i in range(8):
+                split([corner[a] + h * ((i >> a) & 1) for a in range(3)], h, depth + 1)
+
+    for leaf in tree.begin_leafs():
+        depth, key = leaf.getDepth(), leaf.getKey()
+        span = 1 << (16 - depth)
+        split([key[a] // span * span for a in range(3)], span, depth)
+    for centre, depth in out:
+        tree.deleteNode(centre, depth)
+    tree.updateInnerOccupancy()
+    return len(out)
+
+
+def test_clear_outside_equals_octomap_delete_node(tmp_path: Path):
+    scans = [(street_scan(20 + k, 150, (0.5 * k, 0.0, 1.8)), (0.5 * k, 0.0, 1.8)) for k in range(3)]
+    ours, theirs = build(scans, 0.2, max_range=10.0)
+    bbx_min = np.array([-7.3, -4.1, 0.3], np.float32).astype(np.float64)  # what Rust sees
+    bbx_max = np.array([9.7, 6.25, 2.9], np.float32).astype(np.float64)
+    factor = 1.0 / 0.2
+    lo = np.floor(bbx_min * factor).astype(np.int64) + 32768
+    hi = np.floor(bbx_max * factor).astype(np.int64) + 32768
+    before = ours.memory_bytes()
+    removed = ours.clear_outside(bbx_min, bbx_max)
+    assert removed == octomap_clear_outside(theirs, lo, hi) > 1000
+    assert ours.memory_bytes() < before
+    assert_same_tree(ours, theirs, 15.0)
+    ours.write_ot(tmp_path / "ours.ot")
+    theirs.write(str(tmp_path / "theirs.ot").encode())
+    assert (tmp_path / "ours.ot").read_bytes() == (tmp_path / "theirs.ot").read_bytes()
