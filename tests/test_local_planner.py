@@ -183,8 +183,6 @@ def test_deadline_falls_back_to_the_last_plan_shifted():
 
 
 def test_map_stays_bounded_on_a_long_drive():
-    if not hasattr(op.Octree, "clear_outside"):
-        pytest.skip("Octree.clear_outside is not in this build")
     p = op.LocalPlanner(config=CFG, map_radius=10.0, crop_every=2.0)
     rng = np.random.default_rng(0)
     sizes = []

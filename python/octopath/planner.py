@@ -260,10 +260,9 @@ class LocalPlanner:
         if self._crop_at is not None and np.hypot(*(pose[:2] - self._crop_at)) < self.crop_every:
             return
         self._crop_at = pose[:2].copy()
-        clear_outside = getattr(self.tree, "clear_outside", None)
-        if clear_outside is not None:
-            r = self.map_radius
-            clear_outside((pose[0] - r, pose[1] - r, -1e4), (pose[0] + r, pose[1] + r, 1e4))
+        r = self.map_radius
+        lo = (float(pose[0] - r), float(pose[1] - r), -1e4)
+        self.tree.clear_outside(lo, (float(pose[0] + r), float(pose[1] + r), 1e4))
 
     # -- planning -------------------------------------------------------------------------------
 
