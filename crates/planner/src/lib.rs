@@ -13,6 +13,7 @@
 //! * [`local`] — plan in an ego-centred window towards a goal on a reference route.
 //! * [`rrt`] — RRT and RRT* with uniform or heat-map sampling.
 //! * [`grid_search`] — 8-connected A* over cells with a clearance (Neural RRT*'s labels).
+//! * [`control`] — the DWA and MPPI local controllers (velocity commands from map and route).
 //!
 //! Frames follow ROS REP-103 (x forward, y left, yaw counter-clockwise), SI units; poses are
 //! `[x, y, θ]` of the robot's rotation centre. Nothing here panics on user data: invalid
@@ -21,6 +22,7 @@
 #![deny(missing_docs)]
 
 mod collision;
+pub mod control;
 pub mod curves;
 mod error;
 pub mod grid;
