@@ -8,7 +8,10 @@ y left, z up, yaw counter-clockwise) and every quantity is in SI units.
 from __future__ import annotations
 
 from octopath._core import (
+    DWA,
+    MPPI,
     CollisionChecker,
+    ControlCommand,
     Dubins,
     Episode,
     FormatError,
@@ -29,7 +32,10 @@ from octopath._core import (
 from octopath.serve import Predictor
 
 __all__ = [
+    "DWA",
+    "MPPI",
     "CollisionChecker",
+    "ControlCommand",
     "Dubins",
     "Episode",
     "FormatError",

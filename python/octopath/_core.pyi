@@ -484,6 +484,153 @@ class RRTStar:
     def turning_radius(self) -> float: ...
 
 @final
+class ControlCommand:
+    """One controller cycle: the command, the rollout of its sequence and what it cost."""
+
+    @property
+    def v(self) -> float:
+        """Forward speed (m/s), within the limits and one period's acceleration."""
+    @property
+    def omega(self) -> float:
+        """Yaw rate (rad/s), within the same limits."""
+    @property
+    def rollout(self) -> _FloatArray:
+        """``(horizon + 1, 3)`` poses ``(x, y, yaw)`` of the chosen sequence, grid frame."""
+    @property
+    def cost(self) -> float:
+        """Cost of the rollout; inf when DWA found no admissible command and brakes."""
+    @property
+    def costs(self) -> list[float]:
+        """MPPI: the nominal sequence's cost before and after each iteration; DWA: ``[cost]``."""
+    @property
+    def elapsed(self) -> float:
+        """Wall time of the call (s)."""
+    @property
+    def collision_free(self) -> bool:
+        """Whether the rollout is free over the whole horizon."""
+
+@final
+class DWA:
+    """The Dynamic Window Approach (Fox, Burgard & Thrun 1997; Nav2's DWB).
+
+    Samples ``v_samples x omega_samples`` commands in the window reachable within ``dt``, holds
+    each over ``horizon`` steps through the ICR model and commands the best admissible one.
+    Accelerations: the robot's when finite, else ``accel_max`` / ``alpha_max``.
+    """
+
+    def __new__(
+        cls,
+        robot: SkidSteer,
+        *,
+        dt: float = 0.1,
+        horizon: int = 17,
+        v_samples: int = 20,
+        omega_samples: int = 20,
+        allow_reverse: bool = False,
+        accel_max: float = 2.5,
+        alpha_max: float = 3.2,
+        footprint: tuple[float, float] | None = None,
+        center_offset: tuple[float, float] = ...,
+        safety_margin: float = 0.05,
+        unknown_is_occupied: bool = False,
+        route_weight: float = 20.0,
+        heading_weight: float = 10.0,
+        progress_weight: float = 30.0,
+        clearance_weight: float = 10.0,
+        inflation: float = 0.5,
+        speed_weight: float = 5.0,
+        goal_weight: float = 20.0,
+        collision_weight: float = 1000.0,
+    ) -> DWA: ...
+    def command(
+        self,
+        grid: _Grid,
+        origin: _Origin,
+        resolution: float,
+        pose: _ArrayLike,
+        velocity: _ArrayLike,
+        route: npt.ArrayLike,
+    ) -> ControlCommand:
+        """One cycle from ``pose`` at ``velocity`` (v, omega) along ``route`` ((M, 2))."""
+    def reset(self) -> None:
+        """Nothing to forget; for symmetry with ``MPPI``."""
+    @property
+    def dt(self) -> float: ...
+    @property
+    def horizon(self) -> int: ...
+    @property
+    def accel_max(self) -> float: ...
+    @property
+    def alpha_max(self) -> float: ...
+
+@final
+class MPPI:
+    """Model Predictive Path Integral control (Williams et al. 2017; Nav2's MPPI controller).
+
+    Defaults after Nav2's MPPI documentation: 2000 samples, 56 steps of 0.05 s, temperature
+    0.3, noise 0.2 m/s and 0.4 rad/s. Warm-started: call once per ``dt``; ``reset`` forgets.
+    """
+
+    def __new__(
+        cls,
+        robot: SkidSteer,
+        seed: int = 0,
+        *,
+        dt: float = 0.05,
+        horizon: int = 56,
+        samples: int = 2000,
+        iterations: int = 1,
+        threads: int = 1,
+        temperature: float = 0.3,
+        gamma: float = 0.005,
+        v_std: float = 0.2,
+        omega_std: float = 0.4,
+        allow_reverse: bool = False,
+        accel_max: float = 2.5,
+        alpha_max: float = 3.2,
+        footprint: tuple[float, float] | None = None,
+        center_offset: tuple[float, float] = ...,
+        safety_margin: float = 0.05,
+        unknown_is_occupied: bool = False,
+        route_weight: float = 20.0,
+        heading_weight: float = 10.0,
+        progress_weight: float = 30.0,
+        clearance_weight: float = 10.0,
+        inflation: float = 0.5,
+        speed_weight: float = 5.0,
+        goal_weight: float = 20.0,
+        collision_weight: float = 1000.0,
+    ) -> MPPI: ...
+    def command(
+        self,
+        grid: _Grid,
+        origin: _Origin,
+        resolution: float,
+        pose: _ArrayLike,
+        velocity: _ArrayLike,
+        route: npt.ArrayLike,
+    ) -> ControlCommand:
+        """One cycle: optimise the warm-started sequence and return its first control."""
+    def reset(self) -> None:
+        """Drops the warm start and reseeds the noise."""
+    @property
+    def dt(self) -> float: ...
+    @property
+    def horizon(self) -> int: ...
+    @property
+    def samples(self) -> int: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def threads(self) -> int: ...
+    @property
+    def accel_max(self) -> float: ...
+    @property
+    def alpha_max(self) -> float: ...
+
+@final
 class CollisionChecker:
     """The shared checker: footprint rectangle + margin against the grid's blocked cells."""
 

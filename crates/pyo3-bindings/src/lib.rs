@@ -5,6 +5,7 @@
 //! crates, which know nothing of Python.
 
 mod arrays;
+mod controllers;
 mod errors;
 mod grid_search;
 mod kinematics;
@@ -24,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     octree::register(m)?;
     planner::register(m)?;
     grid_search::register(m)?;
+    controllers::register(m)?;
     sim::register(m)?;
     Ok(())
 }
