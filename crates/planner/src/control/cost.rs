@@ -18,8 +18,8 @@
 //!
 //! The lateral offset, the arc length and the direction come from a [`RouteField`]: the route
 //! near the robot (the stretch within reach of its projection on the route) sampled on a
-//! lattice aligned with the grid around the robot and interpolated bilinearly, so a pose costs a
-//! few lookups however long the route is. The signed offset is interpolated before squaring,
+//! lattice aligned with the grid, at twice its cell size, around the robot and interpolated
+//! bilinearly, so a pose costs a few lookups however long the route is. The signed offset is interpolated before squaring,
 //! which keeps it exact across a straight route. Weights are sized after Nav2's critics (costs
 //! of a few to a few tens), which is the scale MPPI's temperature 0.3 expects.
 
@@ -345,7 +345,7 @@ impl Scene {
             [pose[0], pose[1]],
             reach + margin,
             g.origin,
-            g.resolution,
+            2.0 * g.resolution,
         )?;
         let start = field.exact(pose[0], pose[1]);
         let goal = (field.length() - start.s <= reach).then_some(field.end());
@@ -512,7 +512,7 @@ mod tests {
                 [t, 1.5 * (0.3 * t).sin()]
             })
             .collect();
-        let f = RouteField::new(&route, [3.0, 0.5], 4.0, [-4.0, -8.0], 0.25).unwrap();
+        let f = RouteField::new(&route, [3.0, 0.5], 4.0, [-4.0, -8.0], 0.5).unwrap();
         for k in 0..200 {
             let x = 0.5 + 0.03 * k as f64;
             let y = 1.0 * (0.11 * k as f64).sin();
