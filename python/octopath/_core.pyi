@@ -8,7 +8,10 @@ import numpy.typing as npt
 
 __version__: str
 __all__ = [
+    "DWA",
+    "MPPI",
     "CollisionChecker",
+    "ControlCommand",
     "Dubins",
     "Episode",
     "FormatError",
