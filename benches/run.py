@@ -1,7 +1,8 @@
 """``make bench``: every benchmark under benches/, each printing ratios against its peer.
 
 Each ``bench_*.py`` module has a ``main() -> str`` returning a Markdown table, which is printed
-and saved under ``benches/results/`` with the machine it ran on.
+and saved under ``benches/results/`` with the machine it ran on. Names on the command line
+(``benches/run.py bench_controllers``) run only those benchmarks.
 """
 
 from __future__ import annotations
@@ -32,7 +33,10 @@ def machine() -> str:
 def main() -> int:
     out_dir = HERE / "results"
     out_dir.mkdir(exist_ok=True)
+    wanted = set(sys.argv[1:])
     for path in sorted(HERE.glob("bench_*.py")):
+        if wanted and path.stem not in wanted:
+            continue
         spec = importlib.util.spec_from_file_location(path.stem, path)
         assert spec and spec.loader
         module = importlib.util.module_from_spec(spec)
