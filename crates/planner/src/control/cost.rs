@@ -105,6 +105,9 @@ pub struct RouteSample {
     pub ty: f64,
 }
 
+/// Largest lattice side of a [`RouteField`] (nodes).
+const MAX_NODES: usize = 512;
+
 /// The route near the robot, sampled on a lattice around it.
 #[derive(Debug, Clone)]
 pub struct RouteField {
@@ -178,11 +181,13 @@ impl RouteField {
                 .segs
                 .retain(|g| g.s0 + g.len >= s_r - reach && g.s0 <= s_r + reach);
         }
-        let lo = [centre[0] - reach, centre[1] - reach];
+        // at most MAX_NODES² nodes; beyond the lattice, samples are exact
+        let half = reach.min(0.5 * (MAX_NODES - 2) as f64 * res);
+        let lo = [centre[0] - half, centre[1] - half];
         let i0 = ((lo[0] - align[0]) / res).floor();
         let j0 = ((lo[1] - align[1]) / res).floor();
         field.origin = [align[0] + i0 * res, align[1] + j0 * res];
-        let n = (2.0 * reach / res).ceil() as usize + 2;
+        let n = ((2.0 * half / res).ceil() as usize + 2).min(MAX_NODES);
         (field.nx, field.ny) = (n, n);
         let mut nodes = Vec::with_capacity(n * n);
         for j in 0..n {

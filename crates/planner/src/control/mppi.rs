@@ -259,10 +259,10 @@ impl Mppi {
                 reason: format!("must be in 1..=1000000, got {}", config.samples),
             });
         }
-        if config.samples.saturating_mul(config.horizon) > 50_000_000 {
+        if config.samples.saturating_mul(config.horizon) > 10_000_000 {
             return Err(PlannerError::InvalidParameter {
                 name: "samples",
-                reason: "samples × horizon must be <= 50,000,000".into(),
+                reason: "samples × horizon must be <= 10,000,000".into(),
             });
         }
         if config.iterations > 1000 {
