@@ -224,7 +224,12 @@ class ControllerMethod:
         cls = getattr(op, kind.upper(), None)
         if cls is None:
             raise ValueError(f"method {kind!r} needs op.{kind.upper()}, missing in this build")
-        self.ctl = cls(robot, seed=seed, **options) if kind == "mppi" else cls(robot, **options)
+        if kind == "mppi":
+            # Planned at every scan (10 Hz): the same 2.8 s horizon in steps of one period.
+            options = {"dt": 0.1, "horizon": 28, **options}
+            self.ctl = cls(robot, seed=seed, **options)
+        else:
+            self.ctl = cls(robot, **options)
 
     def __call__(self, inp: PlanInput) -> MethodResult:
         g, origin = inp.grid.planner_grid(inp.windows[-1])
