@@ -130,7 +130,7 @@ TINY = {
     "workers": 1,
     "closed_loop": {"episodes": 1, "duration": 4.0,
                     "methods": ["OctoPath", "OctoPath greedy", "OctoPath masked", "Hybrid A*",
-                                "Regression", "Neural RRT*", "Follow route"]},
+                                "Regression", "Neural RRT*", "Follow route", "DWA", "MPPI"]},
 }  # fmt: skip
 
 

@@ -293,7 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     dr.add_argument("--seed", type=int, required=True, help="episode seed")
     dr.add_argument("--method", required=True,
                     help="octopath, octopath-greedy, hybrid-astar, regression, neural-rrt, "
-                    "follow-route or constant-motion")  # fmt: skip
+                    "follow-route, constant-motion, dwa or mppi")  # fmt: skip
     dr.add_argument("--mask-occupied", action="store_true",
                     help="octopath: mask occupied cells out of the beam search")  # fmt: skip
     dr.add_argument("--out", help="write the drive as a recording here")

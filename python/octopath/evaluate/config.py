@@ -21,7 +21,7 @@ from typing import Any
 
 GROUPS = ("train", "test", "heldout")
 DEFAULT_CLOSED_LOOP = ("OctoPath", "OctoPath masked", "Hybrid A*", "Regression", "Neural RRT*",
-                       "Follow route")  # fmt: skip
+                       "Follow route", "DWA", "MPPI")  # fmt: skip
 
 
 @dataclass(frozen=True)
