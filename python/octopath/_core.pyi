@@ -326,6 +326,8 @@ class _PlanSummary(TypedDict):
     analytic_attempts: int
     analytic_success: bool
     elapsed: float
+    setup: float
+    refinements: int
     goal: tuple[float, float, float] | None
 
 class _PlanDetail(_PlanSummary):
@@ -344,6 +346,9 @@ class HybridAStar:
     0.930 x 0.699) with its centre ``center_offset`` (m along x, or (x, y)) from the rotation
     centre, grown by ``safety_margin`` (m). Costs are in metres; ``time_budget`` in seconds;
     ``turn_in_place_step`` (default 15 deg) and ``goal_tolerance_theta`` (5 deg) in radians.
+    ``min_reverse_length`` (m, default the footprint length) is the shortest reversing run a
+    path holds unless none keeps it; after an exhausted search the bins are refined up to
+    ``refinements`` times before "search_exhausted" is reported.
     """
 
     def __new__(
@@ -376,6 +381,8 @@ class HybridAStar:
         unknown_is_occupied: bool = True,
         outside_is_occupied: bool = True,
         occupied_threshold: float = 0.5,
+        min_reverse_length: float | None = None,
+        refinements: int = 2,
     ) -> HybridAStar: ...
     def plan(
         self,

@@ -351,6 +351,11 @@ impl CollisionChecker {
         &self.dist
     }
 
+    /// The blocked cells and the distance transform, shared (for the lazy heuristic).
+    pub(crate) fn shared_fields(&self) -> (Arc<Vec<bool>>, Arc<Vec<f32>>) {
+        (self.blocked.clone(), self.dist.clone())
+    }
+
     /// Whether the pose `(x, y, θ)` of the rotation centre is collision-free.
     #[inline]
     pub fn check_pose(&self, x: f64, y: f64, theta: f64) -> bool {

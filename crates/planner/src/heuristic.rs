@@ -5,10 +5,19 @@
 //! footprint's inscribed radius about the rotation centre (or it is blocked itself). The field
 //! therefore never blocks a cell the robot could use, so a start cell the field does not reach
 //! proves that no path exists (the dead-end verdict of hybrid A*).
+//!
+//! The Dijkstra is **lazy**: [`ObstacleHeuristic::new`] only seeds the goal, and each query
+//! settles cells until the asked one is final (cells are final in the order of their distance,
+//! so a query never settles more than the disc of cells closer to the goal than itself). A
+//! search therefore pays only for the part of the map it looks at, a call on a huge grid can stop
+//! at its time budget, and the field kept in the planner's cache grows across replans on the same
+//! map and goal instead of being recomputed.
 
 use crate::grid::NEIGHBOURS_8;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::sync::Arc;
+use std::time::Instant;
 
 use crate::collision::CollisionChecker;
 
@@ -19,10 +28,19 @@ pub struct ObstacleHeuristic {
     cols: usize,
     origin: [f64; 2],
     resolution: f64,
+    /// Tentative distances (m); final where `done`.
     field: Vec<f32>,
+    done: Vec<bool>,
+    heap: BinaryHeap<Item>,
+    /// The checker's blocked cells and distance transform (shared, not copied).
+    blocked: Arc<Vec<bool>>,
+    dist: Arc<Vec<f32>>,
+    /// Inflation threshold: a cell whose clearance is below it is inflated-blocked.
+    inflate: f64,
+    settled: usize,
 }
 
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct Item(f32, u32);
 impl Eq for Item {}
 impl Ord for Item {
@@ -36,21 +54,17 @@ impl PartialOrd for Item {
     }
 }
 
+/// A query stopped at its deadline before the cell was settled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DeadlinePassed;
+
 impl ObstacleHeuristic {
-    /// Runs Dijkstra from the cell holding `goal_xy` over `checker`'s grid inflated by the
-    /// footprint's inscribed radius about the rotation centre.
-    pub fn compute(checker: &CollisionChecker, goal_xy: [f64; 2]) -> Self {
+    /// A lazy field for `checker`'s grid inflated by the footprint's inscribed radius about the
+    /// rotation centre, seeded at the cell holding `goal_xy`; nothing is settled yet.
+    pub fn new(checker: &CollisionChecker, goal_xy: [f64; 2]) -> Self {
         let g = *checker.geometry();
         let (rows, cols, res) = (g.rows, g.cols, g.resolution);
         let r_in = checker.config().inscribed_radius_about_rotation_centre();
-        let h = 0.5 * res * std::f64::consts::SQRT_2;
-        let dist = checker.distance_field();
-        let blocked: Vec<bool> = (0..rows * cols)
-            .map(|i| {
-                checker.is_blocked((i / cols) as i64, (i % cols) as i64)
-                    || (dist[i] as f64) + h < r_in
-            })
-            .collect();
         let mut field = vec![f32::INFINITY; rows * cols];
         let mut heap = BinaryHeap::new();
         if let Some((r, c)) = g.cell_of(goal_xy[0], goal_xy[1]) {
@@ -58,58 +72,120 @@ impl ObstacleHeuristic {
             field[i] = 0.0;
             heap.push(Item(0.0, i as u32));
         }
-        let diag = (res * std::f64::consts::SQRT_2) as f32;
-        let straight = res as f32;
-        while let Some(Item(d, i)) = heap.pop() {
-            let i = i as usize;
-            if d > field[i] {
-                continue;
-            }
-            let (r, c) = ((i / cols) as i64, (i % cols) as i64);
-            for (dr, dc) in NEIGHBOURS_8 {
-                let (nr, nc) = (r + dr, c + dc);
-                if nr < 0 || nc < 0 || nr >= rows as i64 || nc >= cols as i64 {
-                    continue;
-                }
-                let j = nr as usize * cols + nc as usize;
-                if blocked[j] {
-                    continue;
-                }
-                let nd = d + if dr != 0 && dc != 0 { diag } else { straight };
-                if nd < field[j] {
-                    field[j] = nd;
-                    heap.push(Item(nd, j as u32));
-                }
-            }
-        }
+        let (blocked, dist) = checker.shared_fields();
         Self {
             rows,
             cols,
             origin: g.origin,
             resolution: res,
             field,
+            done: vec![false; rows * cols],
+            heap,
+            blocked,
+            dist,
+            inflate: r_in - 0.5 * res * std::f64::consts::SQRT_2,
+            settled: 0,
         }
     }
 
-    /// The grid distance (m) from the goal to the cell holding `(x, y)`, minus one cell diagonal
-    /// for the continuous position inside the cells; infinite if unreachable or off the grid.
+    /// The whole field at once (every reachable cell settled).
+    pub fn compute(checker: &CollisionChecker, goal_xy: [f64; 2]) -> Self {
+        let mut h = Self::new(checker, goal_xy);
+        let _ = h.settle(usize::MAX, None);
+        h
+    }
+
     #[inline]
-    pub fn value(&self, x: f64, y: f64) -> f64 {
+    fn is_inflated_blocked(&self, i: usize) -> bool {
+        self.blocked[i] || (self.dist[i] as f64) < self.inflate
+    }
+
+    /// Settles cells until `target` (a cell index, or `usize::MAX` for all) is final or the
+    /// heap is empty; checks `deadline` every 4096 cells.
+    fn settle(&mut self, target: usize, deadline: Option<Instant>) -> Result<(), DeadlinePassed> {
+        let diag = (self.resolution * std::f64::consts::SQRT_2) as f32;
+        let straight = self.resolution as f32;
+        let (rows, cols) = (self.rows as i64, self.cols as i64);
+        while target == usize::MAX || !self.done[target] {
+            let Some(Item(d, i)) = self.heap.pop() else {
+                return Ok(());
+            };
+            let i = i as usize;
+            if self.done[i] || d > self.field[i] {
+                continue;
+            }
+            self.done[i] = true;
+            self.settled += 1;
+            if self.settled.is_multiple_of(4096) {
+                if let Some(t) = deadline {
+                    if Instant::now() > t {
+                        return Err(DeadlinePassed);
+                    }
+                }
+            }
+            let (r, c) = ((i / self.cols) as i64, (i % self.cols) as i64);
+            for (dr, dc) in NEIGHBOURS_8 {
+                let (nr, nc) = (r + dr, c + dc);
+                if nr < 0 || nc < 0 || nr >= rows || nc >= cols {
+                    continue;
+                }
+                let j = nr as usize * self.cols + nc as usize;
+                if self.done[j] || self.is_inflated_blocked(j) {
+                    continue;
+                }
+                let nd = d + if dr != 0 && dc != 0 { diag } else { straight };
+                if nd < self.field[j] {
+                    self.field[j] = nd;
+                    self.heap.push(Item(nd, j as u32));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn cell(&self, x: f64, y: f64) -> Option<usize> {
         let r = ((y - self.origin[1]) / self.resolution).floor();
         let c = ((x - self.origin[0]) / self.resolution).floor();
-        if r < 0.0 || c < 0.0 || r >= self.rows as f64 || c >= self.cols as f64 {
-            return f64::INFINITY;
+        if !(r >= 0.0 && c >= 0.0 && r < self.rows as f64 && c < self.cols as f64) {
+            return None;
         }
-        let v = self.field[r as usize * self.cols + c as usize] as f64;
-        (v - self.resolution * std::f64::consts::SQRT_2).max(0.0)
+        Some(r as usize * self.cols + c as usize)
+    }
+
+    /// The grid distance (m) from the goal to the cell holding `(x, y)`, minus one cell
+    /// diagonal for the continuous position inside the cells; infinite if unreachable or off
+    /// the grid. Settles cells as needed; `Err` when `deadline` passed first.
+    pub fn value_by(
+        &mut self,
+        x: f64,
+        y: f64,
+        deadline: Option<Instant>,
+    ) -> Result<f64, DeadlinePassed> {
+        let Some(i) = self.cell(x, y) else {
+            return Ok(f64::INFINITY);
+        };
+        self.settle(i, deadline)?;
+        let v = self.field[i] as f64;
+        Ok((v - self.resolution * std::f64::consts::SQRT_2).max(0.0))
+    }
+
+    /// [`Self::value_by`] without a deadline.
+    pub fn value(&mut self, x: f64, y: f64) -> f64 {
+        self.value_by(x, y, None).unwrap_or(f64::INFINITY)
     }
 
     /// Whether the cell holding `(x, y)` is reachable from the goal's.
-    pub fn reachable(&self, x: f64, y: f64) -> bool {
+    pub fn reachable(&mut self, x: f64, y: f64) -> bool {
         self.value(x, y).is_finite()
     }
 
-    /// The raw field (m), row-major like the grid.
+    /// Cells settled so far (the work done, kept across the queries of cached fields).
+    pub fn settled(&self) -> usize {
+        self.settled
+    }
+
+    /// The field (m), row-major like the grid: final where settled, an upper bound (or
+    /// infinity) elsewhere; after [`Self::compute`] final everywhere.
     pub fn field(&self) -> &[f32] {
         &self.field
     }

@@ -29,7 +29,7 @@ use crate::collision::{CollisionChecker, CollisionConfig, Footprint, FootprintTa
 use crate::curves::{advance, CurvePath, Dubins, ReedsShepp, Steer};
 use crate::error::{check_finite, check_non_negative, check_positive, PlannerError};
 use crate::grid::OccupancyGrid;
-use crate::heuristic::ObstacleHeuristic;
+use crate::heuristic::{DeadlinePassed, ObstacleHeuristic};
 use crate::lut::{CurveKind, LengthTable};
 
 /// How the robot may move.
@@ -137,6 +137,12 @@ pub struct HybridAStarConfig {
     /// Spacing (m) of the output poses (primitives are also collision-checked at
     /// `min(output_step, resolution/2)`).
     pub output_step: f64,
+    /// Shortest reversing segment (m) a path may hold, in the search and in the analytic
+    /// shots; dropped only when no path keeps it. Default the footprint length; 0 turns it off.
+    pub min_reverse_length: f64,
+    /// How often the bins are refined (cells and primitive length halved, heading bins
+    /// doubled) after an exhausted search before "search exhausted" is reported (default 2).
+    pub refinements: usize,
 }
 
 impl HybridAStarConfig {
@@ -178,6 +184,8 @@ impl HybridAStarConfig {
             goal_tolerance_xy: 0.1,
             goal_tolerance_theta: 5f64.to_radians(),
             output_step: 0.1,
+            min_reverse_length: footprint.length,
+            refinements: 2,
         }
     }
 
@@ -219,6 +227,13 @@ impl HybridAStarConfig {
         }
         check_non_negative("goal_tolerance_xy", self.goal_tolerance_xy)?;
         check_non_negative("goal_tolerance_theta", self.goal_tolerance_theta)?;
+        check_non_negative("min_reverse_length", self.min_reverse_length)?;
+        if self.refinements > 4 {
+            return Err(PlannerError::InvalidParameter {
+                name: "refinements",
+                reason: format!("must be in 0..=4, got {}", self.refinements),
+            });
+        }
         check_positive("output_step", self.output_step)
     }
 }
@@ -262,6 +277,10 @@ pub struct SearchStats {
     pub analytic_success: bool,
     /// Wall-clock time of the call.
     pub elapsed: Duration,
+    /// Of which the set-up before the first expansion (checker, distance transform, tables).
+    pub setup: Duration,
+    /// Refinement level of the last search run (0: the configured bins).
+    pub refinements: usize,
 }
 
 /// A search that found nothing: the reason and the counters.
@@ -339,6 +358,8 @@ struct Node {
     prim: u16,
     dir: i8,
     kappa: f64,
+    /// Length (m) driven in the current direction since the last switch.
+    run: f32,
     closed: bool,
 }
 
@@ -387,16 +408,31 @@ fn to_frame(p: [f64; 3], frame: [f64; 3]) -> [f64; 3] {
 struct Caches {
     table: Option<Arc<FootprintTable>>,
     sweep_table: Option<Arc<FootprintTable>>,
-    heuristic: Option<(u64, [u64; 2], Arc<ObstacleHeuristic>)>,
+    /// The last grid's checker, by grid fingerprint.
+    checker: Option<(u64, CollisionChecker)>,
+    /// The last (lazy, partly settled) Dijkstra field, by grid/inflation key and goal cell.
+    heuristic: Option<(u64, [u64; 2], ObstacleHeuristic)>,
 }
 
-/// The hybrid A* planner. Holds its configuration and caches (footprint table per resolution,
-/// Dijkstra field per grid and goal) behind a mutex, so `plan` takes `&self` and the planner
-/// can be shared between threads.
+/// The hybrid A* planner. Holds its configuration and caches (footprint tables per resolution,
+/// the last grid's checker and the last Dijkstra field per grid and goal) behind a mutex, so
+/// `plan` takes `&self` and the planner can be shared between threads.
 #[derive(Debug)]
 pub struct HybridAStar {
     config: HybridAStarConfig,
     caches: Mutex<Caches>,
+}
+
+/// A search the time budget stopped before it expanded anything.
+fn out_of_time(t0: Instant, setup: Duration) -> PlanResult {
+    Err(NoPath {
+        reason: NoPathReason::TimeLimit,
+        stats: SearchStats {
+            elapsed: t0.elapsed(),
+            setup,
+            ..SearchStats::default()
+        },
+    })
 }
 
 impl HybridAStar {
@@ -408,6 +444,7 @@ impl HybridAStar {
             caches: Mutex::new(Caches {
                 table: None,
                 sweep_table: None,
+                checker: None,
                 heuristic: None,
             }),
         })
@@ -424,10 +461,28 @@ impl HybridAStar {
         self.caches.lock().unwrap_or_else(|e| e.into_inner())
     }
 
+    fn out_of_time(&self, t0: Instant) -> bool {
+        t0.elapsed() > self.config.time_budget
+    }
+
     /// A collision checker for `grid` with this planner's footprint settings, reusing the cached
-    /// footprint table when the resolution is unchanged.
+    /// footprint table when the resolution is unchanged (and the last grid's checker when the
+    /// grid is the same).
     pub fn checker(&self, grid: OccupancyGrid) -> Result<CollisionChecker, PlannerError> {
+        let fp = grid.fingerprint();
+        self.checker_for(grid, fp)
+    }
+
+    fn checker_for(&self, grid: OccupancyGrid, fp: u64) -> Result<CollisionChecker, PlannerError> {
         let res = grid.geometry().resolution;
+        if let Some((f, ch)) = &self.caches().checker {
+            if *f == fp
+                && ch.geometry() == grid.geometry()
+                && *ch.config() == self.config.collision
+            {
+                return Ok(ch.clone());
+            }
+        }
         let cached = self.caches().table.clone();
         let table = match cached {
             Some(t) if t.resolution() == res && *t.config() == self.config.collision => t,
@@ -437,7 +492,9 @@ impl HybridAStar {
                 t
             }
         };
-        CollisionChecker::with_table(grid, table)
+        let ch = CollisionChecker::with_table(grid, table)?;
+        self.caches().checker = Some((fp, ch.clone()));
+        Ok(ch)
     }
 
     /// Plans from `start` to `goal` (`[x, y, θ]` of the rotation centre) on `grid`.
@@ -450,8 +507,38 @@ impl HybridAStar {
         start: [f64; 3],
         goal: [f64; 3],
     ) -> Result<PlanResult, PlannerError> {
-        let checker = self.checker(grid)?;
-        self.plan_with_checker(&checker, start, goal)
+        self.plan_since(grid, start, goal, Instant::now())
+    }
+
+    /// [`Self::plan`] for a call that began at `started` (for example before the caller built
+    /// `grid`): the time budget counts from then and covers every set-up step — the checker's
+    /// distance transform, the heuristic and the search. A budget already spent returns
+    /// [`NoPathReason::TimeLimit`] at once, before the start and goal are collision-checked.
+    pub fn plan_since(
+        &self,
+        grid: OccupancyGrid,
+        start: [f64; 3],
+        goal: [f64; 3],
+        started: Instant,
+    ) -> Result<PlanResult, PlannerError> {
+        check_finite("start", &start)?;
+        check_finite("goal", &goal)?;
+        let geom = *grid.geometry();
+        for (name, p) in [("start", start), ("goal", goal)] {
+            if !geom.contains(p[0], p[1]) {
+                return Err(PlannerError::OutsideGrid {
+                    name,
+                    x: p[0],
+                    y: p[1],
+                });
+            }
+        }
+        if self.out_of_time(started) {
+            return Ok(out_of_time(started, started.elapsed()));
+        }
+        let fp = grid.fingerprint();
+        let checker = self.checker_for(grid, fp)?;
+        self.plan_inner(&checker, fp, start, goal, started)
     }
 
     /// Like [`Self::plan`] with a prepared checker (its footprint settings are used as given).
@@ -462,6 +549,18 @@ impl HybridAStar {
         goal: [f64; 3],
     ) -> Result<PlanResult, PlannerError> {
         let t0 = Instant::now();
+        let fp = checker.grid().fingerprint();
+        self.plan_inner(checker, fp, start, goal, t0)
+    }
+
+    fn plan_inner(
+        &self,
+        checker: &CollisionChecker,
+        fp: u64,
+        start: [f64; 3],
+        goal: [f64; 3],
+        t0: Instant,
+    ) -> Result<PlanResult, PlannerError> {
         check_finite("start", &start)?;
         check_finite("goal", &goal)?;
         let geom = *checker.geometry();
@@ -482,10 +581,80 @@ impl HybridAStar {
                 });
             }
         }
-        let heur = self.obstacle_heuristic(checker, goal);
         let motion = self.sweep_checker(checker)?;
-        let mut search = Search::new(&self.config, &motion, &heur, start, goal, t0);
-        Ok(search.run())
+        if self.out_of_time(t0) {
+            return Ok(out_of_time(t0, t0.elapsed()));
+        }
+        let (key, cell) = self.heuristic_key(checker, fp, goal);
+        let cached = self.caches().heuristic.take();
+        let mut heur = match cached {
+            Some((f, c, h)) if f == key && c == cell => h,
+            _ => ObstacleHeuristic::new(checker, [goal[0], goal[1]]),
+        };
+        let result = self.search(&motion, &mut heur, start, goal, t0);
+        self.caches().heuristic = Some((key, cell, heur));
+        Ok(result)
+    }
+
+    /// The refinement ladder: the search at the configured bins (first with the minimum
+    /// reversing length, then without), and after an exhausted search again with every bin
+    /// halved, up to [`HybridAStarConfig::refinements`] times. Budgets and counters span all.
+    fn search(
+        &self,
+        motion: &CollisionChecker,
+        heur: &mut ObstacleHeuristic,
+        start: [f64; 3],
+        goal: [f64; 3],
+        t0: Instant,
+    ) -> PlanResult {
+        let cfg = &self.config;
+        let rule = (cfg.allow_reverse && cfg.min_reverse_length > 0.0)
+            .then_some(cfg.min_reverse_length);
+        let mut rungs: Vec<(usize, Option<f64>)> = Vec::new();
+        for level in 0..=cfg.refinements {
+            rungs.push((level, rule));
+            if rule.is_some() && (level == 0 || level == cfg.refinements) {
+                rungs.push((level, None));
+            }
+        }
+        let setup = t0.elapsed();
+        let mut total = SearchStats {
+            setup,
+            ..SearchStats::default()
+        };
+        let mut reason = NoPathReason::SearchExhausted;
+        for (level, min_reverse) in rungs {
+            let left = cfg.max_expansions.saturating_sub(total.expansions);
+            let mut s = Search::new(cfg, motion, heur, start, goal, t0, level, left);
+            s.min_reverse = min_reverse.unwrap_or(0.0);
+            let r = s.run();
+            let st = match &r {
+                Ok(p) => p.stats,
+                Err(np) => np.stats,
+            };
+            total.expansions += st.expansions;
+            total.nodes += st.nodes;
+            total.analytic_attempts += st.analytic_attempts;
+            total.analytic_success = st.analytic_success;
+            total.refinements = level;
+            total.elapsed = t0.elapsed();
+            match r {
+                Ok(mut plan) => {
+                    plan.stats = total;
+                    return Ok(plan);
+                }
+                Err(np) => {
+                    reason = np.reason;
+                    if reason != NoPathReason::SearchExhausted {
+                        break;
+                    }
+                }
+            }
+        }
+        Err(NoPath {
+            reason,
+            stats: total,
+        })
     }
 
     /// Spacing (m) and heading step (rad) at which motions are collision-checked.
@@ -530,18 +699,16 @@ impl HybridAStar {
         checker.with_other_table(table)
     }
 
-    /// Drops the cached Dijkstra field (for benchmarks that must not reuse it).
+    /// Drops the per-map caches: the last grid's checker and Dijkstra field (for benchmarks
+    /// that must not reuse them).
     pub fn clear_heuristic_cache(&self) {
-        self.caches().heuristic = None;
+        let mut c = self.caches();
+        c.heuristic = None;
+        c.checker = None;
     }
 
-    /// The cached Dijkstra field for this checker's grid and goal cell.
-    pub fn obstacle_heuristic(
-        &self,
-        checker: &CollisionChecker,
-        goal: [f64; 3],
-    ) -> Arc<ObstacleHeuristic> {
-        let fp = checker.grid().fingerprint()
+    fn heuristic_key(&self, checker: &CollisionChecker, fp: u64, goal: [f64; 3]) -> (u64, [u64; 2]) {
+        let key = fp
             ^ checker
                 .config()
                 .inscribed_radius_about_rotation_centre()
@@ -549,33 +716,50 @@ impl HybridAStar {
                 .rotate_left(17)
             ^ u64::from(checker.config().unknown_is_occupied)
             ^ (u64::from(checker.config().outside_is_occupied) << 1);
-        let g = checker.geometry();
-        let cell = g.cell_signed(goal[0], goal[1]);
-        let key = [cell.0 as u64, cell.1 as u64];
-        if let Some((f, k, h)) = &self.caches().heuristic {
-            if *f == fp && *k == key {
-                return h.clone();
-            }
-        }
-        let h = Arc::new(ObstacleHeuristic::compute(checker, [goal[0], goal[1]]));
-        self.caches().heuristic = Some((fp, key, h.clone()));
-        h
+        let cell = checker.geometry().cell_signed(goal[0], goal[1]);
+        (key, [cell.0 as u64, cell.1 as u64])
+    }
+
+    /// The whole Dijkstra field for this checker's grid and goal cell (every reachable cell
+    /// settled); the search itself settles only what it needs.
+    pub fn obstacle_heuristic(
+        &self,
+        checker: &CollisionChecker,
+        goal: [f64; 3],
+    ) -> ObstacleHeuristic {
+        ObstacleHeuristic::compute(checker, [goal[0], goal[1]])
     }
 }
+
+/// Lengths of each motion's primitives relative to the nominal step, shortest first: longer
+/// ones are used where the nominal one ends in its own bin, shorter ones where it collides.
+const LENGTH_SCALES: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
+/// Analytic candidates (cheapest first) collision-checked per shot.
+const SHOTS_PER_EXPANSION: usize = 3;
 
 struct Search<'a> {
     cfg: &'a HybridAStarConfig,
     checker: &'a CollisionChecker,
-    heur: &'a ObstacleHeuristic,
+    heur: &'a mut ObstacleHeuristic,
     start: [f64; 3],
     goal: [f64; 3],
     t0: Instant,
+    deadline: Option<Instant>,
     prims: Vec<Primitive>,
+    /// Per motion (direction, curvature), its primitives' indices, longest first.
+    families: Vec<Vec<usize>>,
     kappa_max: f64,
     radius: f64,
     curve: CurveKind,
     nh_euclid_only: bool,
     check_step: f64,
+    /// Bin size (m), bins per grid cell side and heading bins at this refinement level.
+    bin_cell: f64,
+    sub: usize,
+    heading_bins: usize,
+    max_expansions: usize,
+    /// Shortest allowed reversing segment (m); 0 when unconstrained.
+    min_reverse: f64,
     nodes: Vec<Node>,
     map: FxMap<u64, u32>,
     open: BinaryHeap<QItem>,
@@ -583,84 +767,67 @@ struct Search<'a> {
 }
 
 impl<'a> Search<'a> {
+    #[allow(clippy::too_many_arguments)]
     fn new(
         cfg: &'a HybridAStarConfig,
         checker: &'a CollisionChecker,
-        heur: &'a ObstacleHeuristic,
+        heur: &'a mut ObstacleHeuristic,
         start: [f64; 3],
         goal: [f64; 3],
         t0: Instant,
+        level: usize,
+        max_expansions: usize,
     ) -> Self {
         let res = checker.geometry().resolution;
+        let sub = 1usize << level;
         let kappa_max = cfg.model.max_curvature();
         let check_step = (0.25 * res).min(0.5 * cfg.output_step);
         let step = if cfg.step_length > 0.0 {
             cfg.step_length
         } else {
             1.5 * res * std::f64::consts::SQRT_2
-        };
+        } / sub as f64;
         let mut prims = Vec::new();
+        let mut families = Vec::new();
         let dirs: &[i8] = if cfg.allow_reverse { &[1, -1] } else { &[1] };
         let k = cfg.curvature_steps as i32;
         let max_dth = 2.5f64.to_radians();
         for &dir in dirs {
             for i in -k..=k {
                 let kappa = kappa_max * i as f64 / k as f64;
-                let n = ((step / check_step).ceil() as usize)
-                    .max((step * kappa.abs() / max_dth).ceil() as usize)
-                    .max(1);
-                let at = |s: f64| {
-                    if kappa.abs() < 1e-12 {
-                        advance([0.0; 3], Steer::Straight, s, 1.0)
-                    } else {
-                        let r = 1.0 / kappa.abs();
-                        let steer = if kappa > 0.0 {
-                            Steer::Left
-                        } else {
-                            Steer::Right
-                        };
-                        advance([0.0; 3], steer, s, r)
+                let mut family = Vec::new();
+                for v in LENGTH_SCALES {
+                    let len = step * v;
+                    if v < 1.0 && len < check_step {
+                        continue;
                     }
-                };
-                let sub = (1..=n)
-                    .map(|j| at(step * j as f64 / n as f64 * dir as f64))
-                    .collect();
-                let m = ((step / cfg.output_step).ceil() as usize)
-                    .max((step * kappa.abs() / 5f64.to_radians()).ceil() as usize)
-                    .max(1);
-                let out = (1..=m)
-                    .map(|j| at(step * j as f64 / m as f64 * dir as f64))
-                    .collect();
-                let mut cost = step * if dir < 0 { cfg.costs.reverse } else { 1.0 };
-                cost += cfg.costs.steering * step * kappa.abs() / kappa_max;
-                let sub: Vec<[f64; 3]> = sub;
-                prims.push(Primitive {
-                    dir,
-                    kappa,
-                    length: step,
-                    sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
-                    sub,
-                    out,
-                    cost,
-                });
+                    family.push(prims.len());
+                    prims.push(Primitive::arc(cfg, dir, kappa, kappa_max, len, check_step));
+                }
+                families.push(family);
             }
         }
         if cfg.model.turns_in_place() {
             for sign in [1.0, -1.0] {
-                let turn = sign * cfg.turn_in_place_step;
-                let n = (cfg.turn_in_place_step / max_dth).ceil().max(1.0) as usize;
-                let sub: Vec<[f64; 3]> = (1..=n)
-                    .map(|j| [0.0, 0.0, turn * j as f64 / n as f64])
-                    .collect();
-                prims.push(Primitive {
-                    dir: 0,
-                    kappa: 0.0,
-                    length: 0.0,
-                    out: sub.clone(),
-                    sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
-                    sub,
-                    cost: cfg.costs.turn_in_place * cfg.turn_in_place_step,
-                });
+                let mut family = Vec::new();
+                for v in LENGTH_SCALES {
+                    let turn = sign * cfg.turn_in_place_step * v;
+                    let n = (turn.abs() / max_dth).ceil().max(1.0) as usize;
+                    let sub: Vec<[f64; 3]> = (1..=n)
+                        .map(|j| [0.0, 0.0, turn * j as f64 / n as f64])
+                        .collect();
+                    family.push(prims.len());
+                    prims.push(Primitive {
+                        dir: 0,
+                        kappa: 0.0,
+                        length: 0.0,
+                        out: sub.clone(),
+                        sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
+                        sub,
+                        cost: cfg.costs.turn_in_place * turn.abs(),
+                    });
+                }
+                families.push(family);
             }
         }
         let curve = if cfg.allow_reverse {
@@ -675,12 +842,19 @@ impl<'a> Search<'a> {
             start,
             goal,
             t0,
+            deadline: t0.checked_add(cfg.time_budget),
             prims,
+            families,
             kappa_max,
             radius: 1.0 / kappa_max,
             curve,
             nh_euclid_only: cfg.model.turns_in_place(),
             check_step,
+            bin_cell: res / sub as f64,
+            sub,
+            heading_bins: cfg.heading_bins * sub,
+            max_expansions,
+            min_reverse: 0.0,
             nodes: Vec::new(),
             map: FxMap::default(),
             open: BinaryHeap::new(),
@@ -690,26 +864,28 @@ impl<'a> Search<'a> {
 
     fn bin_key(&self, p: [f64; 3]) -> Option<u64> {
         let g = self.checker.geometry();
-        let (r, c) = g.cell_signed(p[0], p[1]);
-        if !g.in_bounds(r, c) {
+        let r = ((p[1] - g.origin[1]) / self.bin_cell).floor();
+        let c = ((p[0] - g.origin[0]) / self.bin_cell).floor();
+        let (rows, cols) = ((g.rows * self.sub) as f64, (g.cols * self.sub) as f64);
+        if !(r >= 0.0 && c >= 0.0 && r < rows && c < cols) {
             return None;
         }
-        let nb = self.cfg.heading_bins;
+        let nb = self.heading_bins;
         let hb = ((p[2].rem_euclid(TAU) / TAU) * nb as f64).floor() as usize % nb;
-        Some(((r as u64 * g.cols as u64) + c as u64) * nb as u64 + hb as u64)
+        Some(((r as u64 * cols as u64) + c as u64) * nb as u64 + hb as u64)
     }
 
-    fn heuristic(&self, p: [f64; 3]) -> f64 {
-        let h2 = self.heur.value(p[0], p[1]);
+    fn heuristic(&mut self, p: [f64; 3]) -> Result<f64, DeadlinePassed> {
+        let h2 = self.heur.value_by(p[0], p[1], self.deadline)?;
         if !h2.is_finite() {
-            return f64::INFINITY;
+            return Ok(f64::INFINITY);
         }
         let hn = if self.nh_euclid_only {
             ((p[0] - self.goal[0]).powi(2) + (p[1] - self.goal[1]).powi(2)).sqrt()
         } else {
             LengthTable::get(self.curve).length(to_frame(p, self.goal), self.radius)
         };
-        self.cfg.heuristic_weight * h2.max(hn)
+        Ok(self.cfg.heuristic_weight * h2.max(hn))
     }
 
     fn no_path(&mut self, reason: NoPathReason) -> PlanResult {
@@ -721,9 +897,16 @@ impl<'a> Search<'a> {
         })
     }
 
+    /// Whether a reversing run of `run` metres may end here.
+    fn reverse_run_ok(&self, run: f64) -> bool {
+        run <= 0.0 || run + 1e-9 >= self.min_reverse
+    }
+
     fn run(&mut self) -> PlanResult {
-        if !self.heur.reachable(self.start[0], self.start[1]) {
-            return self.no_path(NoPathReason::Disconnected);
+        match self.heur.value_by(self.start[0], self.start[1], self.deadline) {
+            Err(DeadlinePassed) => return self.no_path(NoPathReason::TimeLimit),
+            Ok(h) if !h.is_finite() => return self.no_path(NoPathReason::Disconnected),
+            Ok(_) => {}
         }
         let Some(k0) = self.bin_key(self.start) else {
             return self.no_path(NoPathReason::Disconnected);
@@ -735,10 +918,13 @@ impl<'a> Search<'a> {
             prim: 0,
             dir: 0,
             kappa: 0.0,
+            run: 0.0,
             closed: false,
         });
         self.map.insert(k0, 0);
-        let h0 = self.heuristic(self.start);
+        let Ok(h0) = self.heuristic(self.start) else {
+            return self.no_path(NoPathReason::TimeLimit);
+        };
         self.open.push(QItem {
             f: h0,
             h: h0,
@@ -751,7 +937,7 @@ impl<'a> Search<'a> {
                 continue;
             }
             self.nodes[ni].closed = true;
-            if self.stats.expansions >= self.cfg.max_expansions {
+            if self.stats.expansions >= self.max_expansions {
                 return self.no_path(NoPathReason::ExpansionLimit);
             }
             if self.stats.expansions.is_multiple_of(16) && self.t0.elapsed() > self.cfg.time_budget
@@ -760,11 +946,13 @@ impl<'a> Search<'a> {
             }
             self.stats.expansions += 1;
             let node = self.nodes[ni];
-            // goal within tolerance?
+            // goal within tolerance (and not ending on a too short reversing run)?
             let p = node.pose;
             let dxy = ((p[0] - self.goal[0]).powi(2) + (p[1] - self.goal[1]).powi(2)).sqrt();
             let dth = crate::collision::angle_diff(p[2], self.goal[2]).abs();
-            if dxy <= self.cfg.goal_tolerance_xy && dth <= self.cfg.goal_tolerance_theta {
+            let run_ok = node.dir >= 0 || self.reverse_run_ok(f64::from(node.run));
+            if dxy <= self.cfg.goal_tolerance_xy && dth <= self.cfg.goal_tolerance_theta && run_ok
+            {
                 return Ok(self.reconstruct(ni, None));
             }
             // analytic expansion
@@ -774,27 +962,75 @@ impl<'a> Search<'a> {
             if since_shot >= interval {
                 since_shot = 0;
                 self.stats.analytic_attempts += 1;
-                if let Some(path) = self.analytic_shot(p) {
+                if let Some(path) = self.analytic_shot(&node) {
                     self.stats.analytic_success = true;
                     return Ok(self.reconstruct(ni, Some(path)));
                 }
             }
-            self.expand(ni);
+            if self.expand(ni).is_err() {
+                return self.no_path(NoPathReason::TimeLimit);
+            }
         }
         self.no_path(NoPathReason::SearchExhausted)
     }
 
-    fn analytic_shot(&self, p: [f64; 3]) -> Option<CurvePath> {
-        let path = match self.curve {
+    /// The search cost of driving `path` from a node that arrived with direction `dir`:
+    /// length (reverse multiplied), steering on the arcs and a switch penalty per change of
+    /// direction, including the change at the join. `None` when the path holds a reversing run
+    /// shorter than the minimum (a run carried in from the node counts, `run` metres).
+    fn shot_cost(&self, dir: i8, run: f64, path: &CurvePath) -> Option<f64> {
+        let c = &self.cfg.costs;
+        let (mut cost, mut prev, mut rev) = (0.0, dir, if dir < 0 { run } else { 0.0 });
+        for seg in path.segments.iter().filter(|s| s.length.abs() > 1e-12) {
+            let d: i8 = if seg.length < 0.0 { -1 } else { 1 };
+            let l = seg.length.abs();
+            cost += l * if d < 0 { c.reverse } else { 1.0 };
+            if seg.steer != Steer::Straight {
+                cost += c.steering * l;
+            }
+            if prev != 0 && prev != d {
+                cost += c.direction_switch;
+            }
+            if d < 0 {
+                rev += l;
+            } else {
+                if !self.reverse_run_ok(rev) {
+                    return None;
+                }
+                rev = 0.0;
+            }
+            prev = d;
+        }
+        self.reverse_run_ok(rev).then_some(cost)
+    }
+
+    /// The cheapest collision-free analytic path from `node` to the goal among the
+    /// [`SHOTS_PER_EXPANSION`] cheapest candidates (by [`Self::shot_cost`]), if any.
+    fn analytic_shot(&self, node: &Node) -> Option<CurvePath> {
+        let p = node.pose;
+        let mut cands: Vec<(f64, CurvePath)> = match self.curve {
             CurveKind::ReedsShepp => ReedsShepp::new(self.radius)
                 .ok()?
-                .shortest_unchecked(p, self.goal),
-            CurveKind::Dubins => Dubins::new(self.radius)
+                .all_paths(p, self.goal)
+                .ok()?,
+            CurveKind::Dubins => vec![Dubins::new(self.radius)
                 .ok()?
-                .shortest_unchecked(p, self.goal),
-        };
-        // collision-check along the path in driving order; the goal itself was checked with
-        // the nominal footprint, the poses before it with the swept one
+                .shortest_unchecked(p, self.goal)],
+        }
+        .into_iter()
+        .filter_map(|c| Some((self.shot_cost(node.dir, f64::from(node.run), &c)?, c)))
+        .collect();
+        cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+        cands
+            .into_iter()
+            .take(SHOTS_PER_EXPANSION)
+            .map(|(_, c)| c)
+            .find(|c| !c.segments.is_empty() && self.curve_free(p, c))
+    }
+
+    /// Collision check along `path` from `p` in driving order; the goal itself was checked
+    /// with the nominal footprint, the poses before it with the swept one.
+    fn curve_free(&self, p: [f64; 3], path: &CurvePath) -> bool {
         let last_seg = path.segments.iter().rposition(|s| s.length.abs() > 1e-12);
         let mut q = p;
         for (si, seg) in path.segments.iter().enumerate() {
@@ -818,12 +1054,12 @@ impl<'a> Search<'a> {
                 let s = seg.length * k as f64 / n as f64;
                 let r = advance(q, seg.steer, s, self.radius);
                 if self.checker.collides(r[0], r[1], r[2]) {
-                    return None;
+                    return false;
                 }
             }
             q = advance(q, seg.steer, seg.length, self.radius);
         }
-        Some(path)
+        true
     }
 
     /// Whether every sub-pose of `prim` from `base` (with `(sin, cos)` of its heading) is free.
@@ -844,74 +1080,132 @@ impl<'a> Search<'a> {
         !(0..n - 1).any(at)
     }
 
-    fn expand(&mut self, ni: usize) {
+    /// Creates the successors of node `ni`. Per motion, the longest primitive that is free is
+    /// used; shorter ones are tried only when the longer one collides (or leaves the grid), and
+    /// never one that stays in the node's bin.
+    fn expand(&mut self, ni: usize) -> Result<(), DeadlinePassed> {
+        let prims = std::mem::take(&mut self.prims);
+        let families = std::mem::take(&mut self.families);
+        let r = self.expand_with(ni, &prims, &families);
+        self.prims = prims;
+        self.families = families;
+        r
+    }
+
+    fn expand_with(
+        &mut self,
+        ni: usize,
+        prims: &[Primitive],
+        families: &[Vec<usize>],
+    ) -> Result<(), DeadlinePassed> {
         let node = self.nodes[ni];
         let parent_key = self.bin_key(node.pose);
         let base_sc = node.pose[2].sin_cos();
-        for (pi, prim) in self.prims.iter().enumerate() {
-            if !self.cfg.allow_reverse && prim.dir < 0 {
-                continue;
-            }
-            let Some(last) = prim.sub.last() else {
-                continue;
-            };
-            let end = compose(node.pose, *last);
-            let Some(key) = self.bin_key(end) else {
+        for family in families {
+            // the nominal primitive, or the first longer one that leaves the node's bin
+            let nominal = family.len().saturating_sub(3);
+            let Some(mut v) = (nominal..family.len()).find(|&v| {
+                let end = prims[family[v]].sub.last().map(|d| compose(node.pose, *d));
+                end.is_none_or(|e| self.bin_key(e) != parent_key)
+            }) else {
                 continue;
             };
-            if Some(key) == parent_key {
-                continue;
-            }
-            let existing = self.map.get(&key).copied();
-            if let Some(e) = existing {
-                if self.nodes[e as usize].closed {
-                    continue;
+            loop {
+                let pi = family[v];
+                let prim = &prims[pi];
+                let moving = prim.dir != 0;
+                if self.min_reverse > 0.0
+                    && node.dir < 0
+                    && prim.dir > 0
+                    && !self.reverse_run_ok(f64::from(node.run))
+                {
+                    break;
                 }
-            }
-            // cost
-            let mut g = node.g + prim.cost;
-            let moving = prim.dir != 0;
-            if node.parent != NO_PARENT && node.dir != 0 && moving && node.dir != prim.dir {
-                g += self.cfg.costs.direction_switch;
-            }
-            if moving && node.dir != 0 {
-                g += self.cfg.costs.steering_change * (prim.kappa - node.kappa).abs()
-                    / self.kappa_max;
-            }
-            if let Some(e) = existing {
-                if self.nodes[e as usize].g <= g {
-                    continue;
+                let Some(last) = prim.sub.last() else {
+                    break;
+                };
+                let end = compose(node.pose, *last);
+                let key = self.bin_key(end);
+                if key == parent_key {
+                    break; // shorter ones stay in the bin too
                 }
+                // the next shorter primitive, tried when this one collides or leaves the grid
+                let shorter = v.checked_sub(1);
+                let Some(key) = key else {
+                    match shorter {
+                        Some(s) => {
+                            v = s;
+                            continue;
+                        }
+                        None => break,
+                    }
+                };
+                let existing = self.map.get(&key).copied();
+                if let Some(e) = existing {
+                    if self.nodes[e as usize].closed {
+                        break;
+                    }
+                }
+                // cost
+                let mut g = node.g + prim.cost;
+                if node.parent != NO_PARENT && node.dir != 0 && moving && node.dir != prim.dir {
+                    g += self.cfg.costs.direction_switch;
+                }
+                if moving && node.dir != 0 {
+                    g += self.cfg.costs.steering_change * (prim.kappa - node.kappa).abs()
+                        / self.kappa_max;
+                }
+                if let Some(e) = existing {
+                    if self.nodes[e as usize].g <= g {
+                        break;
+                    }
+                }
+                // collision: the end pose first (most likely to collide), then the rest
+                if !self.motion_free(node.pose, base_sc, prim) {
+                    match shorter {
+                        Some(s) => {
+                            v = s;
+                            continue;
+                        }
+                        None => break,
+                    }
+                }
+                let h = self.heuristic(end)?;
+                if !h.is_finite() {
+                    break;
+                }
+                let run = if !moving {
+                    node.run
+                } else if prim.dir == node.dir {
+                    node.run + prim.length as f32
+                } else {
+                    prim.length as f32
+                };
+                let idx = self.nodes.len() as u32;
+                self.nodes.push(Node {
+                    pose: end,
+                    g,
+                    parent: ni as u32,
+                    prim: pi as u16,
+                    dir: if moving { prim.dir } else { node.dir },
+                    kappa: if moving { prim.kappa } else { node.kappa },
+                    run,
+                    closed: false,
+                });
+                if let Some(e) = existing {
+                    // the old node stays in the heap but is marked closed so it is skipped
+                    self.nodes[e as usize].closed = true;
+                }
+                self.map.insert(key, idx);
+                self.open.push(QItem {
+                    f: g + h,
+                    h,
+                    node: idx,
+                });
+                break;
             }
-            // collision: the end pose first (most likely to collide), then the rest in order
-            if !self.motion_free(node.pose, base_sc, prim) {
-                continue;
-            }
-            let h = self.heuristic(end);
-            if !h.is_finite() {
-                continue;
-            }
-            let idx = self.nodes.len() as u32;
-            self.nodes.push(Node {
-                pose: end,
-                g,
-                parent: ni as u32,
-                prim: pi as u16,
-                dir: if moving { prim.dir } else { node.dir },
-                kappa: if moving { prim.kappa } else { node.kappa },
-                closed: false,
-            });
-            if let Some(e) = existing {
-                // the old node stays in the heap but is marked closed so it is skipped
-                self.nodes[e as usize].closed = true;
-            }
-            self.map.insert(key, idx);
-            self.open.push(QItem {
-                f: g + h,
-                h,
-                node: idx,
-            });
         }
+        Ok(())
     }
 
     fn reconstruct(&mut self, last: usize, shot: Option<CurvePath>) -> Plan {
@@ -936,27 +1230,20 @@ impl<'a> Search<'a> {
             }
             length += prim.length;
         }
-        let mut cost = self.nodes[last].g;
+        let end = self.nodes[last];
+        let mut cost = end.g;
         if let Some(path) = shot {
-            let from = self.nodes[last].pose;
-            let samples = path.sample(from, out_step);
+            let samples = path.sample(end.pose, out_step);
             for s in samples.iter().skip(1) {
                 poses.push(s.pose);
                 dirs.push(s.direction);
             }
             length += path.length();
-            let mut prev_dir = self.nodes[last].dir;
-            for seg in &path.segments {
-                if seg.length.abs() <= 1e-12 {
-                    continue;
-                }
-                let d: i8 = if seg.length < 0.0 { -1 } else { 1 };
-                cost += seg.length.abs() * if d < 0 { self.cfg.costs.reverse } else { 1.0 };
-                if prev_dir != 0 && prev_dir != d {
-                    cost += self.cfg.costs.direction_switch;
-                }
-                prev_dir = d;
-            }
+            // the min-reverse rule is off here when the shot passed it anyway: cost only
+            let saved = self.min_reverse;
+            self.min_reverse = 0.0;
+            cost += self.shot_cost(end.dir, 0.0, &path).unwrap_or(0.0);
+            self.min_reverse = saved;
         }
         if dirs.len() > 1 {
             dirs[0] = dirs[1];
@@ -969,6 +1256,56 @@ impl<'a> Search<'a> {
             length,
             cost,
             stats: self.stats,
+        }
+    }
+}
+
+impl Primitive {
+    /// An arc (straight for `kappa = 0`) of `len` metres driven in direction `dir`.
+    fn arc(
+        cfg: &HybridAStarConfig,
+        dir: i8,
+        kappa: f64,
+        kappa_max: f64,
+        len: f64,
+        check_step: f64,
+    ) -> Self {
+        let max_dth = 2.5f64.to_radians();
+        let at = |s: f64| {
+            if kappa.abs() < 1e-12 {
+                advance([0.0; 3], Steer::Straight, s, 1.0)
+            } else {
+                let r = 1.0 / kappa.abs();
+                let steer = if kappa > 0.0 {
+                    Steer::Left
+                } else {
+                    Steer::Right
+                };
+                advance([0.0; 3], steer, s, r)
+            }
+        };
+        let n = ((len / check_step).ceil() as usize)
+            .max((len * kappa.abs() / max_dth).ceil() as usize)
+            .max(1);
+        let sub: Vec<[f64; 3]> = (1..=n)
+            .map(|j| at(len * j as f64 / n as f64 * dir as f64))
+            .collect();
+        let m = ((len / cfg.output_step).ceil() as usize)
+            .max((len * kappa.abs() / 5f64.to_radians()).ceil() as usize)
+            .max(1);
+        let out = (1..=m)
+            .map(|j| at(len * j as f64 / m as f64 * dir as f64))
+            .collect();
+        let mut cost = len * if dir < 0 { cfg.costs.reverse } else { 1.0 };
+        cost += cfg.costs.steering * len * kappa.abs() / kappa_max;
+        Self {
+            dir,
+            kappa,
+            length: len,
+            sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
+            sub,
+            out,
+            cost,
         }
     }
 }

@@ -6,10 +6,14 @@
 //! goal's x-axis swaps left and right turns without changing any length, only `Δy ≥ 0` is stored.
 //! Look-ups interpolate trilinearly (periodic in θ). Outside the table the Euclidean distance is
 //! returned, a lower bound that the true length exceeds by at most a few radii, which the 2-D
-//! obstacle term dominates at such distances anyway. Each table is built once per process, on
-//! first use (about a tenth of a second in release builds).
+//! obstacle term dominates at such distances anyway. Each table is process-wide and filled
+//! lazily: an entry is computed exactly the first time a look-up needs it (the whole table took
+//! about 3 s on a loaded 2-core machine, which made a process's first plan slow), so a search
+//! pays only for the entries near its goal. Entries are atomics written with the same value by
+//! whichever thread gets there first, so the table needs no lock.
 
 use std::f64::consts::TAU;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::OnceLock;
 
 use crate::curves::{unit_dubins_length, unit_rs_length};
@@ -36,7 +40,8 @@ pub struct LengthTable {
     kind: CurveKind,
     nx: usize,
     ny: usize,
-    values: Vec<f32>,
+    /// `f32` bits; NaN until computed.
+    values: Vec<AtomicU32>,
 }
 
 static RS_TABLE: OnceLock<LengthTable> = OnceLock::new();
@@ -54,23 +59,30 @@ impl LengthTable {
     fn build(kind: CurveKind) -> Self {
         let nx = (2.0 * EXTENT / STEP).round() as usize + 1;
         let ny = (EXTENT / STEP).round() as usize + 1;
-        let mut values = Vec::with_capacity(nx * ny * HEADINGS);
-        for ix in 0..nx {
-            let x = -EXTENT + ix as f64 * STEP;
-            for iy in 0..ny {
-                let y = iy as f64 * STEP;
-                for it in 0..HEADINGS {
-                    let th = it as f64 * TAU / HEADINGS as f64;
-                    values.push(exact_unit(kind, [x, y, th]) as f32);
-                }
-            }
-        }
+        let values = (0..nx * ny * HEADINGS)
+            .map(|_| AtomicU32::new(f32::NAN.to_bits()))
+            .collect();
         Self {
             kind,
             nx,
             ny,
             values,
         }
+    }
+
+    /// Entry `(ix, iy, it)`, computed on first use.
+    fn entry(&self, ix: usize, iy: usize, it: usize) -> f64 {
+        let slot = &self.values[(ix * self.ny + iy) * HEADINGS + it];
+        let v = f32::from_bits(slot.load(Ordering::Relaxed));
+        if !v.is_nan() {
+            return v as f64;
+        }
+        let x = -EXTENT + ix as f64 * STEP;
+        let y = iy as f64 * STEP;
+        let th = it as f64 * TAU / HEADINGS as f64;
+        let v = exact_unit(self.kind, [x, y, th]) as f32;
+        slot.store(v.to_bits(), Ordering::Relaxed);
+        v as f64
     }
 
     /// Which family this table holds.
@@ -103,7 +115,7 @@ impl LengthTable {
         let it = it % HEADINGS;
         let (ax, ay, at) = (fx - ix as f64, fy - iy as f64, ft - ft.floor());
         let it1 = (it + 1) % HEADINGS;
-        let v = |i: usize, j: usize, k: usize| self.values[(i * self.ny + j) * HEADINGS + k] as f64;
+        let v = |i: usize, j: usize, k: usize| self.entry(i, j, k);
         let mut acc = 0.0;
         for (i, wx) in [(ix, 1.0 - ax), (ix + 1, ax)] {
             for (j, wy) in [(iy, 1.0 - ay), (iy + 1, ay)] {

@@ -9,7 +9,7 @@
 //! (`0` free, `255` unknown, anything else occupied) and bool (`True` occupied).
 
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use numpy::ndarray::{ArrayView2, ArrayViewD, Ix2};
 use numpy::{
@@ -456,6 +456,8 @@ impl Summary {
         d.set_item("analytic_attempts", self.stats.analytic_attempts)?;
         d.set_item("analytic_success", self.stats.analytic_success)?;
         d.set_item("elapsed", self.stats.elapsed.as_secs_f64())?;
+        d.set_item("setup", self.stats.setup.as_secs_f64())?;
+        d.set_item("refinements", self.stats.refinements)?;
         d.set_item("goal", self.goal.map(|g| (g[0], g[1], g[2])))?;
         Ok(d)
     }
@@ -518,6 +520,7 @@ impl PyHybridAStar {
         start: &Bound<'_, PyAny>,
         goal: &Bound<'_, PyAny>,
     ) -> PyResult<(Option<Vec<[f64; 3]>>, Summary)> {
+        let started = Instant::now();
         let input = GridInput::new(grid, origin, resolution)?;
         let (start, goal) = (pose3(start, "start")?, pose3(goal, "goal")?);
         let view = input.array.view()?;
@@ -525,7 +528,9 @@ impl PyHybridAStar {
         let result = py
             .detach(|| -> Result<PlanResult, String> {
                 let g = view.grid(geometry, threshold)?;
-                planner.plan(g, start, goal).map_err(|e| e.to_string())
+                planner
+                    .plan_since(g, start, goal, started)
+                    .map_err(|e| e.to_string())
             })
             .map_err(PyValueError::new_err)?;
         let (poses, summary) = split(result, Some(goal));
@@ -646,7 +651,8 @@ impl PyHybridAStar {
         turn_in_place_cost = 0.5, heuristic_weight = 1.5, analytic_scale = 5.0,
         max_expansions = 200_000, time_budget = 2.0, goal_tolerance_xy = 0.1,
         goal_tolerance_theta = 5f64.to_radians(), output_step = 0.1,
-        unknown_is_occupied = true, outside_is_occupied = true, occupied_threshold = 0.5))]
+        unknown_is_occupied = true, outside_is_occupied = true, occupied_threshold = 0.5,
+        min_reverse_length = None, refinements = 2))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -677,6 +683,8 @@ impl PyHybridAStar {
         unknown_is_occupied: bool,
         outside_is_occupied: bool,
         occupied_threshold: f64,
+        min_reverse_length: Option<f64>,
+        refinements: usize,
     ) -> PyResult<Self> {
         let robot = robot.map(|r| r.inner);
         let zero = PyFloat::new(py, 0.0).into_any();
@@ -734,6 +742,8 @@ impl PyHybridAStar {
             goal_tolerance_xy,
             goal_tolerance_theta,
             output_step,
+            min_reverse_length: min_reverse_length.unwrap_or(fp.length),
+            refinements,
         };
         let inner = HybridAStar::new(config).map_err(config_error)?;
         Ok(Self {
