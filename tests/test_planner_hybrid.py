@@ -16,24 +16,29 @@ import octopath as op
 from tests.test_planner import brute_collides, densify, validate
 from tests.test_planner_maps import BenchMap, fill_rect, narrow_corridor, s_wall
 
-CAR = {"car_min_turning_radius": 4.39, "footprint": (4.3, 2.0), "center_offset": 1.15,
+# the issue's car, 4 cm narrower so that the known path out of the tight bay below is free by
+# 2 cm a side rather than by rounding
+CAR = {"car_min_turning_radius": 4.39, "footprint": (4.3, 1.96), "center_offset": 1.15,
        "safety_margin": 0.0}  # fmt: skip
 SLOW_OK = {"time_budget": 60.0}
 
 
 def parking_lot(res: float) -> BenchMap:
     """The issue's lot: 100 x 100 m, rows of 2.5 x 5 m bays holding 4.3 x 2 m cars, 7 m
-    aisles; bay (20, y=44) is empty and the start is a car parked nose-in there (rear axle 1 m
-    from the back), between two parked cars, 0.25 m from each."""
+    aisles. Bay (20, y=44) is empty; its left neighbour is parked 0.55 m off-centre towards
+    it, leaving 2 m at 0.5 m cells. The start is a car parked nose-in there (rear axle 1 m
+    from the back), 2 cm from the cells of both neighbours."""
     n = int(round(100 / res))
     m = BenchMap("parking", np.zeros((n, n), np.uint8), (0.0, 0.0), res, (0, 0, 0), (0, 0, 0))
+    shift = {19: 0.55}
     for y0 in (10.0, 27.0, 44.0, 61.0, 78.0):
         for k in range(4, 36):
             for ys in (y0, y0 + 5.0):
                 if (k, ys) != (20, 44.0):
-                    fill_rect(m, k * 2.5 + 0.25, ys + 0.35, k * 2.5 + 2.25, ys + 4.65)
-    m.start = (51.25, 48.65 - 1.0, -math.pi / 2)  # nose towards the aisle below
-    m.goal = (51.25, 40.5, -math.pi / 2)
+                    dx = shift.get(k, 0.0) if ys == 44.0 else 0.0
+                    fill_rect(m, k * 2.5 + 0.25 + dx, ys + 0.35, k * 2.5 + 2.25 + dx, ys + 4.65)
+    m.start = (51.5, 48.65 - 1.0, -math.pi / 2)  # nose towards the aisle below
+    m.goal = (51.5, 40.5, -math.pi / 2)
     return m
 
 
@@ -80,7 +85,7 @@ def reverse_runs(poses: np.ndarray, directions: np.ndarray) -> list[float]:
 def test_tight_start_between_parked_cars(res, step):
     m = parking_lot(res)
     known = straight(m.start, m.goal)  # drive straight out of the bay
-    assert not brute_collides(m, known, 4.3, 2.0, 1.15, 0.0).any()
+    assert not brute_collides(m, known, 4.3, 1.96, 1.15, 0.0).any()
     for goal in (m.goal, (80.0, 40.5, 0.0)):  # the aisle in front, then down the aisle
         m.goal = goal
         planner = op.HybridAStar(**CAR, step_length=step, **SLOW_OK)
@@ -147,35 +152,39 @@ def test_replanning_on_the_same_map_reuses_its_set_up():
 
 
 def test_analytic_shot_pays_for_reversing():
-    """Goal 5 m straight behind: the shortest Reeds-Shepp path reverses 5 m; when reversing
-    costs 10x, a forward-only candidate is cheaper and the shot must take it."""
+    """A goal to the left, facing back: the shortest Reeds-Shepp path (5.1 m) reverses; when
+    reversing costs 10x, a forward-only candidate (a Dubins path, over 11 m) is cheaper in the
+    search's own cost and the shot must take it."""
     m = BenchMap("empty", np.zeros((200, 200), np.uint8), (0.0, 0.0), 0.25, (25.0, 25.0, 0.0),
-                 (20.0, 25.0, 0.0))  # fmt: skip
-    rs = op.ReedsShepp(2.0)
-    assert rs.distance(m.start, m.goal) == pytest.approx(5.0)
+                 (21.0, 27.0, -math.pi / 2))  # fmt: skip
+    shortest = op.ReedsShepp(2.0).distance(m.start, m.goal)
+    forward = op.Dubins(2.0).distance(m.start, m.goal)
+    assert forward > 2 * shortest
     base = {"car_min_turning_radius": 2.0, "footprint": (1.2, 0.8), "center_offset": 0.3,
             "min_reverse_length": 0.0}  # fmt: skip
     cheap = op.HybridAStar(**base).plan_ex(*m.args())
-    assert cheap["found"] and (cheap["directions"] == -1).all()
+    assert cheap["found"] and cheap["analytic_success"] and (cheap["directions"] == -1).any()
+    assert cheap["length"] == pytest.approx(shortest, rel=1e-6)
     dear = op.HybridAStar(**base, reverse_cost=10.0).plan_ex(*m.args())
-    assert dear["found"] and (dear["directions"] >= 0).all()
-    assert 5.0 < dear["length"] and dear["cost"] < 10.0 * 5.0
+    assert dear["found"] and dear["analytic_success"] and (dear["directions"] >= 0).all()
+    assert dear["length"] >= forward - 1e-6 and dear["cost"] < 10.0 * shortest
 
 
 def test_no_reversing_run_shorter_than_the_footprint():
-    """A 3-point turn in a 9 m wide street: without the rule short reversals appear; with the
-    default (one footprint length) every reversing run is at least that long."""
-    m = BenchMap("street", np.zeros((80, 160), np.uint8), (0.0, 0.0), 0.25, (20.0, 8.0, 0.0),
-                 (20.0, 12.0, math.pi))  # fmt: skip
-    fill_rect(m, 0.0, 0.0, 40.0, 5.5)
-    fill_rect(m, 0.0, 14.5, 40.0, 20.0)
+    """A turn in a 3.5 m wide street (a U-turn needs over 5 m): without the rule a short
+    reversal appears; with the default (one footprint length) every reversing run is at least
+    that long."""
+    m = BenchMap("street", np.zeros((80, 160), np.uint8), (0.0, 0.0), 0.25, (20.0, 9.25, 0.0),
+                 (20.0, 10.75, math.pi))  # fmt: skip
+    fill_rect(m, 0.0, 0.0, 40.0, 8.25)
+    fill_rect(m, 0.0, 11.75, 40.0, 20.0)
     car = {"car_min_turning_radius": 2.0, "footprint": (1.2, 0.8), "center_offset": 0.3,
            "safety_margin": 0.1, **SLOW_OK}  # fmt: skip
     free = op.HybridAStar(**car, min_reverse_length=0.0).plan_ex(*m.args())
     ruled = op.HybridAStar(**car).plan_ex(*m.args())
     assert free["found"] and ruled["found"]
     runs = reverse_runs(ruled["poses"], ruled["directions"])
-    assert all(r >= 1.2 - 0.05 for r in runs), runs
+    assert runs and all(r >= 1.2 - 0.02 for r in runs), runs
     assert min(reverse_runs(free["poses"], free["directions"]), default=9.0) < 1.2
 
 

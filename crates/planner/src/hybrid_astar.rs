@@ -476,9 +476,7 @@ impl HybridAStar {
     fn checker_for(&self, grid: OccupancyGrid, fp: u64) -> Result<CollisionChecker, PlannerError> {
         let res = grid.geometry().resolution;
         if let Some((f, ch)) = &self.caches().checker {
-            if *f == fp
-                && ch.geometry() == grid.geometry()
-                && *ch.config() == self.config.collision
+            if *f == fp && ch.geometry() == grid.geometry() && *ch.config() == self.config.collision
             {
                 return Ok(ch.clone());
             }
@@ -591,7 +589,7 @@ impl HybridAStar {
             Some((f, c, h)) if f == key && c == cell => h,
             _ => ObstacleHeuristic::new(checker, [goal[0], goal[1]]),
         };
-        let result = self.search(&motion, &mut heur, start, goal, t0);
+        let result = self.search((&motion, checker), &mut heur, start, goal, t0);
         self.caches().heuristic = Some((key, cell, heur));
         Ok(result)
     }
@@ -601,15 +599,15 @@ impl HybridAStar {
     /// halved, up to [`HybridAStarConfig::refinements`] times. Budgets and counters span all.
     fn search(
         &self,
-        motion: &CollisionChecker,
+        (motion, nominal): (&CollisionChecker, &CollisionChecker),
         heur: &mut ObstacleHeuristic,
         start: [f64; 3],
         goal: [f64; 3],
         t0: Instant,
     ) -> PlanResult {
         let cfg = &self.config;
-        let rule = (cfg.allow_reverse && cfg.min_reverse_length > 0.0)
-            .then_some(cfg.min_reverse_length);
+        let rule =
+            (cfg.allow_reverse && cfg.min_reverse_length > 0.0).then_some(cfg.min_reverse_length);
         let mut rungs: Vec<(usize, Option<f64>)> = Vec::new();
         for level in 0..=cfg.refinements {
             rungs.push((level, rule));
@@ -625,7 +623,7 @@ impl HybridAStar {
         let mut reason = NoPathReason::SearchExhausted;
         for (level, min_reverse) in rungs {
             let left = cfg.max_expansions.saturating_sub(total.expansions);
-            let mut s = Search::new(cfg, motion, heur, start, goal, t0, level, left);
+            let mut s = Search::new(cfg, (motion, nominal), heur, start, goal, t0, level, left);
             s.min_reverse = min_reverse.unwrap_or(0.0);
             let r = s.run();
             let st = match &r {
@@ -707,7 +705,12 @@ impl HybridAStar {
         c.checker = None;
     }
 
-    fn heuristic_key(&self, checker: &CollisionChecker, fp: u64, goal: [f64; 3]) -> (u64, [u64; 2]) {
+    fn heuristic_key(
+        &self,
+        checker: &CollisionChecker,
+        fp: u64,
+        goal: [f64; 3],
+    ) -> (u64, [u64; 2]) {
         let key = fp
             ^ checker
                 .config()
@@ -739,7 +742,11 @@ const SHOTS_PER_EXPANSION: usize = 3;
 
 struct Search<'a> {
     cfg: &'a HybridAStarConfig,
+    /// The swept-footprint checker for turning motions.
     checker: &'a CollisionChecker,
+    /// The nominal checker, enough for straight motions: a rectangle moved along its own axis
+    /// by less than its length stays inside the union of its two end poses.
+    nominal: &'a CollisionChecker,
     heur: &'a mut ObstacleHeuristic,
     start: [f64; 3],
     goal: [f64; 3],
@@ -770,7 +777,7 @@ impl<'a> Search<'a> {
     #[allow(clippy::too_many_arguments)]
     fn new(
         cfg: &'a HybridAStarConfig,
-        checker: &'a CollisionChecker,
+        (checker, nominal): (&'a CollisionChecker, &'a CollisionChecker),
         heur: &'a mut ObstacleHeuristic,
         start: [f64; 3],
         goal: [f64; 3],
@@ -838,6 +845,7 @@ impl<'a> Search<'a> {
         Self {
             cfg,
             checker,
+            nominal,
             heur,
             start,
             goal,
@@ -903,7 +911,10 @@ impl<'a> Search<'a> {
     }
 
     fn run(&mut self) -> PlanResult {
-        match self.heur.value_by(self.start[0], self.start[1], self.deadline) {
+        match self
+            .heur
+            .value_by(self.start[0], self.start[1], self.deadline)
+        {
             Err(DeadlinePassed) => return self.no_path(NoPathReason::TimeLimit),
             Ok(h) if !h.is_finite() => return self.no_path(NoPathReason::Disconnected),
             Ok(_) => {}
@@ -951,8 +962,7 @@ impl<'a> Search<'a> {
             let dxy = ((p[0] - self.goal[0]).powi(2) + (p[1] - self.goal[1]).powi(2)).sqrt();
             let dth = crate::collision::angle_diff(p[2], self.goal[2]).abs();
             let run_ok = node.dir >= 0 || self.reverse_run_ok(f64::from(node.run));
-            if dxy <= self.cfg.goal_tolerance_xy && dth <= self.cfg.goal_tolerance_theta && run_ok
-            {
+            if dxy <= self.cfg.goal_tolerance_xy && dth <= self.cfg.goal_tolerance_theta && run_ok {
                 return Ok(self.reconstruct(ni, None));
             }
             // analytic expansion
@@ -1053,7 +1063,12 @@ impl<'a> Search<'a> {
                 }
                 let s = seg.length * k as f64 / n as f64;
                 let r = advance(q, seg.steer, s, self.radius);
-                if self.checker.collides(r[0], r[1], r[2]) {
+                let checker = if seg.steer == Steer::Straight {
+                    self.nominal
+                } else {
+                    self.checker
+                };
+                if checker.collides(r[0], r[1], r[2]) {
                     return false;
                 }
             }
@@ -1065,6 +1080,11 @@ impl<'a> Search<'a> {
     /// Whether every sub-pose of `prim` from `base` (with `(sin, cos)` of its heading) is free.
     fn motion_free(&self, base: [f64; 3], (s, c): (f64, f64), prim: &Primitive) -> bool {
         let n = prim.sub.len();
+        let checker = if prim.dir != 0 && prim.kappa == 0.0 {
+            self.nominal
+        } else {
+            self.checker
+        };
         let at = |k: usize| {
             let d = prim.sub[k];
             let (ds, dc) = prim.sub_sc[k];
@@ -1072,7 +1092,7 @@ impl<'a> Search<'a> {
             let y = base[1] + s * d[0] + c * d[1];
             // sin/cos of base + dθ by angle addition
             let (ss, cc) = (s * dc + c * ds, c * dc - s * ds);
-            self.checker.collides_sc(x, y, base[2] + d[2], ss, cc)
+            checker.collides_sc(x, y, base[2] + d[2], ss, cc)
         };
         if n == 0 || at(n - 1) {
             return n == 0;

@@ -12,8 +12,9 @@
 //!   the generalised Voronoi diagram of the obstacles (computed on the grid).
 //!
 //! Headings are recomputed from the smoothed points. Every smoothed piece is re-checked with the
-//! shared checker (densely); a piece that collides, or exceeds `κ_max` by more than 10 %, is
-//! replaced by its unsmoothed original.
+//! shared checker (densely); a piece that collides, exceeds `κ_max` by more than 10 % or turns
+//! more in total than before is replaced by its unsmoothed original, so the result is never in
+//! collision where the input was free.
 
 use crate::grid::NEIGHBOURS_8;
 use std::cmp::Ordering;
@@ -327,7 +328,12 @@ pub fn smooth_path(
                 let ds = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
                 ds > 1e-9 && angle_diff(w[1][2], w[0][2]).abs() / ds > 1.1 * cfg.kappa_max
             });
+        // a piece that turns more in total than the original is no smoother
+        let turning =
+            |p: &[[f64; 3]]| -> f64 { p.windows(2).map(|w| (w[1][2] - w[0][2]).abs()).sum() };
+        let rougher = turning(&piece) > turning(&poses[a..=b]) + 1e-9;
         if too_curved
+            || rougher
             || checker
                 .check_path(&piece, 0.25 * g.resolution.min(0.1))
                 .is_some()
