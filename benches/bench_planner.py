@@ -158,6 +158,7 @@ class Ompl:
 
 def run(contender, maps: list[BenchMap], repeats: int, budget: float, expect_path: bool = True):
     times, lengths, ok, n, failures = [], [], 0, 0, {}
+    expansions, search_s = [], []
     tol = getattr(contender, "goal_xy", GOAL_XY)
     for m in maps:
         fp = contender.footprint
@@ -167,6 +168,10 @@ def run(contender, maps: list[BenchMap], repeats: int, budget: float, expect_pat
             path = contender.plan(m, budget)
             times.append(time.perf_counter() - t)
             n += 1
+            if isinstance(contender, Ours):
+                lr = contender.planner.last_result
+                expansions.append(lr["expansions"])
+                search_s.append(lr["elapsed"] - lr["setup"])
             if not expect_path:
                 ok += path is None
                 continue
@@ -184,7 +189,107 @@ def run(contender, maps: list[BenchMap], repeats: int, budget: float, expect_pat
                 continue
             failures[why] = failures.get(why, 0) + 1
     return {"n": n, "ok": ok, "times": np.array(times), "lengths": np.array(lengths),
-            "failures": failures}  # fmt: skip
+            "failures": failures, "expansions": np.array(expansions),
+            "search_s": np.array(search_s)}  # fmt: skip
+
+
+def expansion_cells(r: dict) -> str:
+    """`median expansions | expansions per ms of search` for ours, dashes for the peers."""
+    if not len(r["expansions"]):
+        return "— | —"
+    rate = r["expansions"].sum() / max(r["search_s"].sum() * 1e3, 1e-9)
+    return f"{np.median(r['expansions']):.0f} | {rate:.0f}"
+
+
+# Nav2's tools/planner_benchmarking: 100 x 100 maps at 0.05 m with 10 / 15 / 20 % random
+# obstacles and random start / goal pairs from a fixed seed. Here: 100 x 100 cells (5 x 5 m)
+# with random 2 x 2-cell obstacles, a 0.1 x 0.1 m robot (a cell-scale footprint, so that 20 %
+# clutter leaves room) with a 0.2 m turning radius and a 1 s budget for everyone (ours with its
+# analytic-shot distance scaled to the 20x smaller map: 0.5 m instead of 5 m); 100 pairs
+# drawn per density, of which the first NAV2_QUERIES are run (to keep the benchmark short on
+# 2 cores).
+NAV2_TINY = {"length": 0.1, "width": 0.1, "radius": 0.2, "wheelbase": 0.1}
+NAV2_QUERIES = 10
+
+
+def nav2_maps(frac: float, seed: int = 0) -> list[BenchMap]:
+    rng = np.random.default_rng(seed)
+    grid = np.zeros((100, 100), np.uint8)
+    while grid.mean() < frac:  # 2 x 2-cell (0.1 m) obstacles until `frac` of the cells
+        r, c = rng.integers(0, 99, size=2)
+        grid[r : r + 2, c : c + 2] = 1
+    ch = op.CollisionChecker(grid, (0.0, 0.0), 0.05, (NAV2_TINY["length"], NAV2_TINY["width"]),
+                             safety_margin=0.0)  # fmt: skip
+    pairs: list[BenchMap] = []
+    while len(pairs) < 100:
+        q = rng.uniform([0.2, 0.2, -math.pi], [4.8, 4.8, math.pi], size=(2, 3))
+        if ch.check(q).all() and math.hypot(*(q[1, :2] - q[0, :2])) > 2.0:
+            pairs.append(BenchMap(f"nav2_{frac:.0%}", grid, (0.0, 0.0), 0.05, tuple(q[0]),
+                                  tuple(q[1])))  # fmt: skip
+    return pairs[:NAV2_QUERIES]
+
+
+def nav2_suite() -> list[str]:
+    tiny_fp = (NAV2_TINY["length"], NAV2_TINY["width"])
+    contenders = [Ours(NAV2_TINY), Ours(NAV2_TINY, weight=1.0), PathPlanning(NAV2_TINY),
+                  Ompl(NAV2_TINY)]  # fmt: skip
+    for c, weight in zip(contenders[:2], (1.5, 1.0)):
+        c.planner = op.HybridAStar(
+            car_min_turning_radius=NAV2_TINY["radius"], footprint=(0.1, 0.1),
+            safety_margin=0.0, time_budget=1.0, analytic_scale=0.5, heuristic_weight=weight,
+            goal_tolerance_xy=GOAL_XY, goal_tolerance_theta=GOAL_YAW,
+        )  # fmt: skip
+    lines = [
+        "| map | planner | success | median ms | p95 ms | median length m | "
+        "median expansions | expansions/ms |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in contenders:
+        c.footprint = tiny_fp
+    for frac in (0.10, 0.15, 0.20):
+        maps = nav2_maps(frac)
+        for c in contenders:
+            c.warm(maps[0])
+            r = run(c, maps, 1, 1.0, True)
+            med = float(np.median(r["times"])) * 1e3
+            p95 = float(np.percentile(r["times"], 95)) * 1e3
+            ln = float(np.median(r["lengths"])) if len(r["lengths"]) else math.nan
+            fails = ", ".join(f"{k}: {v}" for k, v in r["failures"].items())
+            lines.append(f"| {frac:.0%} random cells, 100 x 100 @ 0.05 m | {c.name} | "
+                         f"{r['ok']}/{r['n']}{' (' + fails + ')' if fails else ''} | {med:.1f} | "
+                         f"{p95:.1f} | {ln:.2f} | {expansion_cells(r)} |")  # fmt: skip
+    lines += ["", "Published by Nav2 for Smac Hybrid-A* (not measured here; their hardware "
+              "and maps): 2-20 ms per plan on 147k-cell maps with 72 headings; a 75 m path in "
+              "144 ms; about 222 expansions per ms with full-footprint checks; about 40x faster "
+              "replanning from its cached obstacle heuristic."]  # fmt: skip
+    return lines
+
+
+def setup_rows() -> list[str]:
+    """The one-off work: a new map, a replan on it, and the budget on a 6000 x 6000 grid."""
+    from tests.test_planner_hybrid import CAR as BAY_CAR
+    from tests.test_planner_hybrid import parking_lot
+
+    m = parking_lot(0.5)
+    m.goal = (80.0, 40.5, 0.0)
+    rows = ["| case | ms | set-up ms | reason |", "|---|---|---|---|"]
+    p = op.HybridAStar(**BAY_CAR, time_budget=BUDGET)
+    for label in ("parking lot, new planner, first plan", "same map, replan (cached)"):
+        t = time.perf_counter()
+        r = p.plan_ex(*m.args())
+        ms = (time.perf_counter() - t) * 1e3
+        rows.append(f"| {label} | {ms:.1f} | {r['setup'] * 1e3:.1f} | "
+                    f"{r['reason'] or 'found'} |")  # fmt: skip
+    grid = np.zeros((6000, 6000), np.uint8)
+    for budget in (0.0, 0.1):
+        q = op.HybridAStar(car_min_turning_radius=CAR["radius"], footprint=(CAR["length"],
+                           CAR["width"]), safety_margin=0.0, time_budget=budget)  # fmt: skip
+        t = time.perf_counter()
+        r = q.plan_ex(grid, (0.0, 0.0), 0.05, (10.0, 10.0, 0.0), (290.0, 290.0, 0.0))
+        ms = (time.perf_counter() - t) * 1e3
+        rows.append(f"| 6000 x 6000 grid, time_budget={budget:g} s | {ms:.1f} | "
+                    f"{r['setup'] * 1e3:.1f} | {r['reason'] or 'found'} |")  # fmt: skip
+    return rows
 
 
 def main() -> str:
@@ -226,8 +331,8 @@ def main() -> str:
 
     lines = [
         "| map | planner | success | median ms | p95 ms | median length m | "
-        "time vs pathplanning | length vs pathplanning |",
-        "|---|---|---|---|---|---|---|---|",
+        "time vs pathplanning | length vs pathplanning | median expansions | expansions/ms |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     notes = []
     for title, maps, contenders, budget, expect in suites:
@@ -253,7 +358,10 @@ def main() -> str:
             if r["failures"]:
                 what += " (" + ", ".join(f"{k}: {v}" for k, v in r["failures"].items()) + ")"
             lines.append(f"| {title} | {c.name} | {r['ok']}/{r['n']} {what} | {med:.1f} | "
-                         f"{p95:.1f} | {ln:.1f} | {t_ratio} | {l_ratio} |")  # fmt: skip
+                         f"{p95:.1f} | {ln:.1f} | {t_ratio} | {l_ratio} | "
+                         f"{expansion_cells(r)} |")  # fmt: skip
+    lines += ["", "### Nav2 planner-benchmark maps", "", *nav2_suite(), "", "### Set-up and budget",
+              "", *setup_rows()]  # fmt: skip
     if ompl.simplify_s:
         notes.append(f"OMPL simplifySolution (not in its times): median "
                      f"{np.median(ompl.simplify_s) * 1e3:.0f} ms per solved query")  # fmt: skip

@@ -28,7 +28,7 @@ def parking_lot(res: float) -> BenchMap:
     aisles. Bay (20, y=44) is empty; its left neighbour is parked 0.55 m off-centre towards
     it, leaving 2 m at 0.5 m cells. The start is a car parked nose-in there (rear axle 1 m
     from the back), 2 cm from the cells of both neighbours."""
-    n = int(round(100 / res))
+    n = round(100 / res)
     m = BenchMap("parking", np.zeros((n, n), np.uint8), (0.0, 0.0), res, (0, 0, 0), (0, 0, 0))
     shift = {19: 0.55}
     for y0 in (10.0, 27.0, 44.0, 61.0, 78.0):
@@ -45,7 +45,7 @@ def parking_lot(res: float) -> BenchMap:
 def dead_end_corridor_robot(res: float) -> BenchMap:
     """A Scout 2.0 deep in a 1.1 m wide, 8 m long dead-end corridor facing its closed end: too
     narrow to turn on the spot (the footprint's diagonal is 1.2 m), so it must back out."""
-    n = int(round(20 / res))
+    n = round(20 / res)
     m = BenchMap("dead_end_robot", np.zeros((n, n), np.uint8), (0.0, 0.0), res, (0, 0, 0),
                  (0, 0, 0))  # fmt: skip
     fill_rect(m, 8.0, 9.45 - 1.0, 17.0, 9.45)
