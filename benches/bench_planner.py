@@ -20,7 +20,9 @@ comparison), ``pathplanning`` at its 1.0.
 OMPL's validity checker is our checker called from Python (per state), so its times carry
 Python call overhead; its path is simplified (time not included, reported below).
 Targets: 100 % success; median <= 1/6 of ``pathplanning``'s on the 20 % maps; < 50 ms on the
-S-wall; the local window in < 2 ms.
+S-wall; the local window in < 2 ms; >= 500 expansions per ms of search (reported for ours).
+Also: Nav2's planner-benchmark maps (see ``nav2_maps``) beside Smac's published figures, and
+the one-off set-up cost (a new map, a replan on it, the budget on a 6000 x 6000 grid).
 """
 
 from __future__ import annotations

@@ -203,3 +203,27 @@ def test_smoothing_never_collides(m):
         s = op.smooth_path(checker, r["poses"], r["directions"], **kw)
         hits = brute_collides(m, densify(s, 0.05), *planner.footprint, 0.0, 0.05)
         assert not hits.any(), kw
+
+
+# ---- wherever a long-budget OMPL RRT* finds a path, hybrid A* finds one -------------------------
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_finds_a_path_wherever_ompl_rrtstar_does(seed):
+    """Seeded 16 x 16 m windows with 40 boxes (denser than the evaluation's 25), the 1.2 x 0.8 m
+    car at default settings; OMPL's RRT* over the Reeds-Shepp space gets 2 s (up to three
+    times). No exceptions are known: every query OMPL solves, ours solves."""
+    from tests.test_planner import ompl_rrtstar_length
+    from tests.test_planner_maps import local_window
+
+    m = local_window(40, 100 + seed)
+    planner = op.HybridAStar(car_min_turning_radius=2.0, footprint=(1.2, 0.8),
+                             center_offset=0.3, safety_margin=0.1, **SLOW_OK)  # fmt: skip
+    checker = planner.checker(m.grid, m.origin, m.resolution)
+    try:
+        ompl_rrtstar_length(m, 2.0, checker, 2.0)
+    except AssertionError:
+        pytest.skip("OMPL's RRT* found no path: nothing to compare")
+    r = planner.plan_ex(*m.args())
+    assert r["found"], (r["reason"], r["expansions"])
+    validate(planner, m, r["poses"])
