@@ -190,3 +190,31 @@ impl ObstacleHeuristic {
         &self.field
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{maps, CollisionConfig};
+
+    /// The lazy field answers every query with the distance of the whole Dijkstra run, in any
+    /// query order, and settles no more than it must for a query near the goal.
+    #[test]
+    fn lazy_queries_equal_the_full_field() {
+        let m = maps::random_obstacles(0.15, 3);
+        let ch = CollisionChecker::new(m.grid.clone(), CollisionConfig::default()).unwrap();
+        let full = ObstacleHeuristic::compute(&ch, [m.goal[0], m.goal[1]]);
+        let mut lazy = ObstacleHeuristic::new(&ch, [m.goal[0], m.goal[1]]);
+        let _ = lazy.value(m.goal[0] - 1.0, m.goal[1]);
+        assert!(lazy.settled() < full.settled() / 100);
+        let mut rng = crate::rng::Rng::new(5);
+        for _ in 0..500 {
+            let (x, y) = (rng.range(0.0, 100.0), rng.range(0.0, 100.0));
+            let mut f = full.clone();
+            assert_eq!(
+                lazy.value(x, y).to_bits(),
+                f.value(x, y).to_bits(),
+                "{x} {y}"
+            );
+        }
+    }
+}

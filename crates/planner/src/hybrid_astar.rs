@@ -738,7 +738,7 @@ impl HybridAStar {
 /// ones are used where the nominal one ends in its own bin, shorter ones where it collides.
 const LENGTH_SCALES: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 /// Analytic candidates (cheapest first) collision-checked per shot.
-const SHOTS_PER_EXPANSION: usize = 1;
+const SHOTS_PER_EXPANSION: usize = 3;
 
 struct Search<'a> {
     cfg: &'a HybridAStarConfig,

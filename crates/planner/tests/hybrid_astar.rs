@@ -122,6 +122,8 @@ fn no_path_verdicts() {
     let m = maps::dead_end_corridor();
     let mut cfg = car();
     cfg.allow_reverse = false;
+    // the verdict comes after the refined searches too: time enough for them in a debug build
+    cfg.time_budget = Duration::from_secs(120);
     let np = HybridAStar::new(cfg.clone())
         .unwrap()
         .plan(m.grid.clone(), m.start, m.goal)
