@@ -34,7 +34,7 @@ pub use error::OctreeError;
 pub use insert::InsertStats;
 pub use io::{format_g, BT_HEADER, OT_HEADER};
 pub use key::{KeyCoder, OcTreeKey, TREE_DEPTH, TREE_MAX_VAL};
-pub use query::{BoxLeaves, Projection2d, MAX_GRID_CELLS};
+pub use query::{BoxLeaves, Projection2d, MAX_GRID_CELLS, MAX_WINDOW_SAMPLES};
 pub use sensor::{logodds, probability, SensorModel};
 pub use tree::{NodeInfo, Octree};
 

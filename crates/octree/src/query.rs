@@ -40,6 +40,12 @@ pub struct Projection2d {
 /// Largest grid [`Octree::projection_2d`] and [`Octree::dense_window`] will allocate.
 pub const MAX_GRID_CELLS: usize = 1 << 28;
 
+/// Most point look-ups one [`Octree::dense_window`] call may make: output cells × sub-grid
+/// samples per cell × height samples. It bounds the call's time (a few seconds at most) the way
+/// [`MAX_GRID_CELLS`] bounds its memory; the default 64 × 64 window at 0.25 m over a 2 m band
+/// of a 0.1 m tree makes about 7·10⁵.
+pub const MAX_WINDOW_SAMPLES: u64 = 1 << 27;
+
 impl Octree {
     fn key_checked(&self, p: [f32; 3]) -> Option<OcTreeKey> {
         if !p.iter().all(|c| c.is_finite()) {
@@ -394,6 +400,27 @@ impl Octree {
             return Err(OctreeError::CapacityExceeded);
         }
         let res = self.coder.resolution as f32;
+        // Count the work in f64 before anything is allocated: a huge height band or a cell far
+        // wider than the tree's voxels would otherwise ask for more samples than memory holds.
+        let (band_samples, slice_samples) = if slices == 0 {
+            let n = ((z1 as f64 - z0 as f64) / res as f64).ceil().max(1.0);
+            (n, n)
+        } else {
+            let m = ((z1 as f64 - z0 as f64) / slices as f64 / res as f64)
+                .ceil()
+                .max(1.0);
+            (m * slices as f64, m)
+        };
+        let sub = (cell as f64 / res as f64).ceil().max(1.0);
+        let work = total as f64 * sub * sub * band_samples;
+        if slice_samples > MAX_WINDOW_SAMPLES as f64 || work > MAX_WINDOW_SAMPLES as f64 {
+            return Err(OctreeError::InvalidArgument(format!(
+                "the window needs {work:.3e} point look-ups ({total} cells, {sub:.0}² samples \
+                 per cell for `cell` {cell} m, {band_samples:.0} height samples for `z_range` \
+                 {z0}..{z1} m at resolution {res} m), more than the limit of \
+                 {MAX_WINDOW_SAMPLES}; narrow `z_range`, `cell` or `shape`"
+            )));
+        }
         // height samples of each output slice
         let band: Vec<Vec<f32>> = if slices == 0 {
             let n = (((z1 - z0) / res).ceil() as usize).max(1);

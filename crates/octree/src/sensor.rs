@@ -45,7 +45,7 @@ impl Default for SensorModel {
 impl SensorModel {
     /// Build from probabilities (like `setProbHit`, `setProbMiss`,
     /// `setClampingThresMin/Max`, `setOccupancyThres`). Probabilities must lie
-    /// in (0, 1), hit >= 0.5, miss <= 0.5 and clamp_min <= clamp_max.
+    /// in (0, 1), hit >= 0.5, miss <= 0.5 and clamp_min <= occ_threshold <= clamp_max.
     pub fn from_probabilities(
         hit: f64,
         miss: f64,
@@ -77,9 +77,11 @@ impl SensorModel {
                 "miss probability must be <= 0.5",
             ));
         }
-        if m.clamp_min > m.clamp_max {
+        // A threshold outside the clamping range would classify a saturated free cell as
+        // occupied (or a saturated occupied one as free): refuse it rather than answer wrongly.
+        if !(m.clamp_min <= m.occ_threshold && m.occ_threshold <= m.clamp_max) {
             return Err(OctreeError::InvalidSensorModel(
-                "clamp_min must be <= clamp_max",
+                "clamp_min <= occupancy_threshold <= clamp_max must hold",
             ));
         }
         Ok(m)

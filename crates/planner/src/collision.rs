@@ -123,6 +123,12 @@ impl CollisionConfig {
     }
 }
 
+/// Most candidate-cell tests one [`FootprintTable`] may make (heading bins × the square of
+/// cells around the footprint): 2²⁴, a few seconds. The Scout at 0.1 m needs about 2.6·10⁴; a
+/// 40 m footprint at 0.1 m would be near the limit. Larger footprints relative to the
+/// resolution are refused instead of building a table that outgrows memory and time.
+pub const MAX_FOOTPRINT_TESTS: u64 = 1 << 24;
+
 /// Footprint data that depends on the footprint and the grid resolution but not on the grid's
 /// contents: per heading bin, the cell offsets (relative to the cell holding the rotation
 /// centre) that the rectangle can touch. Build once and share between checkers.
@@ -147,7 +153,23 @@ impl FootprintTable {
         // Any position in the cell is within res·√2/2 of its centre, any heading in the bin
         // within bin/2 of the bin centre (moving footprint points by at most r_circ·bin/2).
         let slack = 0.5 * res * std::f64::consts::SQRT_2 + r_circ * 0.5 * bin + 1e-9;
-        let reach = ((r_circ + slack) / res).ceil() as i32 + 1;
+        let reach_f = ((r_circ + slack) / res).ceil() + 1.0;
+        let side = 2.0 * reach_f + 1.0;
+        if !(side * side * n as f64 <= MAX_FOOTPRINT_TESTS as f64) {
+            return Err(PlannerError::InvalidParameter {
+                name: "footprint",
+                reason: format!(
+                    "{} × {} m with safety margin {} m spans {side:.3e} cells across at \
+                     resolution {res} m: {:.3e} candidate tests for {n} heading bins, more than \
+                     the limit of {MAX_FOOTPRINT_TESTS}",
+                    config.footprint.length,
+                    config.footprint.width,
+                    config.safety_margin,
+                    side * side * n as f64
+                ),
+            });
+        }
+        let reach = reach_f as i32;
         // parry2d 0.25 is f32: a small extra slack keeps the candidate set a superset.
         let tol = (slack + 1e-4 * (1.0 + r_circ)) as f32;
         let robot = Cuboid::new(Vector2::new(hx as f32, hy as f32));
@@ -460,7 +482,13 @@ impl CollisionChecker {
     }
 
     /// The nearest free pose to `(x, y)` with heading `theta` or, failing that, any of 16
-    /// headings, searching cell centres by increasing distance up to `max_distance` metres.
+    /// headings, searching the lattice of points `(x, y) + (dc, dr)·resolution` by increasing
+    /// distance (ties by `dr`, then `dc`) up to `max_distance` metres.
+    ///
+    /// The lattice is visited ring by ring and only where the answer can change: with the
+    /// outside occupied, only where the footprint's centre can lie on the grid; otherwise only
+    /// out to where the footprint leaves the grid (every pose beyond is free). The work is
+    /// therefore bounded by the grid and the footprint, whatever `max_distance` is.
     pub fn nearest_free_pose(
         &self,
         x: f64,
@@ -471,29 +499,87 @@ impl CollisionChecker {
         if self.check_pose(x, y, theta) {
             return Some([x, y, theta]);
         }
+        if !(x.is_finite() && y.is_finite() && theta.is_finite() && max_distance >= 0.0) {
+            return None;
+        }
         let g = self.grid.geometry();
         let res = g.resolution;
-        let rad = (max_distance / res).ceil().max(0.0) as i64;
-        let mut cands: Vec<(f64, f64, f64)> = Vec::new();
-        for dr in -rad..=rad {
-            for dc in -rad..=rad {
-                let px = x + dc as f64 * res;
-                let py = y + dr as f64 * res;
-                let d2 = (px - x).powi(2) + (py - y).powi(2);
-                if d2.sqrt() <= max_distance {
-                    cands.push((d2, px, py));
+        let cfg = self.table.config;
+        let [gx0, gy0] = g.origin;
+        let (gx1, gy1) = (gx0 + g.cols as f64 * res, gy0 + g.rows as f64 * res);
+        // lattice offsets, clamped far inside i64 so that squares fit an i128
+        let cells = |v: f64| v.clamp(-1e15, 1e15);
+        let reach = cells((max_distance / res).floor()) as i64;
+        let span = |lo: f64, hi: f64, at: f64| {
+            (
+                cells(((lo - at) / res).ceil()) as i64,
+                cells(((hi - at) / res).floor()) as i64,
+            )
+        };
+        let (clip, k_lo, k_hi) = if cfg.outside_is_occupied {
+            // a free pose has its rectangle's centre on the grid
+            let m = cfg.footprint.center_offset[0].hypot(cfg.footprint.center_offset[1]) + res;
+            let (c0, c1) = span(gx0 - m, gx1 + m, x);
+            let (r0, r1) = span(gy0 - m, gy1 + m, y);
+            let near = 0.max(c0).max(-c1).max(r0).max(-r1);
+            let far = c0.abs().max(c1.abs()).max(r0.abs()).max(r1.abs());
+            (Some([r0, r1, c0, c1]), near, far)
+        } else {
+            // Past `m` the footprint misses the grid, so the first ring wholly past it is free
+            // and no point farther than √2 times that ring can come before it.
+            let m = cfg.circumscribed_radius_about_rotation_centre() + 2.0 * res;
+            let (c0, c1) = span(gx0 - m, gx1 + m, x);
+            let (r0, r1) = span(gy0 - m, gy1 + m, y);
+            let far = c0.abs().max(c1.abs()).max(r0.abs()).max(r1.abs());
+            (None, 0, (far as f64 * std::f64::consts::SQRT_2).ceil() as i64 + 1)
+        };
+        let k_hi = k_hi.min(reach);
+        let inside = |dr: i64, dc: i64| {
+            clip.is_none_or(|[r0, r1, c0, c1]| (r0..=r1).contains(&dr) && (c0..=c1).contains(&dc))
+        };
+        let try_cell = |dr: i64, dc: i64| -> Option<[f64; 3]> {
+            let (px, py) = (x + dc as f64 * res, y + dr as f64 * res);
+            (0..16)
+                .map(|k| theta + PI * (k as f64 / 8.0))
+                .find(|&th| self.check_pose(px, py, th))
+                .map(|th| [px, py, th])
+        };
+        // Points of ring k (Chebyshev distance k) have d² >= k², so everything queued below k²
+        // comes before the ring: pop it first.
+        let mut queue = std::collections::BinaryHeap::new();
+        for k in k_lo..=k_hi.saturating_add(1) {
+            let bound = i128::from(k) * i128::from(k);
+            while let Some(&std::cmp::Reverse((d2, dr, dc))) = queue.peek() {
+                if k <= k_hi && d2 >= bound {
+                    break;
+                }
+                queue.pop();
+                if let Some(p) = try_cell(dr, dc) {
+                    return Some(p);
                 }
             }
-        }
-        cands.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for (_, px, py) in cands {
-            if self.check_pose(px, py, theta) {
-                return Some([px, py, theta]);
+            if k > k_hi {
+                break;
             }
-            for k in 1..16 {
-                let th = theta + PI * (k as f64 / 8.0);
-                if self.check_pose(px, py, th) {
-                    return Some([px, py, th]);
+            let mut push = |dr: i64, dc: i64| {
+                let d2 = i128::from(dr) * i128::from(dr) + i128::from(dc) * i128::from(dc);
+                if inside(dr, dc) && (d2 as f64).sqrt() * res <= max_distance {
+                    queue.push(std::cmp::Reverse((d2, dr, dc)));
+                }
+            };
+            if k == 0 {
+                push(0, 0);
+                continue;
+            }
+            let [r0, r1, c0, c1] = clip.unwrap_or([i64::MIN, i64::MAX, i64::MIN, i64::MAX]);
+            for dr in [-k, k] {
+                if (r0..=r1).contains(&dr) {
+                    (c0.max(-k)..=c1.min(k)).for_each(|dc| push(dr, dc));
+                }
+            }
+            for dc in [-k, k] {
+                if (c0..=c1).contains(&dc) {
+                    (r0.max(1 - k)..=r1.min(k - 1)).for_each(|dr| push(dr, dc));
                 }
             }
         }
@@ -582,6 +668,98 @@ mod tests {
             n_coll += usize::from(a);
         }
         assert!(n_coll > 1000 && n_coll < 19000);
+    }
+
+    /// Brute force: every lattice point within `max_distance`, sorted by distance.
+    fn brute_nearest(ch: &CollisionChecker, p: [f64; 3], max_distance: f64) -> Option<[f64; 3]> {
+        if ch.check_pose(p[0], p[1], p[2]) {
+            return Some(p);
+        }
+        let res = ch.geometry().resolution;
+        let rad = (max_distance / res).floor() as i64;
+        let mut cands = Vec::new();
+        for dr in -rad..=rad {
+            for dc in -rad..=rad {
+                let d2 = dr * dr + dc * dc;
+                if (d2 as f64).sqrt() * res <= max_distance {
+                    cands.push((d2, dr, dc));
+                }
+            }
+        }
+        cands.sort();
+        for (_, dr, dc) in cands {
+            let (px, py) = (p[0] + dc as f64 * res, p[1] + dr as f64 * res);
+            for k in 0..16 {
+                let th = p[2] + PI * (k as f64 / 8.0);
+                if ch.check_pose(px, py, th) {
+                    return Some([px, py, th]);
+                }
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn nearest_free_pose_equals_brute_force() {
+        let mut rng = crate::rng::Rng::new(11);
+        for outside in [true, false] {
+            let cfg = CollisionConfig {
+                footprint: Footprint {
+                    length: 0.6,
+                    width: 0.4,
+                    center_offset: [0.15, 0.0],
+                },
+                outside_is_occupied: outside,
+                ..CollisionConfig::default()
+            };
+            // dense clutter so that many queries start in collision
+            let obstacles: Vec<(usize, usize)> =
+                (0..500).map(|i| ((i * 7) % 40, (i * 13 + i / 40) % 40)).collect();
+            let ch = checker(&obstacles, cfg);
+            let mut searched = 0;
+            for _ in 0..300 {
+                let p = [rng.range(-1.0, 5.0), rng.range(-1.0, 5.0), rng.range(-3.0, 3.0)];
+                let d = rng.range(0.0, 2.5);
+                searched += usize::from(ch.collides(p[0], p[1], p[2]));
+                assert_eq!(ch.nearest_free_pose(p[0], p[1], p[2], d), brute_nearest(&ch, p, d));
+            }
+            assert!(searched > 100, "only {searched} queries started in collision");
+        }
+    }
+
+    #[test]
+    fn nearest_free_pose_huge_radius_is_bounded() {
+        // the whole grid blocked: the search must give up after the grid, not after 1e9 m
+        let cfg = CollisionConfig::default();
+        let all: Vec<(usize, usize)> = (0..1600).map(|i| (i / 40, i % 40)).collect();
+        let ch = checker(&all, cfg);
+        assert_eq!(ch.nearest_free_pose(2.0, 2.0, 0.0, 1e9), None);
+        let free = CollisionConfig {
+            outside_is_occupied: false,
+            ..cfg
+        };
+        let ch = checker(&all, free);
+        let p = ch.nearest_free_pose(2.0, 2.0, 0.0, 1e9).unwrap();
+        // the nearest pose whose footprint clears the 4 m grid lies just past its edge
+        let edge = (2.0f64 - p[0]).abs().max((2.0 - p[1]).abs());
+        assert!(edge > 2.0 && edge < 3.5, "{p:?}");
+        assert_eq!(Some(p), brute_nearest(&ch, [2.0, 2.0, 0.0], 5.0));
+    }
+
+    #[test]
+    fn footprint_table_refuses_huge_footprints() {
+        let cfg = CollisionConfig {
+            footprint: Footprint {
+                length: 1e5,
+                width: 1e5,
+                center_offset: [0.0, 0.0],
+            },
+            ..CollisionConfig::default()
+        };
+        let err = FootprintTable::new(cfg, 0.1).unwrap_err();
+        assert!(matches!(err, PlannerError::InvalidParameter { name: "footprint", .. }));
+        // the same footprint is fine at a resolution that makes it a few cells wide
+        assert!(FootprintTable::new(cfg, 2e4).is_ok());
     }
 
     #[test]

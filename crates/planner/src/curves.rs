@@ -254,10 +254,53 @@ fn unit_query(start: [f64; 3], goal: [f64; 3], r: f64) -> (f64, f64, f64) {
     )
 }
 
+/// Largest start–goal separation, in turning radii, that a curve query accepts. Beyond it the
+/// squared unit coordinates lose the precision the formulas' angles need (and past about 1e154
+/// they overflow to infinity, which turned lengths into NaN or −0).
+pub const MAX_SEPARATION_RADII: f64 = 1e9;
+
+/// Most samples [`ReedsShepp::sample`] and [`Dubins::sample`] return (16 Mi poses, 400 MiB);
+/// a step that would need more is refused instead of exhausting memory.
+pub const MAX_CURVE_SAMPLES: usize = 1 << 24;
+
 fn check_query(start: [f64; 3], goal: [f64; 3], r: f64) -> Result<(), PlannerError> {
     check_positive("radius", r)?;
     check_finite("start", &start)?;
-    check_finite("goal", &goal)
+    check_finite("goal", &goal)?;
+    let d = (goal[0] - start[0]).hypot(goal[1] - start[1]);
+    if !(d / r <= MAX_SEPARATION_RADII) {
+        return Err(PlannerError::InvalidParameter {
+            name: "goal",
+            reason: format!(
+                "lies {d:e} m from the start pose, more than {MAX_SEPARATION_RADII:e} turning \
+                 radii ({r} m)"
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Refuses a `step` that would sample `path` into more than [`MAX_CURVE_SAMPLES`] poses.
+fn check_samples(path: &CurvePath, step: f64) -> Result<(), PlannerError> {
+    check_positive("step", step)?;
+    // one sample per `step` of every segment plus each segment's end (and the start)
+    let n: f64 = path
+        .segments
+        .iter()
+        .map(|s| (s.length.abs() / step).ceil() + 1.0)
+        .sum::<f64>()
+        + 1.0;
+    if n > MAX_CURVE_SAMPLES as f64 {
+        return Err(PlannerError::InvalidParameter {
+            name: "step",
+            reason: format!(
+                "{step} m would sample the {:.6} m path into {n:.3e} poses, more than the \
+                 limit of {MAX_CURVE_SAMPLES}",
+                path.length()
+            ),
+        });
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -583,8 +626,9 @@ impl ReedsShepp {
         goal: [f64; 3],
         step: f64,
     ) -> Result<Vec<PathSample>, PlannerError> {
-        check_positive("step", step)?;
-        Ok(self.shortest(start, goal)?.sample(start, step))
+        let path = self.shortest(start, goal)?;
+        check_samples(&path, step)?;
+        Ok(path.sample(start, step))
     }
 }
 
@@ -767,7 +811,8 @@ impl Dubins {
         goal: [f64; 3],
         step: f64,
     ) -> Result<Vec<PathSample>, PlannerError> {
-        check_positive("step", step)?;
-        Ok(self.shortest(start, goal)?.sample(start, step))
+        let path = self.shortest(start, goal)?;
+        check_samples(&path, step)?;
+        Ok(path.sample(start, step))
     }
 }

@@ -195,6 +195,48 @@ impl RrtConfig {
     }
 }
 
+/// Most collision-check poses along one RRT edge; longer edges count as blocked.
+const MAX_EDGE_SAMPLES: f64 = 65536.0;
+
+/// Most output poses per edge of the returned path.
+const MAX_OUTPUT_SAMPLES_PER_EDGE: f64 = 1048576.0;
+
+/// Refuses settings whose edges would need more than [`MAX_EDGE_SAMPLES`] checks (the
+/// extension step against the check spacing `check_step`, which shrinks with the turning
+/// radius) or more than [`MAX_OUTPUT_SAMPLES_PER_EDGE`] output poses.
+fn check_edge_sizes(cfg: &RrtConfig, check_step: f64, resolution: f64) -> Result<(), PlannerError> {
+    let checks = cfg.step_size / check_step;
+    if !(checks <= MAX_EDGE_SAMPLES) {
+        let name = if check_step < 0.25 * resolution {
+            "turning_radius"
+        } else {
+            "step_size"
+        };
+        return Err(PlannerError::InvalidParameter {
+            name,
+            reason: format!(
+                "edges of {} m checked every {check_step:.3e} m (resolution {resolution} m, \
+                 turning radius {} m) need {checks:.3e} poses each, more than the limit of \
+                 {MAX_EDGE_SAMPLES}",
+                cfg.step_size, cfg.turning_radius
+            ),
+        });
+    }
+    let outputs = MAX_EDGE_SAMPLES * check_step / cfg.output_step;
+    if !(outputs <= MAX_OUTPUT_SAMPLES_PER_EDGE) {
+        return Err(PlannerError::InvalidParameter {
+            name: "output_step",
+            reason: format!(
+                "must be at least {:.3e} m at resolution {resolution} m (an edge of up to \
+                 {:.3e} m would be sampled into more than {MAX_OUTPUT_SAMPLES_PER_EDGE} poses)",
+                MAX_EDGE_SAMPLES * check_step / MAX_OUTPUT_SAMPLES_PER_EDGE,
+                MAX_EDGE_SAMPLES * check_step
+            ),
+        });
+    }
+    Ok(())
+}
+
 struct TreeNode {
     pose: [f64; 3],
     parent: usize,
@@ -232,7 +274,21 @@ impl Rrt {
         goal: [f64; 3],
         sampler: &mut dyn Sampler,
     ) -> Result<PlanResult, PlannerError> {
-        let t0 = Instant::now();
+        self.plan_since(checker, start, goal, sampler, Instant::now())
+    }
+
+    /// [`Self::plan`] with the time budget counted from `t0`, so that a caller's own set-up
+    /// (converting the grid, building the checker) is spent from the same budget: the budget
+    /// then covers the whole call, and an exhausted one returns [`NoPathReason::TimeLimit`]
+    /// before the first iteration.
+    pub fn plan_since(
+        &self,
+        checker: &CollisionChecker,
+        start: [f64; 3],
+        goal: [f64; 3],
+        sampler: &mut dyn Sampler,
+        t0: Instant,
+    ) -> Result<PlanResult, PlannerError> {
         let cfg = &self.config;
         crate::error::check_finite("start", &start)?;
         crate::error::check_finite("goal", &goal)?;
@@ -257,6 +313,8 @@ impl Rrt {
         // motion checker: margin + clearance + swept margin
         let ds = 0.25 * g.resolution;
         let dth = 2.5f64.to_radians();
+        let check_step = ds.min(dth * cfg.turning_radius);
+        check_edge_sizes(cfg, check_step, g.resolution)?;
         let mut mc = *checker.config();
         mc.safety_margin += cfg.clearance;
         let sweep = 0.5 * (ds + (mc.circumscribed_radius_about_rotation_centre() + ds) * dth)
@@ -266,8 +324,13 @@ impl Rrt {
         let motion = checker
             .with_other_table(std::sync::Arc::new(FootprintTable::new(mc, g.resolution)?))?;
         let rs = ReedsShepp::new(cfg.turning_radius)?;
-        let check_step = ds.min(dth * cfg.turning_radius);
+        // An edge longer than MAX_EDGE_SAMPLES checks (a rewiring or goal edge of a huge
+        // turning radius) counts as blocked rather than being sampled without bound.
+        let max_edge = MAX_EDGE_SAMPLES * check_step;
         let edge_free = |from: [f64; 3], path: &CurvePath, skip_end: bool| -> bool {
+            if !(path.length() <= max_edge) {
+                return false;
+            }
             let samples = path.sample(from, check_step);
             let n = samples.len();
             samples.iter().enumerate().skip(1).all(|(k, s)| {

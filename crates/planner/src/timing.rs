@@ -113,6 +113,12 @@ pub fn time_parameterise(
     directions: &[i8],
     limits: &VelocityLimits,
 ) -> Result<Trajectory, PlannerError> {
+    if poses.is_empty() {
+        return Err(PlannerError::InvalidParameter {
+            name: "poses",
+            reason: "is empty: a trajectory needs at least one pose".into(),
+        });
+    }
     if poses.len() != directions.len() {
         return Err(PlannerError::ShapeMismatch {
             name: "directions",
