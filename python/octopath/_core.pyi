@@ -179,7 +179,10 @@ class Octree:
 
     Keys, sensor model (log-odds with clamping), ray casting, pruning and the ``.bt`` /
     ``.ot`` files are OctoMap's, so maps are interchangeable with OctoMap and its tools.
-    ``threads`` defaults to every CPU; results never depend on it.
+    ``threads`` defaults to every CPU; results never depend on it. The sensor model needs
+    ``clamp_min <= occupancy_threshold <= clamp_max``. A tree may be shared between threads
+    (a mapping thread inserting, planning threads querying): a readers-writer lock, taken with
+    the GIL released, serialises inserts against queries.
     """
 
     def __new__(
@@ -239,7 +242,10 @@ class Octree:
         cell: float,
         z_range: tuple[float, float],
     ) -> _F32:
-        """Ego-centred window rotated by ``yaw``; values in [-1, 1], unknown exactly 0."""
+        """Ego-centred window rotated by ``yaw``; values in [-1, 1], unknown exactly 0.
+
+        Raises ``ValueError`` past 2**27 point look-ups (cells x sub-samples x heights).
+        """
     def projection_2d(
         self, z_min: float, z_max: float
     ) -> tuple[npt.NDArray[np.int8], tuple[float, float]]:
@@ -274,6 +280,7 @@ class PandarDecoder:
 
     ``calibration`` is the vendor's CSV (laser id, elevation, azimuth offset in degrees).
     Points are in Hesai's sensor frame (y towards azimuth 0, x towards azimuth 90°, z up).
+    Calls from several threads are serialised by a lock taken with the GIL released.
     """
 
     def __new__(

@@ -2,6 +2,7 @@
 //! revolution assembler.
 
 use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard};
 
 use numpy::PyArrayDyn;
 use octopath_lidar::{
@@ -66,9 +67,24 @@ fn stats_dict<'py>(py: Python<'py>, s: &DecodeStats) -> PyResult<Bound<'py, PyDi
 /// Points are in the sensor's frame as Hesai's drivers give it: y towards azimuth 0, x towards
 /// azimuth 90°, z up (metres). Bad packets never raise from `push`: they are counted in
 /// `stats` by reason and skipped.
-#[pyclass(name = "PandarDecoder", module = "octopath")]
+///
+/// Thread-safe: calls from several threads are serialised by a lock (taken with the GIL
+/// released), so a capture thread may `push` while another `pop`s.
+#[pyclass(name = "PandarDecoder", module = "octopath", frozen)]
 pub struct PyPandarDecoder {
-    assembler: ScanAssembler,
+    assembler: Mutex<ScanAssembler>,
+}
+
+impl PyPandarDecoder {
+    /// Runs `f` on the assembler under its lock, the GIL released while waiting and working.
+    fn with<R: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut ScanAssembler) -> R + Send) -> R {
+        py.detach(|| f(&mut self.locked()))
+    }
+
+    // No decoder call panics on packet data, so a poisoned lock holds a usable assembler.
+    fn locked(&self) -> MutexGuard<'_, ScanAssembler> {
+        self.assembler.lock().unwrap_or_else(|e| e.into_inner())
+    }
 }
 
 #[pymethods]
@@ -102,7 +118,9 @@ impl PyPandarDecoder {
             ..AssemblerConfig::default()
         };
         let assembler = ScanAssembler::new(decoder, config).map_err(value_error)?;
-        Ok(Self { assembler })
+        Ok(Self {
+            assembler: Mutex::new(assembler),
+        })
     }
 
     /// Decodes one packet on its own (no assembly); raises `ValueError` saying why a packet
@@ -112,18 +130,19 @@ impl PyPandarDecoder {
         py: Python<'py>,
         payload: &Bound<'py, PyBytes>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut cloud = PointCloud::new();
-        self.assembler
-            .decoder()
-            .decode_bytes(payload.as_bytes(), &mut cloud)
+        let bytes = payload.as_bytes();
+        let cloud = self
+            .with(py, |a| {
+                let mut cloud = PointCloud::new();
+                a.decoder().decode_bytes(bytes, &mut cloud).map(|_| cloud)
+            })
             .map_err(value_error)?;
         cloud_dict(py, cloud)
     }
 
     /// Feeds packets in arrival order; returns how many whole revolutions are ready.
-    fn push(&mut self, py: Python<'_>, payloads: Vec<Vec<u8>>) -> usize {
-        let asm = &mut self.assembler;
-        py.detach(|| {
+    fn push(&self, py: Python<'_>, payloads: Vec<Vec<u8>>) -> usize {
+        self.with(py, |asm| {
             for p in &payloads {
                 let _ = asm.push_bytes(p); // rejections are counted in the stats
             }
@@ -133,8 +152,8 @@ impl PyPandarDecoder {
 
     /// The next whole revolution as a dict (`xyz`, `intensity`, `time`, `ring`, `index`,
     /// `complete`, `packets`, `azimuth_gaps`), or None.
-    fn pop<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(rev) = self.assembler.pop_revolution() else {
+    fn pop<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(rev) = self.with(py, |a| a.pop_revolution()) else {
             return Ok(None);
         };
         let d = cloud_dict(py, rev.points)?;
@@ -146,26 +165,29 @@ impl PyPandarDecoder {
     }
 
     /// Ends the stream: the revolution in progress becomes ready if partial ones are kept.
-    fn finish(&mut self) -> usize {
-        self.assembler.finish()
+    fn finish(&self, py: Python<'_>) -> usize {
+        self.with(py, |a| a.finish())
     }
 
     /// Forgets the revolution in progress (after a jump in the stream).
-    fn reset(&mut self) {
-        self.assembler.reset();
+    fn reset(&self, py: Python<'_>) {
+        self.with(py, |a| a.reset());
     }
 
     /// Counts of packets accepted and rejected (by reason), points kept and dropped.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        stats_dict(py, self.assembler.stats())
+        let stats = self.with(py, |a| a.stats().clone());
+        stats_dict(py, &stats)
     }
 
     /// Calibration elevations (deg) per laser.
     #[getter]
     fn elevations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let lasers = self.assembler.decoder().calibration().lasers();
-        let v: Vec<f64> = lasers.iter().map(|l| l.elevation_deg).collect();
+        let v: Vec<f64> = self.with(py, |a| {
+            let lasers = a.decoder().calibration().lasers();
+            lasers.iter().map(|l| l.elevation_deg).collect()
+        });
         let n = v.len();
         into_numpy(py, v, vec![n])
     }
@@ -173,19 +195,22 @@ impl PyPandarDecoder {
     /// Calibration azimuth offsets (deg) per laser.
     #[getter]
     fn azimuth_offsets<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let lasers = self.assembler.decoder().calibration().lasers();
-        let v: Vec<f64> = lasers.iter().map(|l| l.azimuth_offset_deg).collect();
+        let v: Vec<f64> = self.with(py, |a| {
+            let lasers = a.decoder().calibration().lasers();
+            lasers.iter().map(|l| l.azimuth_offset_deg).collect()
+        });
         let n = v.len();
         into_numpy(py, v, vec![n])
     }
 
     fn __repr__(&self) -> String {
-        let c = self.assembler.decoder().config();
+        let a = self.locked();
+        let c = a.decoder().config();
         format!(
             "PandarDecoder(min_range={}, max_range={}, cut_azimuth={})",
             c.min_range_m,
             c.max_range_m,
-            self.assembler.config().cut_azimuth_deg
+            a.config().cut_azimuth_deg
         )
     }
 }

@@ -1,6 +1,7 @@
 //! Bindings of `octopath-octree`: the `Octree` class.
 
 use std::path::PathBuf;
+use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 use numpy::PyArrayDyn;
 use octopath_octree::{Octree, SensorModel};
@@ -32,9 +33,42 @@ type Leaves<'py> = (
 type Projection<'py> = (Bound<'py, PyArrayDyn<i8>>, (f64, f64));
 
 /// A sparse probabilistic octree with OctoMap 1.10's semantics (world frame, metres).
-#[pyclass(name = "Octree", module = "octopath")]
+///
+/// Thread-safe: one tree may be shared by a mapping thread that inserts and planning threads
+/// that query. Calls are serialised by a readers–writer lock (queries run side by side, an
+/// insert waits for them and they for it), which is taken with the GIL released.
+#[pyclass(name = "Octree", module = "octopath", frozen)]
 pub struct PyOctree {
-    inner: Octree,
+    inner: RwLock<Octree>,
+}
+
+impl PyOctree {
+    fn wrap(tree: Octree) -> Self {
+        Self {
+            inner: RwLock::new(tree),
+        }
+    }
+
+    /// Runs `f` on the tree under the shared lock, the GIL released while waiting and working.
+    fn read<R: Send>(&self, py: Python<'_>, f: impl FnOnce(&Octree) -> R + Send) -> R {
+        py.detach(|| f(&self.shared()))
+    }
+
+    /// Runs `f` on the tree under the exclusive lock, the GIL released while waiting and
+    /// working.
+    fn write<R: Send>(&self, py: Python<'_>, f: impl FnOnce(&mut Octree) -> R + Send) -> R {
+        py.detach(|| f(&mut self.exclusive()))
+    }
+
+    // Every operation that fails returns before changing the tree and no Rust code panics on
+    // user data, so a poisoned lock (a panic elsewhere) holds a consistent tree and is reused.
+    fn shared(&self) -> RwLockReadGuard<'_, Octree> {
+        self.inner.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn exclusive(&self) -> RwLockWriteGuard<'_, Octree> {
+        self.inner.write().unwrap_or_else(|e| e.into_inner())
+    }
 }
 
 #[pymethods]
@@ -67,33 +101,34 @@ impl PyOctree {
             return Err(PyValueError::new_err("`threads` must be at least 1"));
         }
         inner.set_threads(threads).map_err(octree_error)?;
-        Ok(Self { inner })
+        Ok(Self::wrap(inner))
     }
 
     /// Edge length of the finest cells (m).
     #[getter]
-    fn resolution(&self) -> f64 {
-        self.inner.resolution()
+    fn resolution(&self, py: Python<'_>) -> f64 {
+        self.read(py, |t| t.resolution())
     }
 
     /// Worker threads for inserts and batched queries; results never depend on it.
     #[getter]
-    fn threads(&self) -> usize {
-        self.inner.threads()
+    fn threads(&self, py: Python<'_>) -> usize {
+        self.read(py, |t| t.threads())
     }
 
     #[setter]
-    fn set_threads(&mut self, threads: usize) -> PyResult<()> {
+    fn set_threads(&self, py: Python<'_>, threads: usize) -> PyResult<()> {
         if threads == 0 {
             return Err(PyValueError::new_err("`threads` must be at least 1"));
         }
-        self.inner.set_threads(threads).map_err(octree_error)
+        self.write(py, |t| t.set_threads(threads))
+            .map_err(octree_error)
     }
 
     /// The sensor model as probabilities: hit, miss, clamp_min, clamp_max, threshold.
     #[getter]
     fn sensor_model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let m = self.inner.sensor_model();
+        let m = self.read(py, |t| *t.sensor_model());
         let p = |l: f32| octopath_octree::probability(l as f64);
         let d = PyDict::new(py);
         d.set_item("prob_hit", p(m.hit))?;
@@ -111,7 +146,7 @@ impl PyOctree {
     #[pyo3(signature = (points, origin, max_range = -1.0, discretize = false, lazy = false),
         text_signature = "(self, /, points, origin, max_range=-1.0, discretize=False, lazy=False)")]
     fn insert_point_cloud<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         points: &Bound<'py, PyAny>,
         origin: &Bound<'py, PyAny>,
@@ -130,9 +165,10 @@ impl PyOctree {
         if max_range.is_nan() {
             return Err(PyValueError::new_err("`max_range` is NaN"));
         }
-        let tree = &mut self.inner;
-        let stats = py
-            .detach(|| tree.insert_point_cloud(pts, origin, max_range, discretize, lazy))
+        let stats = self
+            .write(py, |t| {
+                t.insert_point_cloud(pts, origin, max_range, discretize, lazy)
+            })
             .map_err(octree_error)?;
         let d = PyDict::new(py);
         d.set_item("points", stats.points)?;
@@ -147,39 +183,36 @@ impl PyOctree {
     #[pyo3(signature = (origin, end, max_range = -1.0, lazy = false),
         text_signature = "(self, /, origin, end, max_range=-1.0, lazy=False)")]
     fn insert_ray(
-        &mut self,
+        &self,
+        py: Python<'_>,
         origin: &Bound<'_, PyAny>,
         end: &Bound<'_, PyAny>,
         max_range: f64,
         lazy: bool,
     ) -> PyResult<()> {
         let (o, e) = (point3(origin, "origin")?, point3(end, "end")?);
-        self.inner
-            .insert_ray(o, e, max_range, lazy)
+        self.write(py, |t| t.insert_ray(o, e, max_range, lazy))
             .map_err(octree_error)
     }
 
     /// Recomputes inner nodes after `lazy` inserts.
-    fn update_inner_occupancy(&mut self, py: Python<'_>) {
-        let tree = &mut self.inner;
-        py.detach(|| tree.update_inner_occupancy());
+    fn update_inner_occupancy(&self, py: Python<'_>) {
+        self.write(py, |t| t.update_inner_occupancy());
     }
 
     /// Collapses every node whose 8 children are equal leaves.
-    fn prune(&mut self, py: Python<'_>) {
-        let tree = &mut self.inner;
-        py.detach(|| tree.prune());
+    fn prune(&self, py: Python<'_>) {
+        self.write(py, |t| t.prune());
     }
 
     /// Undoes all pruning (every leaf at the finest depth).
-    fn expand(&mut self, py: Python<'_>) -> PyResult<()> {
-        let tree = &mut self.inner;
-        py.detach(|| tree.expand()).map_err(octree_error)
+    fn expand(&self, py: Python<'_>) -> PyResult<()> {
+        self.write(py, |t| t.expand()).map_err(octree_error)
     }
 
     /// Removes every node.
-    fn clear(&mut self) {
-        self.inner.clear();
+    fn clear(&self, py: Python<'_>) {
+        self.write(py, |t| t.clear());
     }
 
     /// Occupancy probability at each point, NaN where unknown; `depth < 16` reads the coarser
@@ -193,9 +226,8 @@ impl PyOctree {
     ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let array = points_f32(points, "points")?;
         let pts = as_points(&array)?;
-        let tree = &self.inner;
-        let out = py
-            .detach(|| tree.occupancy_batch(pts, depth))
+        let out = self
+            .read(py, |t| t.occupancy_batch(pts, depth))
             .map_err(octree_error)?;
         into_numpy(py, out, vec![pts.len()])
     }
@@ -208,8 +240,7 @@ impl PyOctree {
     ) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let array = points_f32(points, "points")?;
         let pts = as_points(&array)?;
-        let tree = &self.inner;
-        let out = py.detach(|| tree.log_odds_batch(pts));
+        let out = self.read(py, |t| t.log_odds_batch(pts));
         into_numpy(py, out, vec![pts.len()])
     }
 
@@ -221,8 +252,7 @@ impl PyOctree {
     ) -> PyResult<Bound<'py, PyArrayDyn<i8>>> {
         let array = points_f32(points, "points")?;
         let pts = as_points(&array)?;
-        let tree = &self.inner;
-        let out = py.detach(|| {
+        let out = self.read(py, |tree| {
             let model = tree.sensor_model();
             tree.log_odds_batch(pts)
                 .into_iter()
@@ -250,8 +280,7 @@ impl PyOctree {
     ) -> PyResult<Option<Bound<'py, PyArrayDyn<f32>>>> {
         let (o, d) = (point3(origin, "origin")?, point3(direction, "direction")?);
         let hit = self
-            .inner
-            .cast_ray(o, d, max_range, ignore_unknown)
+            .read(py, |t| t.cast_ray(o, d, max_range, ignore_unknown))
             .map_err(octree_error)?;
         hit.map(|p| into_numpy(py, p.to_vec(), vec![3])).transpose()
     }
@@ -265,9 +294,8 @@ impl PyOctree {
         max: &Bound<'py, PyAny>,
     ) -> PyResult<Leaves<'py>> {
         let (lo, hi) = (point3(min, "min")?, point3(max, "max")?);
-        let tree = &self.inner;
-        let leaves = py
-            .detach(|| tree.leaves_in_bbx(lo, hi))
+        let leaves = self
+            .read(py, |t| t.leaves_in_bbx(lo, hi))
             .map_err(octree_error)?;
         let n = leaves.sizes.len();
         Ok((
@@ -305,10 +333,9 @@ impl PyOctree {
                 return Err(PyValueError::new_err(format!("`{name}` must be finite")));
             }
         }
-        let tree = &self.inner;
         let shape_c = shape.clone();
-        let out = py
-            .detach(|| {
+        let out = self
+            .read(py, |tree| {
                 tree.dense_window(
                     [c[0] as f32, c[1] as f32],
                     yaw as f32,
@@ -330,9 +357,8 @@ impl PyOctree {
         z_min: f64,
         z_max: f64,
     ) -> PyResult<Projection<'py>> {
-        let tree = &self.inner;
-        let p = py
-            .detach(|| tree.projection_2d(z_min as f32, z_max as f32))
+        let p = self
+            .read(py, |t| t.projection_2d(z_min as f32, z_max as f32))
             .map_err(octree_error)?;
         let grid = into_numpy(py, p.cells, vec![p.height, p.width])?;
         Ok((grid, (p.x0, p.y0)))
@@ -340,47 +366,43 @@ impl PyOctree {
 
     /// Lowers every occupied leaf by `amount` log-odds (never below "just free"): faster
     /// clearing of moving obstacles. Not in OctoMap; off unless called.
-    fn decay_occupied(&mut self, amount: f64) -> PyResult<()> {
-        self.inner
-            .decay_occupied(amount as f32)
+    fn decay_occupied(&self, py: Python<'_>, amount: f64) -> PyResult<()> {
+        self.write(py, |t| t.decay_occupied(amount as f32))
             .map_err(octree_error)
     }
 
     /// Decay applied automatically before every insert (None: off, the default).
     #[pyo3(signature = (amount))]
-    fn set_decay_per_insert(&mut self, amount: Option<f64>) -> PyResult<()> {
-        self.inner
-            .set_decay_per_insert(amount.map(|a| a as f32))
+    fn set_decay_per_insert(&self, py: Python<'_>, amount: Option<f64>) -> PyResult<()> {
+        self.write(py, |t| t.set_decay_per_insert(amount.map(|a| a as f32)))
             .map_err(octree_error)
     }
 
     /// Number of nodes, the root included (OctoMap's `size()`).
-    fn num_nodes(&self) -> usize {
-        self.inner.num_nodes()
+    fn num_nodes(&self, py: Python<'_>) -> usize {
+        self.read(py, |t| t.num_nodes())
     }
 
     /// Number of leaves (OctoMap's `getNumLeafNodes()`).
-    fn num_leaves(&self) -> usize {
-        self.inner.num_leaves()
+    fn num_leaves(&self, py: Python<'_>) -> usize {
+        self.read(py, |t| t.num_leaves())
     }
 
     /// Bytes the tree's node storage really allocates.
-    fn memory_bytes(&self) -> usize {
-        self.inner.memory_bytes()
+    fn memory_bytes(&self, py: Python<'_>) -> usize {
+        self.read(py, |t| t.memory_bytes())
     }
 
     /// Writes OctoMap's compact `.bt` (max-likelihood, pruned), atomically; the tree itself
     /// is not changed.
     fn write_bt(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let tree = &self.inner;
-        py.detach(|| tree.write_bt_path(&path))
+        self.read(py, |t| t.write_bt_path(&path))
             .map_err(octree_error)
     }
 
     /// Writes OctoMap's full `.ot` (every node with its log-odds), atomically.
     fn write_ot(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let tree = &self.inner;
-        py.detach(|| tree.write_ot_path(&path))
+        self.read(py, |t| t.write_ot_path(&path))
             .map_err(octree_error)
     }
 
@@ -390,7 +412,7 @@ impl PyOctree {
         let inner = py
             .detach(|| Octree::read_bt_path(&path))
             .map_err(octree_error)?;
-        Ok(Self { inner })
+        Ok(Self::wrap(inner))
     }
 
     /// Reads an OctoMap `.ot` file.
@@ -399,15 +421,17 @@ impl PyOctree {
         let inner = py
             .detach(|| Octree::read_ot_path(&path))
             .map_err(octree_error)?;
-        Ok(Self { inner })
+        Ok(Self::wrap(inner))
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "Octree(resolution={}, nodes={}, threads={})",
-            self.inner.resolution(),
-            self.inner.num_nodes(),
-            self.inner.threads()
-        )
+    fn __repr__(&self, py: Python<'_>) -> String {
+        self.read(py, |t| {
+            format!(
+                "Octree(resolution={}, nodes={}, threads={})",
+                t.resolution(),
+                t.num_nodes(),
+                t.threads()
+            )
+        })
     }
 }

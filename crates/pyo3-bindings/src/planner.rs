@@ -9,7 +9,7 @@
 //! (`0` free, `255` unknown, anything else occupied) and bool (`True` occupied).
 
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use numpy::ndarray::{ArrayView2, ArrayViewD, Ix2};
 use numpy::{
@@ -508,6 +508,61 @@ pub struct PyHybridAStar {
     last: Mutex<Option<Summary>>,
 }
 
+/// Most interpolated poses one `CollisionChecker.check_path` call may test (2²⁶, seconds).
+const MAX_PATH_CHECKS: f64 = 67_108_864.0;
+
+/// Most poses one motion primitive of `HybridAStar` may hold (its collision-check poses, its
+/// output poses or its turn-in-place steps). The search precomputes every primitive for the
+/// grid's resolution, so a step far finer than the primitive's length would allocate without
+/// bound (`output_step=1e-12` asked for terabytes); 4096 is 1000 times the default's need.
+const MAX_PRIMITIVE_SAMPLES: f64 = 4096.0;
+
+/// Refuses settings whose motion primitives at `resolution` would exceed
+/// [`MAX_PRIMITIVE_SAMPLES`], naming the Python keyword to change. The counts are those of the
+/// search's primitive set-up (collision checks every `min(resolution/4, output_step/2)` and
+/// every 2.5°, output poses every `output_step` and 5°).
+fn check_primitive_sizes(cfg: &HybridAStarConfig, resolution: f64) -> PyResult<()> {
+    if !(resolution.is_finite() && resolution > 0.0) {
+        return Ok(()); // the grid's geometry reports it
+    }
+    let step = if cfg.step_length > 0.0 {
+        cfg.step_length
+    } else {
+        1.5 * resolution * std::f64::consts::SQRT_2
+    };
+    let check = (0.25 * resolution).min(0.5 * cfg.output_step);
+    let turning = match cfg.model {
+        MotionModel::CarLike { .. } => "car_min_turning_radius",
+        MotionModel::SkidSteer { .. } => "max_curvature",
+    };
+    let spacing = if 0.5 * cfg.output_step < 0.25 * resolution {
+        "output_step"
+    } else {
+        "step_length"
+    };
+    let turn_in_place = if cfg.model.turns_in_place() {
+        cfg.turn_in_place_step / 2.5f64.to_radians()
+    } else {
+        0.0
+    };
+    let counts = [
+        (step / check, spacing),
+        (step / cfg.output_step, "output_step"),
+        (step * cfg.model.max_curvature() / 2.5f64.to_radians(), turning),
+        (turn_in_place, "turn_in_place_step"),
+    ];
+    for (n, name) in counts {
+        if !(n <= MAX_PRIMITIVE_SAMPLES) {
+            return Err(PyValueError::new_err(format!(
+                "invalid parameter `{name}`: the {step} m motion primitives at resolution \
+                 {resolution} m would need {n:.3e} poses each, more than the limit of \
+                 {MAX_PRIMITIVE_SAMPLES}"
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl PyHybridAStar {
     fn run_plan(
         &self,
@@ -519,6 +574,7 @@ impl PyHybridAStar {
         goal: &Bound<'_, PyAny>,
     ) -> PyResult<(Option<Vec<[f64; 3]>>, Summary)> {
         let input = GridInput::new(grid, origin, resolution)?;
+        check_primitive_sizes(self.inner.config(), resolution)?;
         let (start, goal) = (pose3(start, "start")?, pose3(goal, "goal")?);
         let view = input.array.view()?;
         let (geometry, threshold, planner) = (input.geometry, self.threshold, &self.inner);
@@ -554,6 +610,7 @@ impl PyHybridAStar {
         goal_search_radius: f64,
     ) -> PyResult<LocalResult> {
         let input = GridInput::new(grid, origin, resolution)?;
+        check_primitive_sizes(self.inner.config(), resolution)?;
         let route = rows::<2>(route, "route")?;
         let limits = match self.robot {
             Some(r) => VelocityLimits::from_limits(&r.limits()),
@@ -1052,6 +1109,7 @@ impl PyRrtStar {
         goal: &Bound<'py, PyAny>,
         heatmap: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
+        let t0 = Instant::now();
         let input = GridInput::new(grid, origin, resolution)?;
         let (start, goal) = (pose3(start, "start")?, pose3(goal, "goal")?);
         let (rows_n, cols_n) = (input.geometry.rows, input.geometry.cols);
@@ -1096,11 +1154,11 @@ impl PyRrtStar {
                 let g = view.grid(geometry, threshold)?;
                 let checker = CollisionChecker::with_table(g, table).map_err(|e| e.to_string())?;
                 let r: Result<PlanResult, PlannerError> = match heat {
-                    None => planner.plan(&checker, start, goal, &mut UniformSampler),
+                    None => planner.plan_since(&checker, start, goal, &mut UniformSampler, t0),
                     Some(w) => {
                         let mut s = HeatmapSampler::new(&w, rows_n, cols_n, ratio)
                             .map_err(|e| e.to_string())?;
-                        planner.plan(&checker, start, goal, &mut s)
+                        planner.plan_since(&checker, start, goal, &mut s, t0)
                     }
                 };
                 r.map_err(|e| e.to_string())
@@ -1233,6 +1291,21 @@ impl PyCollisionChecker {
             }
         }
         let step = step.unwrap_or(0.25 * self.inner.geometry().resolution);
+        // the interpolated poses, counted as `check_path` makes them, before any is checked
+        let samples: f64 = p
+            .windows(2)
+            .map(|w| {
+                let d = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                let turn = (w[1][2] - w[0][2]).abs().min(std::f64::consts::TAU);
+                (d / step).ceil().max((turn / 2f64.to_radians()).ceil())
+            })
+            .sum();
+        if !(samples <= MAX_PATH_CHECKS) {
+            return Err(PyValueError::new_err(format!(
+                "`poses` checked every `step` = {step} m need {samples:.3e} poses, more than \
+                 the limit of {MAX_PATH_CHECKS:e}; give a coarser `step` or closer poses"
+            )));
+        }
         let ch = &self.inner;
         Ok(py.detach(|| ch.check_path(&p, step)))
     }
@@ -1357,6 +1430,16 @@ impl PyCollisionChecker {
 // ReedsShepp, Dubins
 // ------------------------------------------------------------------------------------------------
 
+/// A curve query's error naming the Python arguments (`q0`, `q1`) rather than the core's.
+fn curve_error(e: PlannerError) -> PyErr {
+    match e {
+        PlannerError::InvalidParameter { name: "goal", reason } => {
+            PyValueError::new_err(format!("`q1` {reason}"))
+        }
+        e => value_error(e),
+    }
+}
+
 /// Batched distances over `(N, 3)` (or `(3,)`) pose arrays broadcast against each other.
 fn batched_distance<'py>(
     py: Python<'py>,
@@ -1430,11 +1513,11 @@ macro_rules! curve_class {
             fn distance(&self, q0: &Bound<'_, PyAny>, q1: &Bound<'_, PyAny>) -> PyResult<f64> {
                 self.inner
                     .distance(pose3(q0, "q0")?, pose3(q1, "q1")?)
-                    .map_err(value_error)
+                    .map_err(curve_error)
             }
 
             /// Lengths (m) for `(N, 3)` start and goal arrays (either may be one `(3,)` pose);
-            /// `(N,)`.
+            /// `(N,)`, NaN for a pair more than 1e9 turning radii apart.
             fn distances<'py>(
                 &self,
                 py: Python<'py>,
@@ -1457,7 +1540,7 @@ macro_rules! curve_class {
                 let p = self
                     .inner
                     .shortest(pose3(q0, "q0")?, pose3(q1, "q1")?)
-                    .map_err(value_error)?;
+                    .map_err(curve_error)?;
                 word_and_lengths(py, &p)
             }
 
@@ -1472,7 +1555,7 @@ macro_rules! curve_class {
                 let s = self
                     .inner
                     .sample(pose3(q0, "q0")?, pose3(q1, "q1")?, step)
-                    .map_err(value_error)?;
+                    .map_err(curve_error)?;
                 samples_array(py, s)
             }
 

@@ -14,12 +14,16 @@ use octopath_sim::{
     scan_seed, ActorKind, Collider, Episode, Family, Frame, GridWindow, LidarConfig, Mode, Mount,
     ObstacleKind, PathMode, Pose2, RouteShape, Scene, SceneParams, Shape, SimConfig, Simulator,
 };
-use pyo3::exceptions::{PyOSError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::arrays::{into_numpy, vector};
 use crate::errors::value_error;
+
+/// Most cells (times × rows × cols) one `Episode.ground_truth_grid` call returns: 2³⁰ bools,
+/// 1 GiB.
+const MAX_GROUND_TRUTH_CELLS: usize = 1 << 30;
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulator>()?;
@@ -624,6 +628,18 @@ impl PyEpisode {
             shape: [shape.0, shape.1],
             resolution,
         };
+        // one bool per cell per time, counted before anything is allocated
+        let cells = times
+            .len()
+            .checked_mul(shape.0)
+            .and_then(|n| n.checked_mul(shape.1));
+        if cells.is_none_or(|n| n > MAX_GROUND_TRUTH_CELLS) {
+            return Err(PyMemoryError::new_err(format!(
+                "{} `times` × `shape` {shape:?} is more than {MAX_GROUND_TRUTH_CELLS} cells \
+                 (1 GiB); ask for fewer times or a smaller grid per call",
+                times.len()
+            )));
+        }
         let scene = self.inner.scene();
         let grids = py
             .detach(|| {
