@@ -9,7 +9,7 @@ CARGO ?= cargo
 export PYO3_PYTHON := $(abspath $(PY))
 export VIRTUAL_ENV := $(abspath $(VENV))
 
-.PHONY: demo test test-rust test-python bench lint install clean wheel-aarch64 test-aarch64
+.PHONY: demo test test-rust test-python bench lint install clean wheel-aarch64 test-aarch64 fuzz
 
 ## demo: install, then run the main job on the built-in defaults (writes out/demo/)
 demo: install
@@ -18,8 +18,24 @@ demo: install
 ## test: install, then run every Rust and Python test
 test: install test-rust test-python
 
+# `--workspace` includes the fuzz crate: its tests replay fuzz/corpus/ plus seeded mutations on
+# stable Rust (the short, deterministic run of the fuzz suite).
 test-rust:
 	$(CARGO) test --workspace --locked
+
+## fuzz: the long fuzz run: each cargo-fuzz target (nightly toolchain, `cargo install
+## cargo-fuzz`) for FUZZ_SECONDS, new inputs kept under target/fuzz-corpus/, then the
+## hypothesis array properties with many more examples
+FUZZ_SECONDS ?= 300
+FUZZ_TARGETS := pandar_packet calibration_csv octree_bt octree_ot planner_grid
+fuzz: install
+	for t in $(FUZZ_TARGETS); do \
+		mkdir -p target/fuzz-corpus/$$t; \
+		$(CARGO) +nightly fuzz run --fuzz-dir fuzz --features libfuzzer $$t \
+			target/fuzz-corpus/$$t fuzz/corpus/$$t -- \
+			-max_total_time=$(FUZZ_SECONDS) -timeout=30 -rss_limit_mb=4096; \
+	done
+	HYPOTHESIS_PROFILE=fuzz $(PY) -m pytest tests/test_fuzz_arrays.py -q
 
 test-python: install
 	$(PY) -m pytest
