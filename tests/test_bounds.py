@@ -173,9 +173,7 @@ def test_octree_shared_by_a_mapping_and_a_planning_thread():
     """A concurrent insert and query never raise `Already borrowed`, and the tree ends as the
     same inserts made serially."""
     rng = np.random.default_rng(4)
-    scans = [
-        (rng.uniform(-5, 5, (2000, 3)).astype(np.float32), (0.0, 0.0, 0.0)) for _ in range(12)
-    ]
+    scans = [(rng.uniform(-5, 5, (2000, 3)).astype(np.float32), (0.0, 0.0, 0.0)) for _ in range(12)]
     shared = op.Octree(0.1, threads=1)
     errors: list[BaseException] = []
     done = threading.Event()
@@ -184,7 +182,7 @@ def test_octree_shared_by_a_mapping_and_a_planning_thread():
         try:
             for pts, origin in scans:
                 shared.insert_point_cloud(pts, origin)
-        except BaseException as e:  # noqa: BLE001 - reported by the assertion below
+        except BaseException as e:
             errors.append(e)
         finally:
             done.set()
@@ -196,7 +194,7 @@ def test_octree_shared_by_a_mapping_and_a_planning_thread():
                 shared.occupancy(probe)
                 shared.dense_window((0, 0), 0.0, (16, 16), 0.25, (-1.0, 1.0))
                 shared.num_nodes()
-        except BaseException as e:  # noqa: BLE001
+        except BaseException as e:
             errors.append(e)
 
     threads = [threading.Thread(target=mapping), threading.Thread(target=planning)]

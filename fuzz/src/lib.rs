@@ -59,7 +59,10 @@ pub fn pandar_packet(data: &[u8]) {
     }
     asm.finish();
     while let Some(rev) = asm.pop_revolution() {
-        assert!(rev.points.is_consistent(), "revolution columns differ in length");
+        assert!(
+            rev.points.is_consistent(),
+            "revolution columns differ in length"
+        );
     }
 }
 
@@ -69,7 +72,10 @@ pub fn calibration_csv(data: &[u8]) {
     if let Ok(cal) = Calibration::from_csv(&text) {
         assert_eq!(cal.lasers().len(), LASER_COUNT);
         for l in cal.lasers() {
-            assert!((-90.0..=90.0).contains(&l.elevation_deg), "elevation out of range");
+            assert!(
+                (-90.0..=90.0).contains(&l.elevation_deg),
+                "elevation out of range"
+            );
         }
     }
 }
@@ -82,7 +88,8 @@ fn exercise(tree: &Octree) {
     let _ = tree.dense_window([0.0, 0.0], 0.3, &[8, 8], 0.5, (-1.0, 1.0));
     let _ = tree.projection_2d(-0.5, 0.5);
     let mut bytes = Vec::new();
-    tree.write_bt(&mut bytes).expect("writing to memory succeeds");
+    tree.write_bt(&mut bytes)
+        .expect("writing to memory succeeds");
     Octree::read_bt(bytes.as_slice()).expect("a written .bt reads back");
 }
 
@@ -117,7 +124,12 @@ pub fn planner_grid(data: &[u8]) {
         .collect();
     let geometry = GridGeometry::new(rows, cols, [-1.0, 2.0], resolution).expect("valid");
     let grid = OccupancyGrid::new(geometry, cells).expect("cells match the shape");
-    let at = |i: usize| (byte(i) as i64 % rows as i64, byte(i + 1) as i64 % cols as i64);
+    let at = |i: usize| {
+        (
+            byte(i) as i64 % rows as i64,
+            byte(i + 1) as i64 % cols as i64,
+        )
+    };
     let config = GridSearchConfig {
         clearance: (byte(3) % 4) as usize,
         unknown_is_occupied: byte(4) % 2 == 0,

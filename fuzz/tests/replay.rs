@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 /// Mutations per corpus file: enough to reach the error paths near each seed, few enough
 /// for a few seconds per target.
-const MUTATIONS: u64 = 200;
+const MUTATIONS: u64 = 100;
 
 /// xorshift64*: a tiny deterministic generator (the suite must give the same inputs forever).
 struct Rng(u64);

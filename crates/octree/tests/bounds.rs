@@ -37,9 +37,14 @@ fn dense_window_slices_count_their_samples() {
     let t = Octree::new(0.1).unwrap();
     refused(t.dense_window([0.0; 2], 0.0, &[64, 64, 3], 0.25, (-1500.0, 1500.0)));
     // the default window is well inside it
-    let w = t.dense_window([0.0; 2], 0.0, &[64, 64], 0.25, (0.0, 2.0)).unwrap();
+    let w = t
+        .dense_window([0.0; 2], 0.0, &[64, 64], 0.25, (0.0, 2.0))
+        .unwrap();
     assert_eq!(w.len(), 64 * 64);
-    assert!(w.iter().all(|&v| v == 0.0), "an empty tree is unknown everywhere");
+    assert!(
+        w.iter().all(|&v| v == 0.0),
+        "an empty tree is unknown everywhere"
+    );
 }
 
 #[test]

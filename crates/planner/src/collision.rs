@@ -155,7 +155,8 @@ impl FootprintTable {
         let slack = 0.5 * res * std::f64::consts::SQRT_2 + r_circ * 0.5 * bin + 1e-9;
         let reach_f = ((r_circ + slack) / res).ceil() + 1.0;
         let side = 2.0 * reach_f + 1.0;
-        if !(side * side * n as f64 <= MAX_FOOTPRINT_TESTS as f64) {
+        let tests = side * side * n as f64;
+        if tests.is_nan() || tests > MAX_FOOTPRINT_TESTS as f64 {
             return Err(PlannerError::InvalidParameter {
                 name: "footprint",
                 reason: format!(
@@ -531,7 +532,11 @@ impl CollisionChecker {
             let (c0, c1) = span(gx0 - m, gx1 + m, x);
             let (r0, r1) = span(gy0 - m, gy1 + m, y);
             let far = c0.abs().max(c1.abs()).max(r0.abs()).max(r1.abs());
-            (None, 0, (far as f64 * std::f64::consts::SQRT_2).ceil() as i64 + 1)
+            (
+                None,
+                0,
+                (far as f64 * std::f64::consts::SQRT_2).ceil() as i64 + 1,
+            )
         };
         let k_hi = k_hi.min(reach);
         let inside = |dr: i64, dc: i64| {
@@ -713,17 +718,28 @@ mod tests {
                 ..CollisionConfig::default()
             };
             // dense clutter so that many queries start in collision
-            let obstacles: Vec<(usize, usize)> =
-                (0..500).map(|i| ((i * 7) % 40, (i * 13 + i / 40) % 40)).collect();
+            let obstacles: Vec<(usize, usize)> = (0..500)
+                .map(|i| ((i * 7) % 40, (i * 13 + i / 40) % 40))
+                .collect();
             let ch = checker(&obstacles, cfg);
             let mut searched = 0;
             for _ in 0..300 {
-                let p = [rng.range(-1.0, 5.0), rng.range(-1.0, 5.0), rng.range(-3.0, 3.0)];
+                let p = [
+                    rng.range(-1.0, 5.0),
+                    rng.range(-1.0, 5.0),
+                    rng.range(-3.0, 3.0),
+                ];
                 let d = rng.range(0.0, 2.5);
                 searched += usize::from(ch.collides(p[0], p[1], p[2]));
-                assert_eq!(ch.nearest_free_pose(p[0], p[1], p[2], d), brute_nearest(&ch, p, d));
+                assert_eq!(
+                    ch.nearest_free_pose(p[0], p[1], p[2], d),
+                    brute_nearest(&ch, p, d)
+                );
             }
-            assert!(searched > 100, "only {searched} queries started in collision");
+            assert!(
+                searched > 100,
+                "only {searched} queries started in collision"
+            );
         }
     }
 
@@ -757,7 +773,13 @@ mod tests {
             ..CollisionConfig::default()
         };
         let err = FootprintTable::new(cfg, 0.1).unwrap_err();
-        assert!(matches!(err, PlannerError::InvalidParameter { name: "footprint", .. }));
+        assert!(matches!(
+            err,
+            PlannerError::InvalidParameter {
+                name: "footprint",
+                ..
+            }
+        ));
         // the same footprint is fine at a resolution that makes it a few cells wide
         assert!(FootprintTable::new(cfg, 2e4).is_ok());
     }

@@ -268,7 +268,8 @@ fn check_query(start: [f64; 3], goal: [f64; 3], r: f64) -> Result<(), PlannerErr
     check_finite("start", &start)?;
     check_finite("goal", &goal)?;
     let d = (goal[0] - start[0]).hypot(goal[1] - start[1]);
-    if !(d / r <= MAX_SEPARATION_RADII) {
+    let radii = d / r;
+    if radii.is_nan() || radii > MAX_SEPARATION_RADII {
         return Err(PlannerError::InvalidParameter {
             name: "goal",
             reason: format!(

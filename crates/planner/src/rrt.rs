@@ -206,7 +206,7 @@ const MAX_OUTPUT_SAMPLES_PER_EDGE: f64 = 1048576.0;
 /// radius) or more than [`MAX_OUTPUT_SAMPLES_PER_EDGE`] output poses.
 fn check_edge_sizes(cfg: &RrtConfig, check_step: f64, resolution: f64) -> Result<(), PlannerError> {
     let checks = cfg.step_size / check_step;
-    if !(checks <= MAX_EDGE_SAMPLES) {
+    if checks.is_nan() || checks > MAX_EDGE_SAMPLES {
         let name = if check_step < 0.25 * resolution {
             "turning_radius"
         } else {
@@ -223,7 +223,7 @@ fn check_edge_sizes(cfg: &RrtConfig, check_step: f64, resolution: f64) -> Result
         });
     }
     let outputs = MAX_EDGE_SAMPLES * check_step / cfg.output_step;
-    if !(outputs <= MAX_OUTPUT_SAMPLES_PER_EDGE) {
+    if outputs.is_nan() || outputs > MAX_OUTPUT_SAMPLES_PER_EDGE {
         return Err(PlannerError::InvalidParameter {
             name: "output_step",
             reason: format!(
@@ -328,7 +328,7 @@ impl Rrt {
         // turning radius) counts as blocked rather than being sampled without bound.
         let max_edge = MAX_EDGE_SAMPLES * check_step;
         let edge_free = |from: [f64; 3], path: &CurvePath, skip_end: bool| -> bool {
-            if !(path.length() <= max_edge) {
+            if path.length().is_nan() || path.length() > max_edge {
                 return false;
             }
             let samples = path.sample(from, check_step);

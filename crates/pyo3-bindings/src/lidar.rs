@@ -177,7 +177,7 @@ impl PyPandarDecoder {
     /// Counts of packets accepted and rejected (by reason), points kept and dropped.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let stats = self.with(py, |a| a.stats().clone());
+        let stats = self.with(py, |a| *a.stats());
         stats_dict(py, &stats)
     }
 

@@ -548,11 +548,14 @@ fn check_primitive_sizes(cfg: &HybridAStarConfig, resolution: f64) -> PyResult<(
     let counts = [
         (step / check, spacing),
         (step / cfg.output_step, "output_step"),
-        (step * cfg.model.max_curvature() / 2.5f64.to_radians(), turning),
+        (
+            step * cfg.model.max_curvature() / 2.5f64.to_radians(),
+            turning,
+        ),
         (turn_in_place, "turn_in_place_step"),
     ];
     for (n, name) in counts {
-        if !(n <= MAX_PRIMITIVE_SAMPLES) {
+        if n.is_nan() || n > MAX_PRIMITIVE_SAMPLES {
             return Err(PyValueError::new_err(format!(
                 "invalid parameter `{name}`: the {step} m motion primitives at resolution \
                  {resolution} m would need {n:.3e} poses each, more than the limit of \
@@ -1300,7 +1303,7 @@ impl PyCollisionChecker {
                 (d / step).ceil().max((turn / 2f64.to_radians()).ceil())
             })
             .sum();
-        if !(samples <= MAX_PATH_CHECKS) {
+        if samples.is_nan() || samples > MAX_PATH_CHECKS {
             return Err(PyValueError::new_err(format!(
                 "`poses` checked every `step` = {step} m need {samples:.3e} poses, more than \
                  the limit of {MAX_PATH_CHECKS:e}; give a coarser `step` or closer poses"
@@ -1433,9 +1436,10 @@ impl PyCollisionChecker {
 /// A curve query's error naming the Python arguments (`q0`, `q1`) rather than the core's.
 fn curve_error(e: PlannerError) -> PyErr {
     match e {
-        PlannerError::InvalidParameter { name: "goal", reason } => {
-            PyValueError::new_err(format!("`q1` {reason}"))
-        }
+        PlannerError::InvalidParameter {
+            name: "goal",
+            reason,
+        } => PyValueError::new_err(format!("`q1` {reason}")),
         e => value_error(e),
     }
 }
