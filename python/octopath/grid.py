@@ -14,6 +14,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from octopath.checks import assign, integer, real
+
 
 @dataclass(frozen=True)
 class GridSpec:
@@ -27,12 +29,14 @@ class GridSpec:
     y_min: float = -8.0
 
     def __post_init__(self) -> None:
-        if not (self.cell > 0 and math.isfinite(self.cell)):
-            raise ValueError(f"grid cell must be positive, got {self.cell}")
-        if self.rows < 1 or self.cols < 1:
-            raise ValueError(f"grid needs at least one row and column, got {self.rows}x{self.cols}")
-        if not (math.isfinite(self.x_min) and math.isfinite(self.y_min)):
-            raise ValueError("grid corners must be finite")
+        assign(
+            self,
+            cell=real(self.cell, "GridSpec.cell", above=0.0),
+            rows=integer(self.rows, "GridSpec.rows", 1),
+            cols=integer(self.cols, "GridSpec.cols", 1),
+            x_min=real(self.x_min, "GridSpec.x_min"),
+            y_min=real(self.y_min, "GridSpec.y_min"),
+        )
 
     @property
     def num_classes(self) -> int:

@@ -40,10 +40,12 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from octopath import checks
 from octopath.grid import GridSpec, world_to_ego
 
 FORMAT = "octopath-dataset"
 VERSION = 1
+SPLITS = ("train", "val", "test")
 
 
 @dataclass(frozen=True)
@@ -74,19 +76,34 @@ class DatasetConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.tau_in < 1 or self.tau_out < 1:
-            raise ValueError(f"tau_in and tau_out must be >= 1, got {self.tau_in}, {self.tau_out}")
-        for name in ("resolution", "dt", "route_spacing"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
-        if not (self.max_range > 0 or self.max_range == -1.0):
-            raise ValueError(f"max_range must be > 0 or -1 (unlimited), got {self.max_range}")
-        if self.stride < 1:
-            raise ValueError(f"stride must be >= 1, got {self.stride}")
-        if not self.z_band[0] < self.z_band[1]:
-            raise ValueError(f"z_band must be increasing, got {self.z_band}")
-        if abs(sum(self.splits) - 1.0) > 1e-9 or min(self.splits) < 0:
-            raise ValueError(f"splits must be non-negative and sum to 1, got {self.splits}")
+        if not isinstance(self.grid, GridSpec):
+            raise ValueError(f"DatasetConfig.grid must be a GridSpec, got {self.grid!r}")
+        max_range = checks.real(self.max_range, "DatasetConfig.max_range")
+        if not (max_range > 0 or max_range == -1.0):
+            raise ValueError(f"DatasetConfig.max_range must be > 0 or -1 (unlimited), "
+                             f"got {max_range}")  # fmt: skip
+        z_band = checks.reals(self.z_band, "DatasetConfig.z_band", 2)
+        if not z_band[0] < z_band[1]:
+            raise ValueError(f"DatasetConfig.z_band must be increasing, got {z_band}")
+        splits = checks.reals(self.splits, "DatasetConfig.splits", 3)
+        if abs(sum(splits) - 1.0) > 1e-9 or min(splits) < 0:
+            raise ValueError(f"DatasetConfig.splits must be non-negative and sum to 1, "
+                             f"got {splits}")  # fmt: skip
+        checks.assign(
+            self,
+            resolution=checks.real(self.resolution, "DatasetConfig.resolution", above=0.0),
+            max_range=max_range,
+            tau_in=checks.integer(self.tau_in, "DatasetConfig.tau_in", 1),
+            tau_out=checks.integer(self.tau_out, "DatasetConfig.tau_out", 1),
+            dt=checks.real(self.dt, "DatasetConfig.dt", above=0.0),
+            z_band=z_band,
+            route_spacing=checks.real(self.route_spacing, "DatasetConfig.route_spacing", above=0.0),
+            route_speed=checks.boolean(self.route_speed, "DatasetConfig.route_speed"),
+            stride=checks.integer(self.stride, "DatasetConfig.stride", 1),
+            use_true_pose=checks.boolean(self.use_true_pose, "DatasetConfig.use_true_pose"),
+            splits=splits,
+            seed=checks.integer(self.seed, "DatasetConfig.seed", 0),
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values, for metadata."""
@@ -379,6 +396,8 @@ def load_split(dataset: str | os.PathLike[str], split: str) -> Samples:
 
     from octopath.errors import FormatError
 
+    if split not in SPLITS:
+        raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
     dataset = Path(dataset)
     try:
         manifest = json.loads((dataset / "dataset.json").read_text())

@@ -19,6 +19,8 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 
+from octopath.checks import assign, boolean, integer, real
+
 
 @dataclass(frozen=True)
 class ModelConfig:
@@ -43,13 +45,16 @@ class ModelConfig:
 
     def __post_init__(self) -> None:
         if self.cell not in ("lstm", "gru"):
-            raise ValueError(f"cell must be 'lstm' or 'gru', got {self.cell!r}")
-        for name in ("rows", "cols", "tau_in", "tau_out", "hidden", "layers", "window_embed",
-                     "class_embed"):  # fmt: skip
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
+            raise ValueError(f"ModelConfig.cell must be 'lstm' or 'gru', got {self.cell!r}")
+        sizes = ("rows", "cols", "tau_in", "tau_out", "hidden", "layers", "window_embed",
+                 "class_embed")  # fmt: skip
+        assign(self, **{k: integer(getattr(self, k), f"ModelConfig.{k}", 1) for k in sizes})
+        assign(
+            self,
+            route_scale=real(self.route_scale, "ModelConfig.route_scale", above=0.0),
+            position_head=boolean(self.position_head, "ModelConfig.position_head"),
+            dropout=real(self.dropout, "ModelConfig.dropout", minimum=0.0, below=1.0),
+        )
 
     @property
     def num_classes(self) -> int:

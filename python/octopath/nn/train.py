@@ -22,6 +22,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
+from octopath.checks import assign, boolean, integer, real
 from octopath.data.dataset import Samples, load_split
 from octopath.nn.model import ModelConfig, OctoPathNet
 from octopath.progress import progress as progress_bar
@@ -44,6 +45,21 @@ class TrainConfig:
     mirror: bool = False
     """Train on the left-right mirror image of a random half of every batch (a mirrored
     drive is as valid as the drive); needs a grid symmetric about the ego x axis."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, dict) or not all(isinstance(k, str) for k in self.model):
+            raise ValueError(f"TrainConfig.model must be a dict of overrides, got {self.model!r}")
+        threads = self.threads
+        assign(
+            self,
+            epochs=integer(self.epochs, "TrainConfig.epochs", 1),
+            batch_size=integer(self.batch_size, "TrainConfig.batch_size", 1),
+            lr=real(self.lr, "TrainConfig.lr", above=0.0),
+            patience=integer(self.patience, "TrainConfig.patience", 1),
+            seed=integer(self.seed, "TrainConfig.seed", 0),
+            threads=None if threads is None else integer(threads, "TrainConfig.threads", 1),
+            mirror=boolean(self.mirror, "TrainConfig.mirror"),
+        )
 
 
 def can_mirror(grid: Any) -> bool:
