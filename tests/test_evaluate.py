@@ -177,4 +177,4 @@ def test_tiny_experiment_end_to_end(tmp_path, capsys):
     assert (out / "models" / "octopath" / "model.pt").stat().st_mtime == stamp
     # and another configuration is refused in the same folder
     cfg.write_text(json.dumps({**tiny, "seed": 2}))
-    assert main(["evaluate", str(cfg), str(out)]) == 1
+    assert main(["evaluate", str(cfg), str(out)]) == 2

@@ -148,6 +148,6 @@ def test_cli_import_and_inspect(tmp_path: Path, drive, pandar_dir: Path, pandar_
     p = run_cli("inspect", str(pandar_pcd))
     assert p.returncode == 0 and "points: 56762" in p.stdout
     missing = run_cli("import", str(bag), str(tmp_path / "rec2"))
-    assert missing.returncode == 1 and "calibration" in missing.stderr
+    assert missing.returncode == 2 and "calibration" in missing.stderr
     bad = run_cli("inspect", str(tmp_path / "nothing.txt"))
-    assert bad.returncode == 1
+    assert bad.returncode == 2

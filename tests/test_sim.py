@@ -218,7 +218,7 @@ def test_cli_simulate_writes_recordings_and_pictures(tmp_path: Path):
          str(tmp_path / "bad")],
         capture_output=True, text=True, check=False,
     )  # fmt: skip
-    assert bad.returncode == 1 and "duration" in bad.stderr
+    assert bad.returncode == 2 and "duration" in bad.stderr
     assert not (tmp_path / "bad").exists()
 
 

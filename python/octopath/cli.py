@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 from pathlib import Path
 from typing import Sequence
 
@@ -140,6 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="OctoPath: learned local trajectory planning for mobile robots.",
     )
     parser.add_argument("--version", action="version", version=f"octopath {octopath.__version__}")
+    parser.add_argument(
+        "--debug", action="store_true", help="print the full traceback when a command fails"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     demo = sub.add_parser(
         "demo", help="the paper's workflow at small scale on the simulator, with its report"
@@ -250,8 +254,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def error_line(error: BaseException) -> str:
+    """An error as one line: the message of the documented kinds (``ValueError``,
+    ``FormatError``, ``OSError``, ``KeyError``, ``MemoryError``), else its type and message."""
+    if isinstance(error, KeyError) and len(error.args) == 1:
+        message = str(error.args[0])
+    else:
+        message = str(error)
+    if not isinstance(error, (ValueError, OSError, KeyError, MemoryError)) or not message:
+        message = f"{type(error).__name__}: {message}" if message else type(error).__name__
+    return "; ".join(part.strip() for part in message.splitlines() if part.strip())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``octopath`` command."""
+    """Entry point of the ``octopath`` command. Every error ends the command with one line on
+    stderr and exit code 2 (``--debug`` adds the traceback); an interrupt exits with 130."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "func"):
@@ -259,9 +276,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args))
-    except (OSError, ValueError, KeyError) as e:
-        print(f"octopath {args.command}: {e}", file=sys.stderr)
-        return 1
+    except KeyboardInterrupt:
+        print(f"octopath {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except SystemExit:
+        raise
+    except BaseException as e:  # PyO3's PanicException derives from BaseException
+        if args.debug:
+            traceback.print_exc()
+        print(f"octopath {args.command}: {error_line(e)}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":
