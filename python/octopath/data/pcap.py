@@ -167,6 +167,15 @@ def _read_pcapng(f: BinaryIO, stats: CaptureStats) -> Iterator[tuple[float, int,
             yield 0.0, interfaces[0][0], body[4:]
 
 
+def _naming(records: Iterator[tuple[float, int, bytes]], path: str | os.PathLike[str]
+            ) -> Iterator[tuple[float, int, bytes]]:  # fmt: skip
+    """The records, with the file's name put in front of a format error."""
+    try:
+        yield from records
+    except FormatError as e:
+        raise FormatError(f"{path}: {e}") from None
+
+
 def read_udp_payloads(
     path: str | os.PathLike[str], port: int | None = PANDAR_PORT, stats: CaptureStats | None = None
 ) -> Iterator[tuple[float, bytes]]:
@@ -183,7 +192,7 @@ def read_udp_payloads(
             records = _read_pcapng(f, stats)
         else:
             raise FormatError(f"{path}: neither pcap nor pcapng (magic {head[:4].hex()})")
-        for t, linktype, frame in records:
+        for t, linktype, frame in _naming(records, path):
             udp = _udp(frame, linktype, stats)
             if udp is None:
                 continue

@@ -156,15 +156,13 @@ def read_pcd(path: str | os.PathLike[str]) -> PcdCloud:
             raise FormatError(
                 f"{path}: truncated: {n} points x {per_point} values, found {len(text)} values"
             )
-        try:
-            values = np.array(text[: n * per_point], dtype=np.float64).reshape(n, per_point)
-        except ValueError as e:
-            raise FormatError(f"{path}: bad ASCII value: {e}") from None
         records = np.empty(n, dtype=dtype)
-        col = 0
-        for name, count in zip(header.names, header.counts):
-            block = values[:, col : col + count]
-            records[name] = block[:, 0] if count == 1 else block
+        col, end = 0, n * per_point
+        for name, kind, size, count in zip(header.names, header.types, header.sizes,
+                                           header.counts):  # fmt: skip
+            parts = [_ascii_values(text[c:end:per_point], kind, size, name, path)
+                     for c in range(col, col + count)]  # fmt: skip
+            records[name] = parts[0] if count == 1 else np.stack(parts, axis=1)
             col += count
     elif header.data == "binary_compressed":
         raise FormatError(f"{path}: DATA binary_compressed (LZF) is not supported; save as binary")
@@ -173,6 +171,31 @@ def read_pcd(path: str | os.PathLike[str]) -> PcdCloud:
     fields = {name: np.ascontiguousarray(records[name]) for name in header.names if name != "_"}
     h = header
     return PcdCloud(fields, h.width, h.height, h.viewpoint, h.version, h.data)
+
+
+def _ascii_values(tokens: list[bytes], kind: str, size: int, name: str, path: Path
+                  ) -> np.ndarray:  # fmt: skip
+    """One column of a field's ASCII values, parsed as its TYPE and SIZE (whole numbers as
+    integers, so 64-bit values keep every digit) and range-checked: ``300`` in a ``U 1`` field
+    or ``1e39`` in an ``F 4`` field is an error, not a wrapped or infinite value."""
+    dtype = np.dtype(f"<{_KINDS[kind]}{size}")
+    where = f"{path}: field {name!r} (TYPE {kind} SIZE {size})"
+    if kind == "F":
+        try:
+            wide = np.array(tokens, dtype=np.float64)
+        except ValueError as e:
+            raise FormatError(f"{where}: bad ASCII value: {e}") from None
+        with np.errstate(over="ignore"):
+            values = wide.astype(dtype)
+        overflow = np.isfinite(wide) & ~np.isfinite(values)
+        if overflow.any():
+            row = int(np.argmax(overflow))
+            raise FormatError(f"{where}: point {row}: {wide[row]} is out of range")
+        return values
+    try:
+        return np.array(tokens, dtype=dtype)
+    except (ValueError, OverflowError) as e:
+        raise FormatError(f"{where}: bad or out-of-range ASCII value: {e}") from None
 
 
 def write_pcd(
