@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -25,6 +27,7 @@ import numpy as np
 from octopath import PandarDecoder
 from octopath.data import rosbag
 from octopath.data.recording import RecordingWriter, Scan
+from octopath.errors import FormatError
 from octopath.progress import progress as progress_bar
 
 HESAI_MOUNT = (0.0, 0.0, 0.0, 0.0, 0.0, -math.pi / 2)
@@ -109,6 +112,10 @@ def import_bag(
         "t": od["t"], "x": od["x"], "y": od["y"], "yaw": od["yaw"], "v": od["v_x"],
         "omega": od["omega_z"],
     }  # fmt: skip
+    bad = ~np.all([np.isfinite(v) for v in od.values()], axis=0)
+    if bad.any():
+        raise FormatError(f"{bag}: odometry topic {odom!r} has {int(bad.sum())} message(s) with "
+                          "non-finite stamps, poses or speeds")  # fmt: skip
     report.odometry_samples = len(od["t"])
     gyro_at = None
     if imu is not None:
@@ -123,23 +130,43 @@ def import_bag(
     mount = sensor_mount or (HESAI_MOUNT if lidar_type == rosbag.PANDAR_SCAN else (0.0,) * 6)
     params = {"bag": str(Path(bag).resolve()), "topics": report.topics,
               "route": "given" if route is not None else "driven path, 0.5 m"}  # fmt: skip
-    writer = RecordingWriter(out, source="rosbag2", sensor_mount=tuple(mount), params=params)
-
-    total = next(t.count for t in info.topics if t.name == lidar)
-    bar = progress_bar(total, "import", progress, unit="msg")
-    for t_ns, points in _lidar_scans(bag, str(lidar), str(lidar_type), calibration, bar):
-        t = t_ns * 1e-9
-        if not (od["t"][0] <= t <= od["t"][-1]):
-            report.dropped_outside_odometry += 1
-            continue
-        pose = interpolate_pose(t, od["t"], od["x"], od["y"], yaw_u)
-        gyro = None if gyro_at is None else gyro_at(t)
-        writer.add_scan(Scan(t, pose, points["xyz"], points.get("intensity"), points.get("ring"),
-                             gyro=gyro))  # fmt: skip
-        report.scans += 1
-    bar.close()
-    path_xy = np.column_stack([od["x"], od["y"]])
-    writer.finish(states, resample_path(path_xy) if route is None else np.asarray(route))
+    out = Path(out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise FileExistsError(f"{out} already exists and is not an empty folder")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    # Written beside `out` and renamed into place when finished: a failed or interrupted
+    # import leaves no half-written recording at `out`.
+    partial = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".importing", dir=out.parent))
+    try:
+        writer = RecordingWriter(partial, source="rosbag2", sensor_mount=tuple(mount),
+                                 params=params)  # fmt: skip
+        total = next(t.count for t in info.topics if t.name == lidar)
+        bar = progress_bar(total, "import", progress, unit="msg")
+        for t_ns, points in _lidar_scans(bag, str(lidar), str(lidar_type), calibration, bar):
+            t = t_ns * 1e-9
+            if not (od["t"][0] <= t <= od["t"][-1]):
+                report.dropped_outside_odometry += 1
+                continue
+            pose = interpolate_pose(t, od["t"], od["x"], od["y"], yaw_u)
+            gyro = None if gyro_at is None else gyro_at(t)
+            writer.add_scan(Scan(t, pose, points["xyz"], points.get("intensity"),
+                                 points.get("ring"), gyro=gyro))  # fmt: skip
+            report.scans += 1
+        bar.close()
+        if report.scans == 0:
+            raise ValueError(
+                f"{bag}: no scan of {lidar!r} lies in the odometry's time span "
+                f"[{od['t'][0]:.3f}, {od['t'][-1]:.3f}] s ({report.dropped_outside_odometry} "
+                "outside it); check the topics and their clocks"
+            )
+        path_xy = np.column_stack([od["x"], od["y"]])
+        writer.finish(states, resample_path(path_xy) if route is None else np.asarray(route))
+        if out.exists():
+            out.rmdir()  # the empty folder checked above
+        os.replace(partial, out)
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
     return report
 
 
