@@ -12,7 +12,9 @@ draws (:func:`episode_seed`) and is written to ``OUT/<family>-<S>-<k>``.
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
 import time
 from pathlib import Path
 from typing import Any, Iterator
@@ -171,7 +173,11 @@ def simulate(
     """Records ``episodes`` expert drives of ``family`` into ``OUT/<family>-<seed>-<k>`` (and
     ``.png`` top views with ``pictures``). ``params`` are further :class:`Simulator` keywords.
     Everything is validated before anything is written; ``calibration`` defaults to
-    :func:`default_calibration`. Returns one summary per episode."""
+    :func:`default_calibration`. Returns one summary per episode (also written as
+    ``OUT/<family>-<seed>-<k>.json``).
+
+    A run that was stopped resumes: episodes an earlier run of the same settings finished are
+    skipped, an interrupted one is recorded again from its start."""
     from octopath.progress import progress
 
     if not isinstance(episodes, int) or episodes < 1:
@@ -188,21 +194,56 @@ def simulate(
     sim = Simulator(family, calibration, duration=duration, azimuth_step=azimuth_step, **params)
     out = Path(out)
     dirs = [out / f"{sim.family}-{seed}-{k}" for k in range(episodes)]
-    for d in dirs:
-        if (d / "manifest.json").exists():
-            raise FileExistsError(f"{d} already holds a recording")
+    done = {k: _finished(d, sim, episode_seed(seed, k)) for k, d in enumerate(dirs)}
     out.mkdir(parents=True, exist_ok=True)
-    bar = progress(episodes * round(duration * RATE_HZ), f"simulate {sim.family}",
-                   enabled=show_progress, unit="frame")  # fmt: skip
+    frames = round(duration * RATE_HZ)
+    bar = progress(episodes * frames, f"simulate {sim.family}", enabled=show_progress,
+                   unit="frame")  # fmt: skip
     summaries = []
     try:
         for k, d in enumerate(dirs):
             pic = out / f"{d.name}.png" if pictures else None
-            summaries.append(record_episode(sim, episode_seed(seed, k), d, picture=pic,
-                                            route_id=d.name, on_frame=bar.update))  # fmt: skip
+            summary = done[k]
+            if summary is not None:  # finished by an earlier run of the same settings
+                bar.update(frames)
+                if pic is not None and not pic.is_file():
+                    replay_top_view(d, pic, calibration)
+            else:
+                if d.exists():  # interrupted: start the episode again
+                    shutil.rmtree(d)
+                summary = record_episode(sim, episode_seed(seed, k), d, picture=pic,
+                                         route_id=d.name, on_frame=bar.update)  # fmt: skip
+                summary = json.loads(json.dumps(summary))  # as a resumed run reads it back
+                _write_json(out / f"{d.name}.json", summary)
+            summaries.append(summary)
     finally:
         bar.close()
     return summaries
+
+
+def _finished(folder: Path, sim: Simulator, seed: int) -> dict[str, Any] | None:
+    """The summary of an episode an earlier run finished in ``folder`` (its recording and
+    ``<folder>.json`` both written), or None. A finished episode of other settings is refused."""
+    summary = folder.with_name(f"{folder.name}.json")
+    manifest = folder / "manifest.json"
+    if not (manifest.is_file() and summary.is_file()):
+        return None
+    try:
+        meta = json.loads(manifest.read_text())
+        result = json.loads(summary.read_text())
+    except ValueError:
+        return None  # torn files of an interrupted run: record it again
+    same = meta.get("seed") == seed and meta.get("params") == json.loads(json.dumps(sim.params))
+    if not same:
+        raise FileExistsError(f"{folder} holds a recording of other settings; use another folder")
+    return result
+
+
+def _write_json(path: Path, value: Any) -> None:
+    """Writes JSON atomically (a temporary file renamed into place)."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(value, indent=2) + "\n")
+    os.replace(tmp, path)
 
 
 _REBUILD = ("route_shape", "duration", "obstacle_density", "on_route_fraction", "actor_count",
