@@ -28,12 +28,13 @@ test-python: install
 bench: install
 	$(PY) benches/run.py
 
-## lint: formatting, clippy and ruff
+## lint: formatting, clippy, ruff, and vermin (the Python code runs on 3.8, as pyproject says)
 lint: $(VENV)/.deps
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/vermin -q -t=3.8- --no-tips --no-eval-annotations --violations python tests benches scripts
 
 # The virtual environment and the Python dependencies (redone when pyproject.toml changes; pip
 # keeps what is already installed, so PyTorch, a few GB, is downloaded once).

@@ -8,7 +8,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import tomllib
+try:
+    import tomllib  # novermin (the fallback below covers 3.8 to 3.10)
+except ModuleNotFoundError:  # Python < 3.11: maturin, installed first, brings tomli
+    import tomli as tomllib
 
 project = tomllib.loads(Path(__file__).parent.parent.joinpath("pyproject.toml").read_text())[
     "project"

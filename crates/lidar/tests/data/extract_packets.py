@@ -22,6 +22,8 @@ including the NUL + bytes), uint32 sequence length, then per PandarPacket: built
 stamp (int32 + uint32), uint8[1500] data, uint32 size.
 """
 
+from __future__ import annotations
+
 import argparse
 import sqlite3
 import struct
