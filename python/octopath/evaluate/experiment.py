@@ -29,7 +29,12 @@ from typing import Any
 
 import numpy as np
 
-from octopath.evaluate.config import ExperimentConfig
+from octopath.evaluate.config import (
+    ExperimentConfig,
+    check_sections,
+    clear_stages,
+    stale_stages,
+)
 from octopath.progress import progress as progress_bar
 
 METHODS = (
@@ -389,12 +394,17 @@ def run(
     import octopath
     from octopath.evaluate import report
 
+    check_sections(cfg)  # every section, before any work
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     cfg_json = {"octopath_version": octopath.__version__, "config": cfg.to_dict()}
     cfg_path = root / "config.json"
-    if cfg_path.is_file() and json.loads(cfg_path.read_text())["config"] != cfg_json["config"]:
-        raise ValueError(f"{root} holds a run of another configuration; use a new folder")
+    if cfg_path.is_file():  # a folder is reused: redo only what the config's changes affect
+        try:
+            stale = stale_stages(json.loads(cfg_path.read_text())["config"], cfg_json["config"])
+        except ValueError as e:
+            raise ValueError(f"{root}: {e}") from None
+        clear_stages(root, stale)
     cfg_path.write_text(json.dumps(cfg_json, indent=2) + "\n")
     drives = plan_drives(cfg)
     stages: dict[str, float] = {}
