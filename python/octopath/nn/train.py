@@ -276,9 +276,20 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
 
 
 def load_model(path: str | os.PathLike[str]) -> tuple[OctoPathNet, dict[str, Any]]:
-    """The trained network of ``model.pt`` (or a checkpoint) and its metadata, in eval mode."""
-    ckpt = torch.load(path, weights_only=False)
-    meta = ckpt["meta"]
-    model = OctoPathNet(ModelConfig(**meta["model"]), meta["start_class"])
-    model.load_state_dict(ckpt["model"])
+    """The trained network of ``model.pt`` (or a checkpoint) and its metadata, in eval mode.
+    Raises ``FormatError`` naming the file when it is not one ``octopath train`` wrote."""
+    from octopath.errors import FormatError
+
+    try:
+        ckpt = torch.load(path, weights_only=False)
+    except OSError:
+        raise
+    except Exception as e:  # pickle, zip and torch errors of a file that is no checkpoint
+        raise FormatError(f"{path}: not a model written by `octopath train` ({e})") from None
+    try:
+        meta = ckpt["meta"]
+        model = OctoPathNet(ModelConfig(**meta["model"]), meta["start_class"])
+        model.load_state_dict(ckpt["model"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as e:
+        raise FormatError(f"{path}: not a model written by `octopath train` ({e})") from None
     return model.eval(), meta
