@@ -178,3 +178,10 @@ def test_tiny_experiment_end_to_end(tmp_path, capsys):
     # and another configuration is refused in the same folder
     cfg.write_text(json.dumps({**tiny, "seed": 2}))
     assert main(["evaluate", str(cfg), str(out)]) == 2
+    # while a change of a later stage reuses the folder: only the evaluation is redone
+    cfg.write_text(json.dumps({**tiny, "hybrid_astar": {"time_budget": 0.05}}))
+    assert main(["evaluate", str(cfg), str(out)]) == 0
+    assert (out / "models" / "octopath" / "model.pt").stat().st_mtime == stamp
+    assert json.loads((out / "config.json").read_text())["config"]["hybrid_astar"] == {
+        "time_budget": 0.05
+    }
