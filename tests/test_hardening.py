@@ -75,14 +75,14 @@ def test_train_config_negative_epochs_is_refused():
     from octopath.nn.train import TrainConfig
 
     for epochs in (-1, 0):
-        with pytest.raises(ValueError, match="TrainConfig.epochs must be >= 1"):
+        with pytest.raises(ValueError, match=r"TrainConfig.epochs must be >= 1"):
             TrainConfig(epochs=epochs)
-    with pytest.raises(ValueError, match="TrainConfig.patience"):
+    with pytest.raises(ValueError, match=r"TrainConfig.patience"):
         TrainConfig(patience=0)  # would stop before the first epoch: an untrained model
-    with pytest.raises(ValueError, match="TrainConfig.model"):
+    with pytest.raises(ValueError, match=r"TrainConfig.model"):
         TrainConfig(model=[("hidden", 3)])
     for threads in (0, 2.5, "2"):
-        with pytest.raises(ValueError, match="TrainConfig.threads"):
+        with pytest.raises(ValueError, match=r"TrainConfig.threads"):
             TrainConfig(threads=threads)
     assert TrainConfig(threads=None).threads is None
 
@@ -90,16 +90,16 @@ def test_train_config_negative_epochs_is_refused():
 def test_dataset_config_nan_split_is_refused():
     with pytest.raises(ValueError, match=r"DatasetConfig.splits\[0\] must be finite"):
         DatasetConfig(splits=(math.nan, 0.5, 0.5))
-    with pytest.raises(ValueError, match="DatasetConfig.splits must be non-negative"):
+    with pytest.raises(ValueError, match=r"DatasetConfig.splits must be non-negative"):
         DatasetConfig(splits=(1.2, -0.1, -0.1))
-    with pytest.raises(ValueError, match="DatasetConfig.grid must be a GridSpec"):
+    with pytest.raises(ValueError, match=r"DatasetConfig.grid must be a GridSpec"):
         DatasetConfig(grid={"rows": 3})
 
 
 def test_grid_spec_fractional_rows_is_refused():
-    with pytest.raises(ValueError, match="GridSpec.rows must be a whole number, got 2.5"):
+    with pytest.raises(ValueError, match=r"GridSpec.rows must be a whole number, got 2.5"):
         GridSpec(rows=2.5)
-    with pytest.raises(ValueError, match="GridSpec.cell must be > 0"):
+    with pytest.raises(ValueError, match=r"GridSpec.cell must be > 0"):
         GridSpec(cell=0.0)
 
 
@@ -113,7 +113,7 @@ def test_config_numbers_become_plain_python_values():
 
 
 def test_load_split_unknown_name_is_refused(tmp_path: Path):
-    with pytest.raises(ValueError, match="split must be one of .*'nope'"):
+    with pytest.raises(ValueError, match=r"split must be one of .*'nope'"):
         load_split(tmp_path, "nope")
 
 
@@ -390,7 +390,7 @@ def test_evaluate_rerun_redoes_only_the_stages_whose_inputs_changed():
     for key, value in (("seed", 2), ("duration", 3.0), ("azimuth_step", 0.5)):
         with pytest.raises(ValueError, match=f"config.{key} differs .* recordings depend"):
             stale_stages(old, {**old, key: value})
-    with pytest.raises(ValueError, match="config.closed_loop differs .* no stage"):
+    with pytest.raises(ValueError, match=r"config.closed_loop differs .* no stage"):
         stale_stages(old, {**old, "closed_loop": {"episodes": 1}})
 
 
