@@ -120,17 +120,28 @@ def _parse_header(raw: bytes, path: Path) -> tuple[_Header, int]:
     for n in names:
         seen[n] = seen.get(n, 0) + 1
         unique.append(n if seen[n] == 1 else f"{n}_{seen[n] - 1}")
-    (width,) = ints("WIDTH")[:1] or [0]
-    (height,) = (ints("HEIGHT") if "HEIGHT" in entries else [1])[:1] or [1]
-    points = ints("POINTS")[0] if "POINTS" in entries else width * height
+
+    def one(key: str, default: int | None = None) -> int:
+        if key not in entries and default is not None:
+            return default
+        values = ints(key)
+        if len(values) != 1:
+            raise FormatError(f"{path}: {key} must be one integer, got {need(key)}")
+        return values[0]
+
+    width = one("WIDTH")
+    height = one("HEIGHT", 1)
+    points = one("POINTS", max(width, 0) * max(height, 0))
     if width < 0 or height < 0 or points != width * height:
         raise FormatError(f"{path}: POINTS {points} != WIDTH {width} x HEIGHT {height}")
     try:
         viewpoint = tuple(float(v) for v in entries.get("VIEWPOINT", "0 0 0 1 0 0 0".split()))
     except ValueError:
-        raise FormatError(f"{path}: VIEWPOINT must be 7 numbers") from None
+        viewpoint = ()
+    if len(viewpoint) != 7:
+        raise FormatError(f"{path}: VIEWPOINT must be 7 numbers, got {entries['VIEWPOINT']}")
     data = need("DATA")[0].lower() if need("DATA") else ""
-    version = entries.get("VERSION", ["0.7"])[0]
+    version = (entries.get("VERSION") or ["0.7"])[0]
     header = _Header(unique, sizes, types, counts, width, height, points, viewpoint, version, data)
     return header, offset
 
@@ -140,7 +151,10 @@ def read_pcd(path: str | os.PathLike[str]) -> PcdCloud:
     path = Path(path)
     raw = path.read_bytes()
     header, offset = _parse_header(raw, path)
-    dtype = header.dtype()
+    try:
+        dtype = header.dtype()
+    except ValueError as e:  # COUNT or the record size beyond what NumPy can describe
+        raise FormatError(f"{path}: field sizes out of range ({e})") from None
     n = header.points
     if header.data == "binary":
         need = n * dtype.itemsize

@@ -107,6 +107,8 @@ def inspect_bag(path: str | os.PathLike[str]) -> BagInfo:
         folder = Path(reader.path)
         storage = "mcap" if any(folder.glob("*.mcap")) else "sqlite3"
         return BagInfo(Path(path), storage, topics, reader.start_time, reader.end_time)
+    except Exception as e:  # the storage's own errors (sqlite's CorruptError, MCAP's ...)
+        raise FormatError(f"{path}: not a readable ROS 2 bag: {e}") from None
     finally:
         reader.close()
 
@@ -123,7 +125,7 @@ def iter_messages(
         if wanted is not None and len({c.topic for c in conns}) != len(wanted):
             missing = wanted - {c.topic for c in conns}
             raise KeyError(f"{path}: no topic(s) {sorted(missing)}")
-        for conn, t_ns, raw in reader.messages(connections=conns):
+        for conn, t_ns, raw in _storage_errors(reader.messages(connections=conns), path):
             try:
                 msg = store.deserialize_cdr(raw, conn.msgtype)
             except Exception as e:
@@ -132,6 +134,15 @@ def iter_messages(
             yield conn.topic, t_ns, msg
     finally:
         reader.close()
+
+
+def _storage_errors(items: Iterator[Any], path: str | os.PathLike[str]) -> Iterator[Any]:
+    """The items, with the storage's own errors (a corrupt sqlite page, a torn MCAP chunk)
+    raised as ``FormatError`` naming the bag."""
+    try:
+        yield from items
+    except Exception as e:
+        raise FormatError(f"{path}: unreadable messages: {type(e).__name__}: {e}") from None
 
 
 def stamp_ns(header: Any) -> int:
