@@ -410,3 +410,14 @@ def test_evaluate_rerun_clears_what_the_stale_stages_kept(tmp_path: Path):
     clear_stages(tmp_path, ["dataset", "octopath", "regression", "heatmap", "ablation"])
     left = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
     assert left == ["recordings/a/manifest.json", "report/report.md"]
+
+
+def test_load_split_of_a_corrupt_manifest_names_the_file(tmp_path: Path):
+    from octopath.data.dataset import FORMAT, VERSION
+
+    cfg = DatasetConfig().to_dict()
+    for config, splits in ((cfg, []), ({**cfg, "dt": "fast"}, {}), ({**cfg, "zz": 1}, {})):
+        manifest = {"format": FORMAT, "version": VERSION, "config": config, "splits": splits}
+        (tmp_path / "dataset.json").write_text(json.dumps(manifest))
+        with pytest.raises(FormatError, match=r"dataset\.json: bad config or splits"):
+            load_split(tmp_path, "train")

@@ -405,8 +405,11 @@ def load_split(dataset: str | os.PathLike[str], split: str) -> Samples:
         raise FormatError(f"{dataset}: not a finished dataset ({e})") from None
     if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
         raise FormatError(f"{dataset}: not an {FORMAT} v{VERSION} dataset")
-    cfg = DatasetConfig.from_dict(manifest["config"])
-    names = [n for n, s in manifest["splits"].items() if s == split]
+    try:
+        cfg = DatasetConfig.from_dict(manifest["config"])
+        names = [n for n, s in manifest["splits"].items() if s == split]
+    except (KeyError, TypeError, ValueError, AttributeError) as e:
+        raise FormatError(f"{dataset}/dataset.json: bad config or splits ({e})") from None
     frames = [pl.read_parquet(dataset / f"{n}.parquet") for n in sorted(names)]
     g = cfg.grid
     if not frames or sum(len(f) for f in frames) == 0:
