@@ -377,21 +377,26 @@ def test_evaluate_rerun_redoes_only_the_stages_whose_inputs_changed():
     old = json.loads(json.dumps(TINY))
     assert stale_stages(old, old) == []
     assert stale_stages(old, {**old, "workers": 4}) == []
-    assert stale_stages(old, _with("hybrid_astar.time_budget", 0.2)) == ["evaluate", "report"]
+    assert stale_stages(old, _with("hybrid_astar.time_budget", 0.2)) == [
+        "evaluate", "closed_loop", "report"]  # fmt: skip
+    assert stale_stages(old, _with("closed_loop.episodes", 2)) == ["closed_loop", "report"]
     assert stale_stages(old, {**old, "plot_samples": 5}) == ["report"]
-    assert stale_stages(old, {**old, "beam_width": 3}) == ["export", "evaluate", "report"]
-    assert stale_stages(old, _with("heatmap.epochs", 2)) == ["heatmap", "evaluate", "report"]
+    assert stale_stages(old, {**old, "beam_width": 3}) == [
+        "export", "evaluate", "closed_loop", "report"]  # fmt: skip
+    assert stale_stages(old, _with("heatmap.epochs", 2)) == [
+        "heatmap", "evaluate", "closed_loop", "report"]  # fmt: skip
     assert stale_stages(old, _with("ablation.epochs", 2)) == ["ablation", "report"]
     assert stale_stages(old, _with("octopath.epochs", 2)) == [
-        "octopath", "export", "evaluate", "ablation", "report"]  # fmt: skip
+        "octopath", "export", "evaluate", "closed_loop", "ablation", "report"]  # fmt: skip
     assert stale_stages(old, _with("dataset.resolution", 0.2)) == [
-        "dataset", "octopath", "regression", "heatmap", "export", "evaluate", "ablation",
-        "report"]  # fmt: skip
-    for key, value in (("seed", 2), ("duration", 3.0), ("azimuth_step", 0.5)):
+        "dataset", "octopath", "regression", "heatmap", "export", "evaluate", "closed_loop",
+        "ablation", "report"]  # fmt: skip
+    for key, value in (("seed", 2), ("duration", 3.0), ("azimuth_step", 0.5),
+                       ("perturb", {"perturb_rate": 0.1})):  # fmt: skip
         with pytest.raises(ValueError, match=f"config.{key} differs .* recordings depend"):
             stale_stages(old, {**old, key: value})
-    with pytest.raises(ValueError, match=r"config.closed_loop differs .* no stage"):
-        stale_stages(old, {**old, "closed_loop": {"episodes": 1}})
+    with pytest.raises(ValueError, match=r"config.new_section differs .* no stage"):
+        stale_stages(old, {**old, "new_section": {"episodes": 1}})
 
 
 def test_evaluate_rerun_clears_what_the_stale_stages_kept(tmp_path: Path):

@@ -251,7 +251,9 @@ class Stage:
 
 
 STAGES: dict[str, Stage] = {
-    "simulate": Stage(("settings", "seed", "duration", "azimuth_step"), (), ("recordings",)),
+    "simulate": Stage(
+        ("settings", "seed", "duration", "azimuth_step", "perturb"), (), ("recordings",)
+    ),
     "dataset": Stage(("dataset", "recordings"), ("simulate",), ("dataset", "dataset-*")),
     "octopath": Stage(("octopath",), ("dataset",), ("models/octopath",)),
     "regression": Stage(("regression",), ("dataset",), ("models/regression",)),
@@ -261,8 +263,13 @@ STAGES: dict[str, Stage] = {
         ("hybrid_astar", "rrt", "max_test_samples", "beam_width"),
         ("export", "regression", "heatmap"),
     ),
+    "closed_loop": Stage(
+        ("closed_loop", "beam_width", "hybrid_astar", "rrt"),
+        ("export", "regression", "heatmap"),
+        ("closed_loop",),
+    ),
     "ablation": Stage(("ablation", "octopath"), ("dataset",), ("ablation",)),
-    "report": Stage(("plot_samples",), ("evaluate", "ablation")),
+    "report": Stage(("plot_samples",), ("evaluate", "closed_loop", "ablation")),
 }
 """Every stage in run order (a stage's ``needs`` come before it). Stages without outputs are
 redone on every run. A key that no stage lists cannot change in a reused folder."""
