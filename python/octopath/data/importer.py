@@ -25,6 +25,7 @@ import numpy as np
 from octopath import PandarDecoder
 from octopath.data import rosbag
 from octopath.data.recording import LidarModel, RecordingWriter, Scan
+from octopath.errors import FormatError
 from octopath.progress import progress as progress_bar
 
 HESAI_MOUNT = (0.0, 0.0, 0.0, 0.0, 0.0, -math.pi / 2)
@@ -109,6 +110,10 @@ def import_bag(
         "t": od["t"], "x": od["x"], "y": od["y"], "yaw": od["yaw"], "v": od["v_x"],
         "omega": od["omega_z"],
     }  # fmt: skip
+    bad = ~np.all([np.isfinite(v) for v in od.values()], axis=0)
+    if bad.any():
+        raise FormatError(f"{bag}: odometry topic {odom!r} has {int(bad.sum())} message(s) with "
+                          "non-finite stamps, poses or speeds")  # fmt: skip
     report.odometry_samples = len(od["t"])
     gyro_at = None
     if imu is not None:
@@ -123,6 +128,11 @@ def import_bag(
     mount = sensor_mount or (HESAI_MOUNT if lidar_type == rosbag.PANDAR_SCAN else (0.0,) * 6)
     params = {"bag": str(Path(bag).resolve()), "topics": report.topics,
               "route": "given" if route is not None else "driven path, 0.5 m"}  # fmt: skip
+    out = Path(out)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise FileExistsError(f"{out} already exists and is not an empty folder")
+    if out.exists():
+        out.rmdir()  # the empty folder checked above; the writer renames its own into place
     # Decoded Pandar revolutions are stored as range images of its calibration (lossless).
     model = None if lidar_type != rosbag.PANDAR_SCAN else LidarModel.from_calibration(calibration)
     writer = RecordingWriter(out, source="rosbag2", sensor_mount=tuple(mount), params=params,
@@ -141,6 +151,12 @@ def import_bag(
             writer.add_scan(Scan(t, pose, points["xyz"], points.get("intensity"),
                                  points.get("ring"), gyro=gyro))  # fmt: skip
             report.scans += 1
+        if report.scans == 0:
+            raise ValueError(
+                f"{bag}: no scan of {lidar!r} lies in the odometry's time span "
+                f"[{od['t'][0]:.3f}, {od['t'][-1]:.3f}] s ({report.dropped_outside_odometry} "
+                "outside it); check the topics and their clocks"
+            )
         path_xy = np.column_stack([od["x"], od["y"]])
         writer.finish(states, resample_path(path_xy) if route is None else np.asarray(route))
     except BaseException:

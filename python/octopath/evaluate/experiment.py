@@ -29,7 +29,14 @@ from typing import Any
 
 import numpy as np
 
-from octopath.evaluate.config import ExperimentConfig, dataset_config
+from octopath.evaluate.config import (
+    ExperimentConfig,
+    check_sections,
+    clear_stages,
+    dataset_config,
+    perturb_kwargs,
+    stale_stages,
+)
 from octopath.evaluate.drives import Drive, episode_seed, plan_drives
 from octopath.evaluate.methods import METHODS
 from octopath.progress import progress as progress_bar
@@ -55,7 +62,7 @@ def simulate_drives(
     sims: dict[tuple[str, str, bool], Any] = {}
     collisions = 0
     for d in todo:
-        perturb = cfg.perturb if d.group == "train" else {}
+        perturb = perturb_kwargs(cfg) if d.group == "train" else {}
         key = (d.family, d.shape, bool(perturb))
         if key not in sims:
             sims[key] = op.Simulator(
@@ -323,12 +330,17 @@ def run(
     import octopath
     from octopath.evaluate import closed_loop, report
 
+    check_sections(cfg)  # every section, before any work
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     cfg_json = {"octopath_version": octopath.__version__, "config": cfg.to_dict()}
     cfg_path = root / "config.json"
-    if cfg_path.is_file() and json.loads(cfg_path.read_text())["config"] != cfg_json["config"]:
-        raise ValueError(f"{root} holds a run of another configuration; use a new folder")
+    if cfg_path.is_file():  # a folder is reused: redo only what the config's changes affect
+        try:
+            stale = stale_stages(json.loads(cfg_path.read_text())["config"], cfg_json["config"])
+        except ValueError as e:
+            raise ValueError(f"{root}: {e}") from None
+        clear_stages(root, stale)
     cfg_path.write_text(json.dumps(cfg_json, indent=2) + "\n")
     drives = plan_drives(cfg)
     stages: dict[str, float] = {}

@@ -22,6 +22,7 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
+from octopath.checks import assign, boolean, integer, real
 from octopath.data.dataset import Samples, load_split
 from octopath.nn.model import ModelConfig, OctoPathNet
 from octopath.progress import progress as progress_bar
@@ -44,6 +45,21 @@ class TrainConfig:
     mirror: bool = False
     """Train on the left-right mirror image of a random half of every batch (a mirrored
     drive is as valid as the drive); needs a grid symmetric about the ego x axis."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, dict) or not all(isinstance(k, str) for k in self.model):
+            raise ValueError(f"TrainConfig.model must be a dict of overrides, got {self.model!r}")
+        threads = self.threads
+        assign(
+            self,
+            epochs=integer(self.epochs, "TrainConfig.epochs", 1),
+            batch_size=integer(self.batch_size, "TrainConfig.batch_size", 1),
+            lr=real(self.lr, "TrainConfig.lr", above=0.0),
+            patience=integer(self.patience, "TrainConfig.patience", 1),
+            seed=integer(self.seed, "TrainConfig.seed", 0),
+            threads=None if threads is None else integer(threads, "TrainConfig.threads", 1),
+            mirror=boolean(self.mirror, "TrainConfig.mirror"),
+        )
 
 
 def can_mirror(grid: Any) -> bool:
@@ -260,9 +276,20 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
 
 
 def load_model(path: str | os.PathLike[str]) -> tuple[OctoPathNet, dict[str, Any]]:
-    """The trained network of ``model.pt`` (or a checkpoint) and its metadata, in eval mode."""
-    ckpt = torch.load(path, weights_only=False)
-    meta = ckpt["meta"]
-    model = OctoPathNet(ModelConfig(**meta["model"]), meta["start_class"])
-    model.load_state_dict(ckpt["model"])
+    """The trained network of ``model.pt`` (or a checkpoint) and its metadata, in eval mode.
+    Raises ``FormatError`` naming the file when it is not one ``octopath train`` wrote."""
+    from octopath.errors import FormatError
+
+    try:
+        ckpt = torch.load(path, weights_only=False)
+    except OSError:
+        raise
+    except Exception as e:  # pickle, zip and torch errors of a file that is no checkpoint
+        raise FormatError(f"{path}: not a model written by `octopath train` ({e})") from None
+    try:
+        meta = ckpt["meta"]
+        model = OctoPathNet(ModelConfig(**meta["model"]), meta["start_class"])
+        model.load_state_dict(ckpt["model"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as e:
+        raise FormatError(f"{path}: not a model written by `octopath train` ({e})") from None
     return model.eval(), meta
