@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,7 @@ from octopath.data.dataset import DatasetConfig, build_dataset, load_split  # no
 from octopath.errors import FormatError  # noqa: E402
 from octopath.grid import GridSpec  # noqa: E402
 from octopath.nn.export import check_graph, export  # noqa: E402
-from octopath.nn.model import ModelConfig, OctoPathNet  # noqa: E402
+from octopath.nn.model import ModelConfig, OctoPathNet, beam_search  # noqa: E402
 from octopath.nn.train import TrainConfig, load_model, train  # noqa: E402
 from octopath.serve import Predictor  # noqa: E402
 
@@ -134,6 +135,7 @@ def test_onnx_matches_torch_for_every_form_and_batch(tmp_path: Path, tau_in: int
     for r in report.values():
         assert r["opset"] <= 17 and r["ir_version"] <= 8
     model, _ = load_model(model_path)
+    reference = _reference_graph(model, tmp_path / "reference.onnx", tau_in)
     pred = Predictor(tmp_path / "onnx", threads=1)
     assert pred.forms == ["beam5", "encoder", "greedy", "step"]
     rng = np.random.default_rng(0)
@@ -154,6 +156,34 @@ def test_onnx_matches_torch_for_every_form_and_batch(tmp_path: Path, tau_in: int
         np.testing.assert_allclose(s_t.numpy()[:, 0], teacher, atol=1e-4)
         g_o, _ = pred.decode(w, r, 1)
         np.testing.assert_array_equal(g_o[:, 0], g_t.numpy())
+        if b == 3:  # the graphs before fusion and two-stage top-k decode the same classes
+            c_r, s_r = reference.run(None, {"windows": w, "route": r})
+            np.testing.assert_array_equal(c_g, c_r)
+            np.testing.assert_allclose(s_g, s_r, atol=1e-4)
+
+
+class _ReferenceBeam(torch.nn.Module):
+    """The unrolled beam graph as it was first exported: the model's own beam search."""
+
+    def __init__(self, m: OctoPathNet) -> None:
+        super().__init__()
+        self.m = m
+
+    def forward(self, windows, route):
+        return beam_search(self.m, windows, route, 5)
+
+
+def _reference_graph(model: OctoPathNet, path: Path, tau_in: int):
+    import onnxruntime as ort
+
+    w, r = torch.zeros(1, tau_in, 16, 16), torch.zeros(1, tau_in + 6, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(_ReferenceBeam(model).eval(), (w, r), str(path), dynamo=False,
+                          input_names=["windows", "route"], output_names=["classes", "scores"],
+                          dynamic_axes={"windows": {0: "b"}, "route": {0: "b"}},
+                          opset_version=17)  # fmt: skip
+    return ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
 
 
 def test_predictor_checks_inputs_and_metadata(tmp_path: Path):

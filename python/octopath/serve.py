@@ -54,24 +54,57 @@ def _form(path: Path) -> str | None:
     return None
 
 
+PRECISIONS = ("float32", "int8")
+"""The precisions an export offers (:func:`octopath.nn.export.quantize` makes the int8 graphs)."""
+
+PER_GRAPH = ("form", "beam_width", "precision", "reduce_range")
+"""Metadata that may differ between the graphs of one export."""
+
+
+def _top(total: np.ndarray, k: int) -> np.ndarray:
+    """The indices of each row's ``k`` largest values, best first, ties to the lower index:
+    ``argsort(-total, stable)[:, :k]`` without sorting whole rows (a partition finds each row's
+    k-th value, and only the values at or above it are sorted)."""
+    if k >= total.shape[1]:
+        return np.argsort(-total, axis=1, kind="stable")[:, :k]
+    kth = -np.partition(-total, k - 1, axis=1)[:, k - 1]
+    out = np.empty((len(total), k), np.int64)
+    for i, row in enumerate(total):
+        cand = np.flatnonzero(row >= kth[i])
+        out[i] = cand[np.argsort(-row[cand], kind="stable")[:k]]
+    return out
+
+
 class Predictor:
     """OctoPath on onnxruntime. ``path`` is an export folder (``bundle.json``) or one ``.onnx``
     file of any form (an ``encoder.onnx`` finds its ``step.onnx`` beside it). ``providers`` are
     onnxruntime execution providers (default: the CPU; ``TensorrtExecutionProvider`` or
-    ``CUDAExecutionProvider`` on a Jetson or GPU machine)."""
+    ``CUDAExecutionProvider`` on a Jetson or GPU machine). ``precision`` ``"int8"`` decodes with
+    the quantised unrolled graphs (``greedy_int8.onnx``, ``beam5_int8.onnx``; the encoder and
+    step graphs stay float32); by default it is int8 for an ``*_int8.onnx`` file and float32
+    otherwise, and a float32 predictor does not load the int8 files of a folder."""
 
     def __init__(
         self,
         path: str | os.PathLike[str],
         threads: int | None = None,
         providers: list[str] | None = None,
+        precision: str | None = None,
     ) -> None:
         from octopath.errors import FormatError
         from octopath.nn.export import FORMAT, VERSION
 
         path = Path(path)
+        if precision is None:
+            precision = "int8" if path.name.endswith("_int8.onnx") else "float32"
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {PRECISIONS}, got {precision!r}")
+        self.precision = precision
+        self._suffix = "_int8" if precision == "int8" else ""
         folder = path if path.is_dir() else path.parent
         files = sorted(folder.glob("*.onnx")) if path.is_dir() else [path]
+        if path.is_dir() and precision == "float32":
+            files = [f for f in files if not f.name.endswith("_int8.onnx")]
         if path.is_file() and _form(path) == "encoder":
             files.append(folder / "step.onnx")
         self.sessions: dict[str, Any] = {}
@@ -83,13 +116,15 @@ class Predictor:
             props = sess.get_modelmeta().custom_metadata_map
             if props.get("format") != FORMAT or props.get("version") != str(VERSION):
                 raise FormatError(f"{f}: not an {FORMAT} v{VERSION} graph")
-            shared = {k: v for k, v in props.items() if k not in ("form", "beam_width")}
+            shared = {k: v for k, v in props.items() if k not in PER_GRAPH}
             if self.metadata and shared != self.metadata:
                 raise FormatError(f"{f}: its metadata differs from the other graphs' in {folder}")
             self.metadata = shared
             self.sessions[props["form"]] = sess
         if not self.sessions:
             raise FileNotFoundError(f"{path}: no .onnx files")
+        if precision == "int8" and not any(f.endswith("_int8") for f in self.sessions):
+            raise FileNotFoundError(f"{path}: no *_int8.onnx graphs (export with int8=True)")
         m = self.metadata
         self.grid = GridSpec(**json.loads(m["grid"]))
         self.tau_in, self.tau_out = int(m["tau_in"]), int(m["tau_out"])
@@ -98,7 +133,8 @@ class Predictor:
 
     @property
     def forms(self) -> list[str]:
-        """The loaded graph forms (``encoder``, ``step``, ``greedy``, ``beam5``, ...)."""
+        """The loaded graph forms (``encoder``, ``step``, ``greedy``, ``beam5``, ``beam5_int8``,
+        ...)."""
         return sorted(self.sessions)
 
     def _check(self, windows: Any, route: Any) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -132,11 +168,12 @@ class Predictor:
         if beam_width < 1:
             raise ValueError(f"beam_width must be >= 1, got {beam_width}")
         feeds = {"windows": w, "route": r}
-        if blocked is None and beam_width == 1 and "greedy" in self.sessions:
-            (classes,) = self.sessions["greedy"].run(None, feeds)
+        greedy, beam = f"greedy{self._suffix}", f"beam{beam_width}{self._suffix}"
+        if blocked is None and beam_width == 1 and greedy in self.sessions:
+            (classes,) = self.sessions[greedy].run(None, feeds)
             return classes[:, None], np.full((len(w), 1), np.nan, np.float32)
-        if blocked is None and f"beam{beam_width}" in self.sessions:
-            classes, scores = self.sessions[f"beam{beam_width}"].run(None, feeds)
+        if blocked is None and beam in self.sessions:
+            classes, scores = self.sessions[beam].run(None, feeds)
             return classes, scores
         if not {"encoder", "step"} <= set(self.sessions):
             what = f"beam width {beam_width}" + (" with a mask" if blocked is not None else "")
@@ -162,7 +199,7 @@ class Predictor:
             if penalty is not None:
                 logp = logp + penalty
             total = (scores.reshape(b * k, 1) + logp).reshape(b, k * n)
-            idx = np.argsort(-total, axis=1, kind="stable")[:, :k]
+            idx = _top(total, k)
             scores = np.take_along_axis(total, idx, axis=1)
             parent, cls = np.divmod(idx, n)
             rows = (np.arange(b)[:, None] * k + parent).reshape(-1)

@@ -6,7 +6,11 @@ Forms (each a self-contained ``.onnx`` with the weights inside):
   host (:class:`octopath.serve.Predictor`), so the beam width is chosen at run time and cells
   can be masked (for example the occupied ones).
 * ``greedy.onnx`` and ``beam5.onnx``: the whole decoding unrolled into one graph (fastest, and
-  friendly to TensorRT).
+  friendly to TensorRT), with each step fused (:class:`_Decoder`) and beam search's top-k taken
+  without the log-softmax over all classes (:class:`_Beam`).
+* ``greedy_int8.onnx`` and ``beam5_int8.onnx``: the same graphs with dynamic int8 quantisation
+  of the matrix products and the LSTMs (onnxruntime's ``MatMulInteger`` and
+  ``DynamicQuantizeLSTM``; :func:`quantize`), for onnxruntime on the CPU only.
 
 Graphs are written with the TorchScript-based exporter at opset 17 and IR version 8, which
 TensorRT on JetPack 5 reads; batch is a dynamic axis. Every file says what it is in
@@ -27,7 +31,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from octopath.nn.model import OctoPathNet, beam_search
+from octopath.nn.model import OctoPathNet
 from octopath.nn.train import load_model
 
 FORMAT = "octopath-onnx"
@@ -37,7 +41,7 @@ IR_VERSION = 8
 TENSORRT_OPS = frozenset(
     """
     Add And ArgMax Cast Clip Concat Constant ConstantOfShape Div Equal Exp Expand Flatten Floor
-    GRU Gather GatherElements Gemm Greater Identity LSTM Less LogSoftmax MatMul Max Min Mod
+    GRU Gather GatherElements Gemm Greater Identity LSTM Less Log LogSoftmax MatMul Max Min Mod
     Mul Neg Not Range ReduceSum Relu Reshape ScatterND Shape Sigmoid Slice Softmax Squeeze
     Sub Tanh Tile TopK Transpose Unsqueeze Where
     """.split()
@@ -68,34 +72,195 @@ class _Encoder(nn.Module):
 
 
 class _Step(nn.Module):
+    """One decoder step for the host's beam search: log-probabilities over all classes (the
+    host may mask cells before ranking), through the same fused step as the unrolled graphs."""
+
     def __init__(self, m: OctoPathNet) -> None:
         super().__init__()
-        self.m = m
+        self.m, self.dec = m, _Decoder(m)
 
     def forward(self, prev, context, h, c):
-        state = (h, c) if self.m.cfg.cell == "lstm" else h
-        logp, state = self.m.step(prev, context, state)
-        if isinstance(state, tuple):
-            return logp, state[0], state[1]
-        return logp, state, c
+        z, h_next, c_next = self.dec(prev, self.dec.fixed(context), h, c)
+        return torch.log_softmax(z, dim=-1), h_next, c_next
+
+
+class _Head(nn.Module):
+    """The decoder's output logits as one matrix product: the position head's term
+    ``inv · (locate(y) @ posᵀ − ½‖p‖²)`` is linear in ``y`` (see :meth:`OctoPathNet.logits`), so it
+    folds into the output layer's weights and bias. Written as ``MatMul`` + ``Add`` (not ``Gemm``)
+    so that dynamic quantisation turns it into ``MatMulInteger``."""
+
+    def __init__(self, m: OctoPathNet) -> None:
+        super().__init__()
+        with torch.no_grad():
+            weight, bias = m.out.weight.double(), m.out.bias.double()  # (N, H), (N,)
+            if m.cfg.position_head:
+                pos = m.class_embed.position.double()
+                inv = torch.exp(-2.0 * m.log_sigma.double())
+                weight = weight + inv * pos @ m.locate.weight.double()
+                bias = bias + inv * (pos @ m.locate.bias.double() - 0.5 * (pos * pos).sum(-1))
+        self.register_buffer("weight_t", weight.T.float().contiguous())
+        self.register_buffer("bias", bias.float())
+
+    def forward(self, y):
+        return torch.matmul(y, self.weight_t) + self.bias
+
+
+class _Cell(nn.Module):
+    """One layer of the decoder's LSTM or GRU (PyTorch's equations and gate order) written as
+    matrix products, so that the part of the input that never changes while decoding (the
+    context, in layer 0) is projected once per graph, not once per step, and the products
+    quantise to ``MatMulInteger``. ``x`` is the layer's changing input, ``fixed`` the
+    precomputed projection of the rest plus the biases that add to it."""
+
+    def __init__(self, rnn: nn.Module, layer: int, fixed_from: int) -> None:
+        super().__init__()
+        self.lstm = isinstance(rnn, nn.LSTM)
+        w_ih = getattr(rnn, f"weight_ih_l{layer}").detach()
+        w_hh = getattr(rnn, f"weight_hh_l{layer}").detach()
+        b_ih = getattr(rnn, f"bias_ih_l{layer}").detach()
+        b_hh = getattr(rnn, f"bias_hh_l{layer}").detach()
+        self.register_buffer("w_x", w_ih[:, :fixed_from].T.contiguous())
+        self.register_buffer("w_fixed", w_ih[:, fixed_from:].T.contiguous())
+        self.register_buffer("w_h", w_hh.T.contiguous())
+        hidden = w_hh.shape[1]
+        if self.lstm:  # both biases add to every gate
+            self.register_buffer("b_fixed", b_ih + b_hh)
+            self.register_buffer("b_h", torch.zeros(0))
+        else:  # GRU: the candidate gate's recurrent bias sits inside r * (...)
+            self.register_buffer("b_fixed", b_ih + torch.cat([b_hh[: 2 * hidden],
+                                                              0 * b_hh[2 * hidden :]]))  # fmt: skip
+            self.register_buffer("b_h", torch.cat([0 * b_hh[: 2 * hidden], b_hh[2 * hidden :]]))
+
+    def fixed(self, rest: torch.Tensor | None) -> torch.Tensor:
+        """The step-invariant part of the gates."""
+        if rest is None or self.w_fixed.shape[0] == 0:
+            return self.b_fixed
+        return torch.matmul(rest, self.w_fixed) + self.b_fixed
+
+    def forward(self, x, fixed, h, c):
+        if self.lstm:
+            g = torch.matmul(x, self.w_x) + torch.matmul(h, self.w_h) + fixed
+            i, f, cand, o = g.chunk(4, dim=-1)
+            c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(cand)
+            return torch.sigmoid(o) * torch.tanh(c), c
+        gx = torch.matmul(x, self.w_x) + fixed
+        gh = torch.matmul(h, self.w_h) + self.b_h
+        rx, zx, nx = gx.chunk(3, dim=-1)
+        rh, zh, nh = gh.chunk(3, dim=-1)
+        r, z = torch.sigmoid(rx + rh), torch.sigmoid(zx + zh)
+        n = torch.tanh(nx + r * nh)
+        return n + z * (h - n), c
+
+
+class _Decoder(nn.Module):
+    """What the unrolled graphs repeat at every step, fused: one gather for the class embedding
+    (its table plus the linear map of each cell's position, summed once here), the recurrent
+    cells with the context's projection taken once (:class:`_Cell`), and the folded output layer
+    (:class:`_Head`). Returns logits, not log-probabilities: their order is the same, so greedy
+    decoding needs no softmax at all and beam search only each row's normaliser."""
+
+    def __init__(self, m: OctoPathNet) -> None:
+        super().__init__()
+        cfg = m.cfg
+        with torch.no_grad():
+            e = m.class_embed
+            table = e.table.weight + e.from_position(e.position)
+        self.register_buffer("embed", table.contiguous())
+        self.cells = nn.ModuleList(
+            _Cell(m.decoder, i, cfg.class_embed if i == 0 else cfg.hidden)
+            for i in range(cfg.layers)
+        )
+        self.head = _Head(m)
+
+    def fixed(self, context: torch.Tensor) -> list[torch.Tensor]:
+        """The gates' step-invariant parts, once per graph."""
+        return [cell.fixed(context if i == 0 else None) for i, cell in enumerate(self.cells)]
+
+    def forward(self, prev, fixed, h, c):
+        """Previous classes ``(B,)``, :meth:`fixed`, states ``(L, B, H)`` → logits ``(B, N)``
+        and the next states."""
+        x = self.embed[prev]
+        hs, cs = [], []
+        for i, cell in enumerate(self.cells):
+            x, ci = cell(x, fixed[i], h[i], c[i])
+            hs.append(x)
+            cs.append(ci)
+        return self.head(x), torch.stack(hs), torch.stack(cs)
+
+
+def _split(state) -> tuple[torch.Tensor, torch.Tensor]:
+    """(h, c) of an LSTM state; (h, zeros) of a GRU's."""
+    return state if isinstance(state, tuple) else (state, torch.zeros_like(state))
 
 
 class _Greedy(nn.Module):
     def __init__(self, m: OctoPathNet) -> None:
         super().__init__()
-        self.m = m
+        self.m, self.dec = m, _Decoder(m)
 
     def forward(self, windows, route):
-        return self.m.greedy(windows, route)
+        context, state = self.m.encode(windows, route)
+        h, c = _split(state)
+        fixed = self.dec.fixed(context)
+        prev = self.m.start(windows.shape[0])
+        out = []
+        for _ in range(self.m.cfg.tau_out):
+            z, h, c = self.dec(prev, fixed, h, c)
+            prev = z.argmax(dim=-1)  # argmax of the logits is argmax of the log-softmax
+            out.append(prev)
+        return torch.stack(out, dim=1)
 
 
 class _Beam(nn.Module):
+    """:func:`octopath.nn.model.beam_search`, to the same classes, with less work per step:
+
+    * a two-stage top-k: the ``width`` best extensions overall are among each beam's own
+      ``width`` best classes, and within a beam the order of ``logit − logsumexp`` is the order
+      of the logits; so each step takes a top-k of each row's logits and scores only those
+      ``width²`` candidates (the normaliser is the row's max, from that top-k, plus
+      ``log Σ exp(z − max)``; onnxruntime's ``ReduceLogSumExp`` and ``LogSoftmax`` measured
+      slower);
+    * the first step runs once per sample, not once per beam: every beam starts from the same
+      state, and the reference's extra beams (score −1e9) can never win it.
+
+    Ties break as in the reference, the lower (beam, class) first (ONNX ``TopK`` is stable)."""
+
     def __init__(self, m: OctoPathNet, width: int) -> None:
         super().__init__()
-        self.m, self.width = m, width
+        self.m, self.width, self.dec = m, width, _Decoder(m)
 
     def forward(self, windows, route):
-        return beam_search(self.m, windows, route, self.width)
+        m, k = self.m, self.width
+        b, kk = windows.shape[0], min(self.width, m.cfg.num_classes)
+        context, state = m.encode(windows, route)
+        h, c = _split(state)
+        fixed = self.dec.fixed(context)
+        z, h, c = self.dec(m.start(b), fixed, h, c)
+        top, cls = z.topk(k, dim=1)  # needs width <= N, as the reference's first step does
+        scores = _log_probs(z, top)
+        prev = cls.reshape(b * k)
+        h, c = h.repeat_interleave(k, dim=1), c.repeat_interleave(k, dim=1)
+        fixed = [f.repeat_interleave(k, dim=0) if f.dim() == 2 else f for f in fixed]
+        base = (torch.arange(b) * k)[:, None]
+        history = [prev]
+        for _ in range(m.cfg.tau_out - 1):
+            z, h, c = self.dec(prev, fixed, h, c)
+            top, cls = z.topk(kk, dim=1)  # (B*K, kk), each row best first
+            total = (scores.reshape(b * k, 1) + _log_probs(z, top)).reshape(b, k * kk)
+            scores, idx = total.topk(k, dim=1)
+            parent = torch.div(idx, kk, rounding_mode="trunc")  # idx >= 0: trunc is floor
+            prev = cls.reshape(b, k * kk).gather(1, idx).reshape(b * k)
+            rows = (base + parent).reshape(b * k)
+            h, c = h.index_select(1, rows), c.index_select(1, rows)
+            history = [t.index_select(0, rows) for t in history] + [prev]
+        return torch.stack(history, dim=1).reshape(b, k, m.cfg.tau_out), scores
+
+
+def _log_probs(z: torch.Tensor, top: torch.Tensor) -> torch.Tensor:
+    """The log-softmax of logits ``z`` at their row's top-k values ``top`` (best first)."""
+    best = top[:, :1]
+    return (top - best) - torch.log(torch.exp(z - best).sum(dim=1, keepdim=True))
 
 
 def metadata(
@@ -104,7 +269,7 @@ def metadata(
     """The ``metadata_props`` of an exported graph (string values; JSON where structured)."""
     ds = meta["dataset"]
     props = {
-        "format": FORMAT, "version": str(VERSION), "form": form,
+        "format": FORMAT, "version": str(VERSION), "form": form, "precision": "float32",
         "grid": json.dumps(ds["grid"]), "tau_in": str(ds["tau_in"]),
         "tau_out": str(ds["tau_out"]), "dt": str(ds["dt"]), "resolution": str(ds["resolution"]),
         "z_band": json.dumps(ds["z_band"]), "route_spacing": str(ds["route_spacing"]),
@@ -138,8 +303,8 @@ def _export(module: nn.Module, args: tuple, path: Path, inputs: list[str], outpu
 
 
 def check_graph(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """Checks an exported file for the device: ONNX checker, opset ≤ 17, IR ≤ 8, TensorRT ops,
-    weights inside, metadata present. Returns what it found; raises ``ValueError`` otherwise."""
+    """Checks an exported file for the device: ONNX checker, opset ≤ 17, IR ≤ 8, TensorRT ops
+    (float graphs), weights inside, metadata present. Returns what it found; raises ``ValueError`` otherwise."""
     import onnx
 
     model = onnx.load(str(path))
@@ -151,7 +316,8 @@ def check_graph(path: str | os.PathLike[str]) -> dict[str, Any]:
         problems.append(f"opset {opset} > {OPSET}")
     if model.ir_version > IR_VERSION:
         problems.append(f"IR version {model.ir_version} > {IR_VERSION}")
-    if ops - TENSORRT_OPS:
+    int8 = {p.key: p.value for p in model.metadata_props}.get("precision") == "int8"
+    if ops - TENSORRT_OPS and not int8:  # int8 graphs use onnxruntime's own operators
         problems.append(f"operators outside TensorRT's list: {sorted(ops - TENSORRT_OPS)}")
     if any(t.data_location == onnx.TensorProto.EXTERNAL for t in model.graph.initializer):
         problems.append("weights stored outside the file")
@@ -165,9 +331,51 @@ def check_graph(path: str | os.PathLike[str]) -> dict[str, Any]:
             "bytes": Path(path).stat().st_size}  # fmt: skip
 
 
+def has_vnni() -> bool:
+    """Whether this CPU has the VNNI int8 dot-product instructions (``/proc/cpuinfo``; False
+    where that cannot be read)."""
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+    return any(f in flags.split() for f in ("avx512_vnni", "avx_vnni"))
+
+
+def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
+             reduce_range: bool | None = None) -> None:  # fmt: skip
+    """Writes ``dst``, the int8 form of the exported float graph ``src``: onnxruntime's dynamic
+    quantisation of every ``MatMul`` (to ``MatMulInteger``, weights per output channel) and
+    ``LSTM`` (to ``DynamicQuantizeLSTM``); activations are quantised at run time, so no
+    calibration data is needed. ``reduce_range`` (7-bit weights) defaults to on where the CPU
+    lacks VNNI, as onnxruntime advises, since AVX2's 8-bit multiply-add can saturate there.
+    The metadata is the source's, with form ``<form>_int8`` and ``precision`` int8."""
+    import onnx
+    from onnxruntime.quantization import QuantType, quantize_dynamic
+
+    src, dst = Path(src), Path(dst)
+    rr = not has_vnni() if reduce_range is None else reduce_range
+    tmp = dst.with_name(f".{dst.name}.tmp")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        quantize_dynamic(str(src), str(tmp), op_types_to_quantize=["MatMul"],
+                         per_channel=True, reduce_range=rr, weight_type=QuantType.QInt8)  # fmt: skip
+    model = onnx.load(str(tmp))
+    props = {p.key: p.value for p in onnx.load(str(src), load_external_data=False).metadata_props}
+    props.update(form=f"{props['form']}_int8", precision="int8", reduce_range=str(rr))
+    model.ir_version = min(model.ir_version, IR_VERSION)
+    del model.metadata_props[:]
+    for k, v in props.items():
+        entry = model.metadata_props.add()
+        entry.key, entry.value = k, v
+    onnx.save(model, str(tmp))
+    os.replace(tmp, dst)
+    dst.with_suffix(".json").write_text(json.dumps(props, indent=2, sort_keys=True) + "\n")
+
+
 def export(model_path: str | os.PathLike[str], out: str | os.PathLike[str],
-           beam_width: int = 5) -> dict[str, Any]:  # fmt: skip
-    """Exports every form of a trained model into the folder ``out``; returns the checks."""
+           beam_width: int = 5, int8: bool = True) -> dict[str, Any]:  # fmt: skip
+    """Exports every form of a trained model into the folder ``out`` (with ``int8``, also the
+    quantised unrolled graphs); returns the checks."""
     model, meta = load_model(model_path)
     cfg = model.cfg
     out = Path(out)
@@ -196,7 +404,11 @@ def export(model_path: str | os.PathLike[str], out: str | os.PathLike[str],
         path = out / f"{name}.onnx"
         _export(module.eval(), args, path, ins, outs, dyn, metadata(meta, name, extra))
         report[name] = check_graph(path)
-    bundle = {"format": FORMAT, "version": VERSION, "forms": {k: f"{k}.onnx" for k in forms},
+    if int8:
+        for name in ("greedy", f"beam{beam_width}"):
+            quantize(out / f"{name}.onnx", out / f"{name}_int8.onnx")
+            report[f"{name}_int8"] = check_graph(out / f"{name}_int8.onnx")
+    bundle = {"format": FORMAT, "version": VERSION, "forms": {k: f"{k}.onnx" for k in report},
               "metadata": metadata(meta, "bundle")}  # fmt: skip
     (out / "bundle.json").write_text(json.dumps(bundle, indent=2, sort_keys=True) + "\n")
     return report
