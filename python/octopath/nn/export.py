@@ -9,8 +9,8 @@ Forms (each a self-contained ``.onnx`` with the weights inside):
   friendly to TensorRT), with each step fused (:class:`_Decoder`) and beam search's top-k taken
   without the log-softmax over all classes (:class:`_Beam`).
 * ``greedy_int8.onnx`` and ``beam5_int8.onnx``: the same graphs with dynamic int8 quantisation
-  of the matrix products and the LSTMs (onnxruntime's ``MatMulInteger`` and
-  ``DynamicQuantizeLSTM``; :func:`quantize`), for onnxruntime on the CPU only.
+  of the matrix products (onnxruntime's ``MatMulInteger``; :func:`quantize`), for onnxruntime
+  on the CPU only.
 
 Graphs are written with the TorchScript-based exporter at opset 17 and IR version 8, which
 TensorRT on JetPack 5 reads; batch is a dynamic axis. Every file says what it is in
@@ -304,7 +304,8 @@ def _export(module: nn.Module, args: tuple, path: Path, inputs: list[str], outpu
 
 def check_graph(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Checks an exported file for the device: ONNX checker, opset ≤ 17, IR ≤ 8, TensorRT ops
-    (float graphs), weights inside, metadata present. Returns what it found; raises ``ValueError`` otherwise."""
+    (float graphs), weights inside, metadata present. Returns what it found; raises
+    ``ValueError`` otherwise."""
     import onnx
 
     model = onnx.load(str(path))
@@ -344,10 +345,13 @@ def has_vnni() -> bool:
 def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
              reduce_range: bool | None = None) -> None:  # fmt: skip
     """Writes ``dst``, the int8 form of the exported float graph ``src``: onnxruntime's dynamic
-    quantisation of every ``MatMul`` (to ``MatMulInteger``, weights per output channel) and
-    ``LSTM`` (to ``DynamicQuantizeLSTM``); activations are quantised at run time, so no
-    calibration data is needed. ``reduce_range`` (7-bit weights) defaults to on where the CPU
-    lacks VNNI, as onnxruntime advises, since AVX2's 8-bit multiply-add can saturate there.
+    quantisation of every ``MatMul`` (to ``MatMulInteger``, weights per output channel), which
+    in the unrolled graphs is all of the decoder (its cells are matrix products, :class:`_Cell`)
+    and the window embedding; activations are quantised at run time, so no calibration data is
+    needed. The encoder's ``LSTM`` (run once, small) stays float: onnxruntime 1.32's
+    ``DynamicQuantizeLSTM`` rewrite drops the weights' direction axis in these graphs.
+    ``reduce_range`` (7-bit weights) defaults to on where the CPU lacks VNNI, as onnxruntime
+    advises, since AVX2's 8-bit multiply-add can saturate there.
     The metadata is the source's, with form ``<form>_int8`` and ``precision`` int8."""
     import onnx
     from onnxruntime.quantization import QuantType, quantize_dynamic
@@ -357,8 +361,8 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
     tmp = dst.with_name(f".{dst.name}.tmp")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        quantize_dynamic(str(src), str(tmp), op_types_to_quantize=["MatMul"],
-                         per_channel=True, reduce_range=rr, weight_type=QuantType.QInt8)  # fmt: skip
+        quantize_dynamic(str(src), str(tmp), op_types_to_quantize=["MatMul"], per_channel=True,
+                         reduce_range=rr, weight_type=QuantType.QInt8)  # fmt: skip
     model = onnx.load(str(tmp))
     props = {p.key: p.value for p in onnx.load(str(src), load_external_data=False).metadata_props}
     props.update(form=f"{props['form']}_int8", precision="int8", reduce_range=str(rr))
