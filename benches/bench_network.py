@@ -1,17 +1,29 @@
 """The OctoPath network at the paper's size (64 x 64 grid, 256 units), batch 1.
 
-onnxruntime against eager torch in the same run (greedy and beam 5; 1 and 2 threads), the whole
-planning cycle at 0.1 m (insert one 72k-point scan, export one window, predict with beam 5),
-training throughput (samples/s) and model size. Targets on this CPU: beam 5 <= 8 ms and greedy
-<= 5 ms with 2 threads, >= 4x faster than eager torch, model < 10 MB, cycle < 30 ms.
+* Latency: onnxruntime (the graphs as first exported, today's fused float32 graphs, and their
+  int8 forms) against eager torch (``OctoPathNet.greedy`` / ``OctoPathNet.beam``) in the same
+  run, 1 and 2 threads, measured round-robin so that every variant sees the same load.
+* Where the time goes: onnxruntime's profiler, per graph and per operator.
+* Session options, chosen by measurement: optimisation level, thread spinning (wall and CPU
+  time: a planner sharing two cores with the mapper should not spin), the memory arena, and IO
+  binding with pre-allocated outputs.
+* int8 agreement: a model trained here on simulated drives, float32 against int8 on its
+  held-out samples (share with the identical best trajectory, RMSE to the driven path).
+* The planning cycle, training throughput and model size.
+
+Targets (issue 19): beam 5, 2 threads, <= 3 ms float32 and <= 2 ms int8, >= 4x eager torch;
+greedy <= 2 ms; int8 agreement >= 98 %.
 """
 
 from __future__ import annotations
 
+import collections
 import json
+import math
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,14 +32,17 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import octopath as op
-from octopath.data.dataset import DatasetConfig
+from octopath.data.dataset import DatasetConfig, build_dataset, load_split
 from octopath.nn.export import export
-from octopath.nn.model import ModelConfig, OctoPathNet
+from octopath.nn.model import ModelConfig, OctoPathNet, beam_search
+from octopath.nn.train import TrainConfig, load_model, train
 from octopath.serve import Predictor
+from tests.drives import write_drive
 from tests.scans import street_scan
 
 
 def best_ms(fn, repeats: int = 30) -> float:
+    """Median wall time (ms) after one warm-up call."""
     fn()
     times = []
     for _ in range(repeats):
@@ -37,37 +52,243 @@ def best_ms(fn, repeats: int = 30) -> float:
     return 1e3 * float(np.median(times))
 
 
+def round_robin(fns: dict[str, object], repeats: int = 40) -> dict[str, tuple[float, float]]:
+    """Median wall and CPU (process) time in ms of each callable, calling them in turn so that
+    a changing machine load falls on all of them alike."""
+    for fn in fns.values():
+        fn()
+    wall: dict[str, list[float]] = {k: [] for k in fns}
+    cpu: dict[str, list[float]] = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            c0, t0 = time.process_time(), time.perf_counter()
+            fn()
+            wall[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
+    return {k: (1e3 * float(np.median(wall[k])), 1e3 * float(np.median(cpu[k]))) for k in fns}
+
+
+class _FirstGreedy(torch.nn.Module):
+    def __init__(self, m: OctoPathNet) -> None:
+        super().__init__()
+        self.m = m
+
+    def forward(self, windows, route):
+        return self.m.greedy(windows, route)
+
+
+class _FirstBeam(torch.nn.Module):
+    def __init__(self, m: OctoPathNet) -> None:
+        super().__init__()
+        self.m = m
+
+    def forward(self, windows, route):
+        return beam_search(self.m, windows, route, 5)
+
+
+def first_graphs(model: OctoPathNet, out: Path) -> dict[str, Path]:
+    """The unrolled graphs as the first export wrote them (the model's own decoding traced),
+    to measure today's against."""
+    cfg = model.cfg
+    w = torch.zeros(1, cfg.tau_in, cfg.rows, cfg.cols)
+    r = torch.zeros(1, cfg.tau_in + cfg.tau_out, 2)
+    paths = {}
+    for name, module, outs in (("greedy", _FirstGreedy(model), ["classes"]),
+                               ("beam5", _FirstBeam(model), ["classes", "scores"])):  # fmt: skip
+        paths[name] = out / f"first_{name}.onnx"
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            torch.onnx.export(module.eval(), (w, r), str(paths[name]), opset_version=17,
+                              input_names=["windows", "route"], output_names=outs,
+                              dynamo=False)  # fmt: skip
+    return paths
+
+
+def session(path: Path, threads: int, spin: bool = False, level: str = "all",
+            arena: bool = True):  # fmt: skip
+    """An onnxruntime session with the options under test (the Predictor's are the defaults)."""
+    import onnxruntime as ort
+
+    o = ort.SessionOptions()
+    o.graph_optimization_level = {
+        "basic": ort.GraphOptimizationLevel.ORT_ENABLE_BASIC,
+        "extended": ort.GraphOptimizationLevel.ORT_ENABLE_EXTENDED,
+        "all": ort.GraphOptimizationLevel.ORT_ENABLE_ALL,
+    }[level]
+    o.intra_op_num_threads, o.inter_op_num_threads = threads, 1
+    o.enable_cpu_mem_arena = arena
+    o.add_session_config_entry("session.intra_op.allow_spinning", "1" if spin else "0")
+    return ort.InferenceSession(str(path), o, providers=["CPUExecutionProvider"])
+
+
+def profile(path: Path, feeds: dict, threads: int = 2, runs: int = 30) -> tuple[float, list]:
+    """onnxruntime's profiler over ``runs`` runs: kernel time per run (ms) and the operators'
+    shares, largest first."""
+    import onnxruntime as ort
+
+    o = ort.SessionOptions()
+    o.intra_op_num_threads, o.inter_op_num_threads = threads, 1
+    o.add_session_config_entry("session.intra_op.allow_spinning", "0")
+    o.enable_profiling = True
+    with tempfile.TemporaryDirectory() as d:
+        o.profile_file_prefix = str(Path(d) / "p")
+        s = ort.InferenceSession(str(path), o, providers=["CPUExecutionProvider"])
+        for _ in range(runs):
+            s.run(None, feeds)
+        events = json.loads(Path(s.end_profiling()).read_text())
+    per_op: dict[str, float] = collections.defaultdict(float)
+    for e in events:
+        if e.get("cat") == "Node" and e["name"].endswith("_kernel_time"):
+            per_op[e["args"]["op_name"]] += e["dur"]
+    total = sum(per_op.values())
+    shares = sorted(((k, v / total) for k, v in per_op.items()), key=lambda x: -x[1])
+    return total / runs / 1e3, shares
+
+
+def latency(model: OctoPathNet, onnx: Path, first: dict[str, Path], w, r) -> list[str]:
+    """The latency table: every decoding, 1 and 2 threads, round-robin."""
+    tw, tr = torch.from_numpy(w[None]), torch.from_numpy(r[None])
+    feeds = {"windows": w[None], "route": r[None]}
+    rows = ["| decoding, threads | first export (ms) | float32 (ms) | int8 (ms) | eager torch (ms) "
+            "| float32 vs torch | int8 vs torch |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for threads in (1, 2):
+        torch.set_num_threads(threads)
+        f32 = Predictor(onnx, threads=threads)
+        i8 = Predictor(onnx, threads=threads, precision="int8")
+        for name, k in (("greedy", 1), ("beam 5", 5)):
+            old = session(first["greedy" if k == 1 else "beam5"], threads)
+            t = round_robin({
+                "first": lambda s=old: s.run(None, feeds),
+                "f32": lambda p=f32, k=k: p.predict(w, r, beam_width=k),
+                "int8": lambda p=i8, k=k: p.predict(w, r, beam_width=k),
+                "torch": (lambda: model.greedy(tw, tr)) if k == 1 else
+                         (lambda: model.beam(tw, tr, 5)),
+            })  # fmt: skip
+            ms = {key: v[0] for key, v in t.items()}
+            rows.append(f"| {name}, {threads} | {ms['first']:.2f} | {ms['f32']:.2f} | "
+                        f"{ms['int8']:.2f} | {ms['torch']:.2f} | {ms['torch'] / ms['f32']:.1f}x | "
+                        f"{ms['torch'] / ms['int8']:.1f}x |")  # fmt: skip
+    return rows
+
+
+def options(onnx: Path, feeds: dict) -> list[str]:
+    """Session options on the beam-5 float32 graph, 2 threads, round-robin."""
+    import onnxruntime as ort
+
+    path = onnx / "beam5.onnx"
+    variants = {
+        "Predictor's: level all, no spinning, arena on": session(path, 2),
+        "optimisation level basic": session(path, 2, level="basic"),
+        "optimisation level extended": session(path, 2, level="extended"),
+        "spinning on": session(path, 2, spin=True),
+        "memory arena off": session(path, 2, arena=False),
+        "1 thread": session(path, 1),
+    }
+    fns = {k: (lambda s=s: s.run(None, feeds)) for k, s in variants.items()}
+    s = variants["Predictor's: level all, no spinning, arena on"]
+    bind = s.io_binding()
+    for name, value in feeds.items():
+        bind.bind_cpu_input(name, value)
+    classes, scores = s.run(None, feeds)
+    for name, like in (("classes", classes), ("scores", scores)):
+        bind.bind_ortvalue_output(name, ort.OrtValue.ortvalue_from_numpy(np.empty_like(like)))
+    fns["IO binding, pre-allocated outputs"] = lambda: s.run_with_iobinding(bind)
+    t = round_robin(fns, repeats=40)
+    base = t["Predictor's: level all, no spinning, arena on"]
+    rows = ["| session option (beam 5 float32, 2 threads) | wall (ms) | CPU, all threads (ms) "
+            "| wall vs Predictor's |", "|---|---|---|---|"]  # fmt: skip
+    for k, (wall, cpu) in t.items():
+        rows.append(f"| {k} | {wall:.2f} | {cpu:.2f} | {wall / base[0]:.2f}x |")
+    return rows
+
+
+def breakdown(onnx: Path, first: dict[str, Path], feeds: dict) -> list[str]:
+    """The profiler's per-operator shares of each graph (2 threads)."""
+    rows = ["| graph | kernel time per run (ms) | largest operators (share of kernel time) |",
+            "|---|---|---|"]  # fmt: skip
+    graphs = {"greedy, first export": first["greedy"], "beam 5, first export": first["beam5"],
+              "greedy float32": onnx / "greedy.onnx", "beam 5 float32": onnx / "beam5.onnx",
+              "greedy int8": onnx / "greedy_int8.onnx",
+              "beam 5 int8": onnx / "beam5_int8.onnx"}  # fmt: skip
+    for name, path in graphs.items():
+        ms, shares = profile(path, feeds)
+        top = ", ".join(f"{op_} {100 * s:.0f} %" for op_, s in shares[:6])
+        rows.append(f"| {name} | {ms:.2f} | {top} |")
+    return rows
+
+
+def agreement(root: Path) -> list[str]:
+    """A paper-size model trained here on simulated drives; float32 against int8 on its
+    held-out (test) samples."""
+    for i in range(16):
+        write_drive(root / f"drive{i:02d}", i)
+    cfg = DatasetConfig(resolution=0.2)
+    build_dataset(sorted(root.glob("drive*")), root / "ds", cfg, workers=1, progress=False)
+    summary = train(root / "ds", root / "run", TrainConfig(epochs=10, batch_size=32, patience=5,
+                                                           threads=2), progress=False)  # fmt: skip
+    export(root / "run" / "model.pt", root / "onnx")
+    test = load_split(root / "ds", "test")
+    f32 = Predictor(root / "onnx", threads=2)
+    i8 = Predictor(root / "onnx", threads=2, precision="int8")
+    model, _ = load_model(root / "run" / "model.pt")
+    rows = [f"Trained here: {len(load_split(root / 'ds', 'train'))} samples from 16 simulated "
+            f"drives, {summary['best_epoch']} epochs, validation NLL "
+            f"{summary['best_val_nll']:.2f}; {len(test)} held-out test samples.", "",
+            "| decoding | same best trajectory, int8 vs float32 | same as eager torch, float32 "
+            "| RMSE to driven, float32 (m) | int8 (m) | RMSE int8 vs float32 (m) |",
+            "|---|---|---|---|---|---|"]  # fmt: skip
+    for name, k in (("greedy", 1), ("beam 5", 5)):
+        a = f32.predict(test.windows, test.route, beam_width=k)
+        b = i8.predict(test.windows, test.route, beam_width=k)
+        with torch.no_grad():
+            tw, tr = torch.from_numpy(test.windows), torch.from_numpy(test.route)
+            c = model.greedy(tw, tr) if k == 1 else model.beam(tw, tr, k)[0][:, 0]
+        eager = f32.grid.centres(c.numpy())
+        same = np.all(a == b, axis=(1, 2)).mean()
+        same_torch = np.all(np.abs(a - eager) < 1e-6, axis=(1, 2)).mean()
+
+        def rmse(x, y):
+            return math.sqrt(((x - y) ** 2).sum(-1).mean())
+
+        rows.append(f"| {name} | {100 * same:.1f} % | {100 * same_torch:.1f} % | "
+                    f"{rmse(a, test.future):.3f} | {rmse(b, test.future):.3f} | "
+                    f"{rmse(a, b):.3f} |")  # fmt: skip
+    return rows
+
+
+def progress(rows: list[str]) -> None:
+    """The tables so far, on stderr (the whole run takes minutes)."""
+    print("\n".join(rows), file=sys.stderr, flush=True)
+
+
 def main() -> str:
     cfg = DatasetConfig()
     mcfg = ModelConfig()
     torch.manual_seed(0)
     model = OctoPathNet(mcfg, cfg.grid.origin_class()).eval()
-    rows = ["| task | octopath (ms) | eager torch (ms) | speed-up |", "|---|---|---|---|"]
     with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
         meta = {"model": mcfg.to_dict(), "train": {}, "start_class": cfg.grid.origin_class(),
                 "dataset": json.loads(json.dumps(cfg.to_dict()))}  # fmt: skip
-        torch.save({"meta": meta, "model": model.state_dict()}, Path(d) / "model.pt")
-        report = export(Path(d) / "model.pt", Path(d) / "onnx")
-        size = report["greedy"]["bytes"] / 1e6
+        torch.save({"meta": meta, "model": model.state_dict()}, d / "model.pt")
+        report = export(d / "model.pt", d / "onnx")
+        first = first_graphs(model, d)
         rng = np.random.default_rng(0)
         w = rng.uniform(-1, 1, (cfg.tau_in, 64, 64)).astype(np.float32)
         r = rng.normal(0, 3, (cfg.tau_in + cfg.tau_out, 2)).astype(np.float32)
-        tw, tr = torch.from_numpy(w[None]), torch.from_numpy(r[None])
-        for threads in (1, 2):
-            torch.set_num_threads(threads)
-            pred = Predictor(Path(d) / "onnx", threads=threads)
-            for name, width in (("greedy", 1), ("beam 5", 5)):
-                ours = best_ms(lambda p=pred, k=width: p.predict(w, r, beam_width=k))
-                eager = best_ms((lambda: model.greedy(tw, tr)) if width == 1 else
-                                (lambda: model.beam(tw, tr, 5)))  # fmt: skip
-                rows.append(f"| {name}, {threads} thread(s) | {ours:.2f} | {eager:.2f} | "
-                            f"{eager / ours:.1f}x |")  # fmt: skip
+        feeds = {"windows": w[None], "route": r[None]}
+        rows = latency(model, d / "onnx", first, w, r)
+        progress(rows)
+        rows += ["", *breakdown(d / "onnx", first, feeds)]
+        progress(rows)
+        rows += ["", *options(d / "onnx", feeds)]
+        progress(rows)
         # The planning cycle: one new scan, one new window, one prediction (beam 5, 2 threads).
         tree = op.Octree(0.1, threads=2)
         scan = street_scan(0, 1800)
         tree.insert_point_cloud(scan, (0.0, 0.0, 1.8))
         ring = [w[i] for i in range(cfg.tau_in)]
-        pred = Predictor(Path(d) / "onnx", threads=2)
+        pred = Predictor(d / "onnx", threads=2)
 
         def cycle() -> None:
             tree.insert_point_cloud(scan, (0.0, 0.0, 1.8))
@@ -76,6 +297,7 @@ def main() -> str:
             pred.predict(np.stack(ring), r, beam_width=5)
 
         cycle_ms = best_ms(cycle, repeats=10)
+        rows += ["", *agreement(d / "trained")]
     # Training throughput on random data of the real shapes.
     torch.set_num_threads(2)
     model.train()
@@ -92,8 +314,10 @@ def main() -> str:
         loss.backward()
         opt.step()
     sps = steps * b / (time.perf_counter() - t0)
+    mb = {k: report[k]["bytes"] / 1e6 for k in ("greedy", "greedy_int8")}
     rows += ["", "| measure | value |", "|---|---|",
-             f"| model size (greedy.onnx) | {size:.1f} MB |",
+             f"| model size (greedy.onnx / greedy_int8.onnx) | {mb['greedy']:.1f} / "
+             f"{mb['greedy_int8']:.1f} MB |",
              f"| planning cycle (insert 72k pts @ 0.1 m + window + beam 5) | {cycle_ms:.1f} ms |",
              f"| training throughput (batch 64, 2 threads) | {sps:.0f} samples/s |"]  # fmt: skip
     return "\n".join(rows)

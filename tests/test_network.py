@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -131,7 +132,7 @@ def _random_model(tmp_path: Path, tau_in: int, cell: str = "lstm") -> Path:
 @pytest.mark.parametrize(("tau_in", "cell"), [(1, "lstm"), (3, "gru"), (5, "lstm")])
 def test_onnx_matches_torch_for_every_form_and_batch(tmp_path: Path, tau_in: int, cell: str):
     model_path = _random_model(tmp_path, tau_in, cell)
-    report = export(model_path, tmp_path / "onnx")
+    report = export(model_path, tmp_path / "onnx", int8=False)
     for r in report.values():
         assert r["opset"] <= 17 and r["ir_version"] <= 8
     model, _ = load_model(model_path)
@@ -187,8 +188,8 @@ def _reference_graph(model: OctoPathNet, path: Path, tau_in: int):
 
 
 def test_predictor_checks_inputs_and_metadata(tmp_path: Path):
-    export(_random_model(tmp_path, 2), tmp_path / "a")
-    export(_random_model(tmp_path, 3), tmp_path / "b")
+    export(_random_model(tmp_path, 2), tmp_path / "a", int8=False)
+    export(_random_model(tmp_path, 3), tmp_path / "b", int8=False)
     pred = Predictor(tmp_path / "a" / "greedy.onnx")
     w = np.zeros((2, 16, 16), np.float32)
     r = np.zeros((8, 2), np.float32)
@@ -234,7 +235,7 @@ def test_ddp_training_with_two_processes(dataset: Path, tmp_path: Path):
 
 
 def test_bench_latency_command(tmp_path: Path):
-    export(_random_model(tmp_path, 5), tmp_path / "onnx")
+    export(_random_model(tmp_path, 5), tmp_path / "onnx", int8=False)
     out = subprocess.run([sys.executable, "-m", "octopath.cli", "bench-latency",
                           str(tmp_path / "onnx"), "--iterations", "2", "--resolution", "0.2"],
                          capture_output=True, text=True, check=False, timeout=300)  # fmt: skip
@@ -294,3 +295,43 @@ def test_mirror_is_the_left_right_reflection_of_a_sample(dataset: Path):
     twice = mirror_some((w, r, y, f), which, GRID.cols)
     for a, b in zip(twice, batch):
         np.testing.assert_array_equal(a.numpy(), b.numpy())
+
+
+def test_int8_graphs_score_their_beams_as_the_float_model_does(tmp_path: Path):
+    model_path = _random_model(tmp_path, 3)
+    report = export(model_path, tmp_path / "onnx")
+    for form in ("greedy_int8", "beam5_int8"):
+        assert report[form]["metadata"]["precision"] == "int8"
+        assert "MatMulInteger" in report[form]["ops"] and "MatMul" not in report[form]["ops"]
+        assert report[form]["opset"] <= 17 and report[form]["ir_version"] <= 8
+    int8 = Predictor(tmp_path / "onnx", precision="int8")
+    assert {"greedy_int8", "beam5_int8"} <= set(int8.forms)
+    assert Predictor(tmp_path / "onnx" / "beam5_int8.onnx").precision == "int8"
+    model, _ = load_model(model_path)
+    rng = np.random.default_rng(1)
+    w = rng.uniform(-1, 1, (8, 3, 16, 16)).astype(np.float32)
+    r = rng.normal(0, 3, (8, 9, 2)).astype(np.float32)
+    classes, scores = int8.decode(w, r, 5)
+    assert np.all(np.diff(scores, axis=1) <= 0)  # best first
+    with torch.no_grad():  # the float model's log-probability of each int8 beam
+        logp = model(torch.from_numpy(np.repeat(w, 5, 0)), torch.from_numpy(np.repeat(r, 5, 0)),
+                     torch.from_numpy(classes.reshape(40, 6)))  # fmt: skip
+        truth = logp.gather(2, torch.from_numpy(classes.reshape(40, 6, 1))).sum((1, 2))
+    np.testing.assert_allclose(scores.reshape(-1), truth.numpy(), rtol=0.01)
+    # a float32 predictor leaves the int8 files alone; int8 without them is an error
+    assert Predictor(tmp_path / "onnx").forms == ["beam5", "encoder", "greedy", "step"]
+    shutil.copytree(tmp_path / "onnx", tmp_path / "float", ignore=shutil.ignore_patterns("*_int8*"))
+    with pytest.raises(FileNotFoundError, match="int8"):
+        Predictor(tmp_path / "float", precision="int8")
+    with pytest.raises(ValueError, match="precision"):
+        Predictor(tmp_path / "onnx", precision="fp16")
+
+
+def test_host_beam_ranking_is_a_stable_sort():
+    from octopath.serve import _top
+
+    rng = np.random.default_rng(0)
+    for k in (1, 3, 5, 40):
+        total = rng.integers(0, 6, (4, 40)).astype(np.float32)  # many ties
+        np.testing.assert_array_equal(_top(total, k),
+                                      np.argsort(-total, axis=1, kind="stable")[:, :k])  # fmt: skip
