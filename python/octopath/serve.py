@@ -3,8 +3,12 @@
 It reads what the exported files say about themselves (grid, τi, τo, layout; see
 :mod:`octopath.nn.export`) and refuses inputs that do not match, decodes greedily or with beam
 search, and turns classes into trajectories in metres, in the ego frame and, given the robot's
-pose, in the world frame. Sessions are tuned for batch 1: full graph optimisation, one
-inter-op thread, and no thread spinning.
+pose, in the world frame. Sessions are tuned for batch 1, by measurement
+(``benches/bench_network.py``): full graph optimisation, one inter-op thread, the CPU memory
+arena on, and no thread spinning (a planner sharing two cores with the mapper must not burn
+them waiting; spinning measured slower there, too). IO binding with pre-allocated outputs
+measured no faster than ``run``, so it is not used. ``precision="int8"`` picks the quantised
+unrolled graphs (:func:`octopath.nn.export.quantize`).
 """
 
 from __future__ import annotations
@@ -163,7 +167,9 @@ class Predictor:
     def decode(
         self, windows: Any, route: Any, beam_width: int = 5, blocked: Any = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Classes ``(B, K, τo)`` and scores ``(B, K)`` for a batch."""
+        """Classes ``(B, K, τo)`` and scores ``(B, K)`` for a batch: from the unrolled graph of
+        this width and precision where there is one and nothing is ``blocked``, else by beam
+        search on the host over the (float32) encoder and step graphs."""
         w, r, _ = self._check(windows, route)
         if beam_width < 1:
             raise ValueError(f"beam_width must be >= 1, got {beam_width}")
