@@ -33,6 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import octopath as op
 from octopath.data.dataset import DatasetConfig, build_dataset, load_split
+from octopath.nn import export as onnx_export
 from octopath.nn.export import export
 from octopath.nn.model import ModelConfig, OctoPathNet, beam_search
 from octopath.nn.train import TrainConfig, load_model, train
@@ -230,7 +231,7 @@ def agreement(root: Path) -> list[str]:
     test = load_split(root / "ds", "test")
     f32 = Predictor(root / "onnx", threads=2)
     i8 = Predictor(root / "onnx", threads=2, precision="int8")
-    model, _ = load_model(root / "run" / "model.pt")
+    model, meta = load_model(root / "run" / "model.pt")
     rows = [f"Trained here: {len(load_split(root / 'ds', 'train'))} samples from 16 simulated "
             f"drives, {summary['best_epoch']} epochs, validation NLL "
             f"{summary['best_val_nll']:.2f}; {len(test)} held-out test samples.", "",
@@ -253,6 +254,32 @@ def agreement(root: Path) -> list[str]:
         rows.append(f"| {name} | {100 * same:.1f} % | {100 * same_torch:.1f} % | "
                     f"{rmse(a, test.future):.3f} | {rmse(b, test.future):.3f} | "
                     f"{rmse(a, b):.3f} |")  # fmt: skip
+    return [*rows, "", *what_to_quantise(model, meta, root, test, f32)]
+
+
+def what_to_quantise(model, meta, root: Path, test, f32: Predictor) -> list[str]:
+    """Beam 5 with more of the graph in int8: the choice behind :func:`quantize`'s default."""
+    beam = onnx_export._Beam(model, 5, fold=False).eval()
+    cfg = model.cfg
+    args = (
+        torch.zeros(1, cfg.tau_in, cfg.rows, cfg.cols),
+        torch.zeros(1, cfg.tau_in + cfg.tau_out, 2),
+    )
+    src = root / "beam5_unfolded.onnx"
+    props = onnx_export.metadata(meta, "beam5", {"beam_width": 5})
+    onnx_export._export(beam, args, src, ["windows", "route"], ["classes", "scores"],
+                        {"windows": {0: "b"}, "route": {0: "b"}}, props)  # fmt: skip
+    feeds = {"windows": test.windows[:1], "route": test.route[:1]}
+    ref = f32.predict(test.windows, test.route, beam_width=5)
+    rows = ["| int8 parts (beam 5) | same best trajectory as float32 "
+            "| latency, batch 1, 2 threads (ms) |", "|---|---|---|"]  # fmt: skip
+    for parts in (("head",), ("head", "cells"), ("head", "cells", "encoder")):
+        dst = root / f"beam5_{'_'.join(parts)}_int8.onnx"
+        onnx_export.quantize(src, dst, parts=parts)
+        q = Predictor(dst, threads=2)
+        same = np.all(q.predict(test.windows, test.route, beam_width=5) == ref, axis=(1, 2)).mean()
+        ms = best_ms(lambda q=q: q.sessions["beam5_int8"].run(None, feeds))
+        rows.append(f"| {' + '.join(parts)} | {100 * same:.1f} % | {ms:.2f} |")
     return rows
 
 

@@ -302,7 +302,8 @@ def test_int8_graphs_score_their_beams_as_the_float_model_does(tmp_path: Path):
     report = export(model_path, tmp_path / "onnx")
     for form in ("greedy_int8", "beam5_int8"):
         assert report[form]["metadata"]["precision"] == "int8"
-        assert "MatMulInteger" in report[form]["ops"] and "MatMul" not in report[form]["ops"]
+        assert "MatMulInteger" in report[form]["ops"]  # the output layer
+        assert report[form]["metadata"]["quantised"] == "head"
         assert report[form]["opset"] <= 17 and report[form]["ir_version"] <= 8
     int8 = Predictor(tmp_path / "onnx", precision="int8")
     assert {"greedy_int8", "beam5_int8"} <= set(int8.forms)

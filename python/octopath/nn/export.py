@@ -8,9 +8,9 @@ Forms (each a self-contained ``.onnx`` with the weights inside):
 * ``greedy.onnx`` and ``beam5.onnx``: the whole decoding unrolled into one graph (fastest, and
   friendly to TensorRT), with each step fused (:class:`_Decoder`) and beam search's top-k taken
   without the log-softmax over all classes (:class:`_Beam`).
-* ``greedy_int8.onnx`` and ``beam5_int8.onnx``: the same graphs with dynamic int8 quantisation
-  of the matrix products (onnxruntime's ``MatMulInteger``; :func:`quantize`), for onnxruntime
-  on the CPU only.
+* ``greedy_int8.onnx`` and ``beam5_int8.onnx``: the same graphs with the output layer
+  dynamically quantised to int8 (onnxruntime's ``MatMulInteger``; :func:`quantize`), for
+  onnxruntime on the CPU only.
 
 Graphs are written with the TorchScript-based exporter at opset 17 and IR version 8, which
 TensorRT on JetPack 5 reads; batch is a dynamic axis. Every file says what it is in
@@ -85,25 +85,38 @@ class _Step(nn.Module):
 
 
 class _Head(nn.Module):
-    """The decoder's output logits as one matrix product: the position head's term
-    ``inv · (locate(y) @ posᵀ − ½‖p‖²)`` is linear in ``y`` (see :meth:`OctoPathNet.logits`), so it
-    folds into the output layer's weights and bias. Written as ``MatMul`` + ``Add`` (not ``Gemm``)
-    so that dynamic quantisation turns it into ``MatMulInteger``."""
+    """The decoder's output logits. With ``fold``, one matrix product: the position head's term
+    ``inv · (locate(y) @ posᵀ − ½‖p‖²)`` is linear in ``y`` (see :meth:`OctoPathNet.logits`), so
+    it folds into the output layer's weights and bias. Without, for the int8 graphs: only the
+    free logits are a ``MatMul`` (which quantises), and the located term, whose scale ``inv`` is
+    large (1/σ², σ about a cell), stays in float32 as elementwise operators. ``MatMul`` + ``Add``
+    rather than ``Gemm``, so that dynamic quantisation sees them."""
 
-    def __init__(self, m: OctoPathNet) -> None:
+    def __init__(self, m: OctoPathNet, fold: bool = True) -> None:
         super().__init__()
+        self.located = m.cfg.position_head and not fold
         with torch.no_grad():
             weight, bias = m.out.weight.double(), m.out.bias.double()  # (N, H), (N,)
             if m.cfg.position_head:
                 pos = m.class_embed.position.double()
                 inv = torch.exp(-2.0 * m.log_sigma.double())
-                weight = weight + inv * pos @ m.locate.weight.double()
-                bias = bias + inv * (pos @ m.locate.bias.double() - 0.5 * (pos * pos).sum(-1))
+                if fold:
+                    weight = weight + inv * pos @ m.locate.weight.double()
+                    bias = bias + inv * (pos @ m.locate.bias.double())
+                bias = bias - inv * 0.5 * (pos * pos).sum(-1)
+                loc = (inv * m.locate.weight.double()).T[:, :, None]  # (H, 2, 1)
+                self.register_buffer("locate_t", loc.float().contiguous())
+                self.register_buffer("locate_b", (inv * m.locate.bias.double()).float())
+                self.register_buffer("pos_t", pos.T.float().contiguous())  # (2, N)
         self.register_buffer("weight_t", weight.T.float().contiguous())
         self.register_buffer("bias", bias.float())
 
     def forward(self, y):
-        return torch.matmul(y, self.weight_t) + self.bias
+        z = torch.matmul(y, self.weight_t) + self.bias
+        if not self.located:
+            return z
+        mu = (y[:, :, None, None] * self.locate_t).sum(1) + self.locate_b[:, None]  # (B, 2, 1)
+        return z + (mu * self.pos_t).sum(1)
 
 
 class _Cell(nn.Module):
@@ -160,7 +173,7 @@ class _Decoder(nn.Module):
     (:class:`_Head`). Returns logits, not log-probabilities: their order is the same, so greedy
     decoding needs no softmax at all and beam search only each row's normaliser."""
 
-    def __init__(self, m: OctoPathNet) -> None:
+    def __init__(self, m: OctoPathNet, fold: bool = True) -> None:
         super().__init__()
         cfg = m.cfg
         with torch.no_grad():
@@ -171,7 +184,7 @@ class _Decoder(nn.Module):
             _Cell(m.decoder, i, cfg.class_embed if i == 0 else cfg.hidden)
             for i in range(cfg.layers)
         )
-        self.head = _Head(m)
+        self.head = _Head(m, fold)
 
     def fixed(self, context: torch.Tensor) -> list[torch.Tensor]:
         """The gates' step-invariant parts, once per graph."""
@@ -195,9 +208,9 @@ def _split(state) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 class _Greedy(nn.Module):
-    def __init__(self, m: OctoPathNet) -> None:
+    def __init__(self, m: OctoPathNet, fold: bool = True) -> None:
         super().__init__()
-        self.m, self.dec = m, _Decoder(m)
+        self.m, self.dec = m, _Decoder(m, fold)
 
     def forward(self, windows, route):
         context, state = self.m.encode(windows, route)
@@ -226,9 +239,9 @@ class _Beam(nn.Module):
 
     Ties break as in the reference, the lower (beam, class) first (ONNX ``TopK`` is stable)."""
 
-    def __init__(self, m: OctoPathNet, width: int) -> None:
+    def __init__(self, m: OctoPathNet, width: int, fold: bool = True) -> None:
         super().__init__()
-        self.m, self.width, self.dec = m, width, _Decoder(m)
+        self.m, self.width, self.dec = m, width, _Decoder(m, fold)
 
     def forward(self, windows, route):
         m, k = self.m, self.width
@@ -342,30 +355,55 @@ def has_vnni() -> bool:
     return any(f in flags.split() for f in ("avx512_vnni", "avx_vnni"))
 
 
+PARTS = {"head": "/head", "cells": "/cells.", "encoder": ""}
+"""The parts of an unrolled graph :func:`quantize` can quantise, by node-name pattern (the
+encoder's are the MatMuls that are neither; see :class:`_Decoder`)."""
+
+
+def _part(name: str) -> str:
+    return next((k for k, pat in PARTS.items() if pat and pat in name), "encoder")
+
+
 def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
-             reduce_range: bool | None = None) -> None:  # fmt: skip
-    """Writes ``dst``, the int8 form of the exported float graph ``src``: onnxruntime's dynamic
-    quantisation of every ``MatMul`` (to ``MatMulInteger``, weights per output channel), which
-    in the unrolled graphs is all of the decoder (its cells are matrix products, :class:`_Cell`)
-    and the window embedding; activations are quantised at run time, so no calibration data is
-    needed. The encoder's ``LSTM`` (run once, small) stays float: onnxruntime 1.32's
-    ``DynamicQuantizeLSTM`` rewrite drops the weights' direction axis in these graphs.
-    ``reduce_range`` (7-bit weights) defaults to on where the CPU lacks VNNI, as onnxruntime
-    advises, since AVX2's 8-bit multiply-add can saturate there.
+             reduce_range: bool | None = None,
+             parts: tuple[str, ...] = ("head",)) -> None:  # fmt: skip
+    """Writes ``dst``, the int8 form of the exported unrolled graph ``src``: onnxruntime's
+    dynamic quantisation (weights per output channel, activations at run time, so no
+    calibration data) of the output layer's free logits, the ``MatMul`` of every
+    ``/head`` (:class:`_Head`, unfolded), which is two thirds of the weights read per step;
+    its ``MatMulInteger`` reads a quarter of the bytes. The rest stays float32, by measurement
+    on a trained model (``benches/bench_network.py``): quantising the encoder too (the window
+    embedding and the context's projection, run once, whose error reaches every step) kept the
+    same best trajectory on about 90 % of held-out samples, the recurrent cells about 89–97 %,
+    the output layer alone about 99 %. ``reduce_range`` (7-bit weights) defaults to on where the
+    CPU lacks VNNI, as onnxruntime advises: AVX2's 8-bit multiply-add saturates there (full
+    range gave garbage on this Xeon). ``parts`` (of :data:`PARTS`) chooses others, to measure.
     The metadata is the source's, with form ``<form>_int8`` and ``precision`` int8."""
     import onnx
     from onnxruntime.quantization import QuantType, quantize_dynamic
 
     src, dst = Path(src), Path(dst)
     rr = not has_vnni() if reduce_range is None else reduce_range
+    if set(parts) - set(PARTS):
+        raise ValueError(f"parts must be among {sorted(PARTS)}, got {parts}")
+    nodes = [n.name for n in onnx.load(str(src)).graph.node
+             if n.op_type == "MatMul" and _part(n.name) in parts]  # fmt: skip
+    if not nodes:
+        raise ValueError(f"{src}: no MatMul of {parts} to quantise (not an unrolled graph?)")
     tmp = dst.with_name(f".{dst.name}.tmp")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         quantize_dynamic(str(src), str(tmp), op_types_to_quantize=["MatMul"], per_channel=True,
-                         reduce_range=rr, weight_type=QuantType.QInt8)  # fmt: skip
+                         reduce_range=rr, weight_type=QuantType.QInt8,
+                         nodes_to_quantize=nodes)  # fmt: skip
     model = onnx.load(str(tmp))
     props = {p.key: p.value for p in onnx.load(str(src), load_external_data=False).metadata_props}
-    props.update(form=f"{props['form']}_int8", precision="int8", reduce_range=str(rr))
+    props.update(
+        form=f"{props['form']}_int8",
+        precision="int8",
+        reduce_range=str(rr),
+        quantised=",".join(parts),
+    )
     model.ir_version = min(model.ir_version, IR_VERSION)
     del model.metadata_props[:]
     for k, v in props.items():
@@ -408,9 +446,16 @@ def export(model_path: str | os.PathLike[str], out: str | os.PathLike[str],
         path = out / f"{name}.onnx"
         _export(module.eval(), args, path, ins, outs, dyn, metadata(meta, name, extra))
         report[name] = check_graph(path)
-    if int8:
-        for name in ("greedy", f"beam{beam_width}"):
-            quantize(out / f"{name}.onnx", out / f"{name}_int8.onnx")
+    if int8:  # from graphs whose located term stays out of the quantised product (_Head)
+        unfolded = {"greedy": _Greedy(model, fold=False),
+                    f"beam{beam_width}": _Beam(model, beam_width, fold=False)}  # fmt: skip
+        for name, module in unfolded.items():
+            _, args, ins, outs, dyn, extra = forms[name]
+            src = out / f".{name}_unfolded.onnx"
+            _export(module.eval(), args, src, ins, outs, dyn, metadata(meta, name, extra))
+            quantize(src, out / f"{name}_int8.onnx")
+            src.unlink()
+            src.with_suffix(".json").unlink()
             report[f"{name}_int8"] = check_graph(out / f"{name}_int8.onnx")
     bundle = {"format": FORMAT, "version": VERSION, "forms": {k: f"{k}.onnx" for k in report},
               "metadata": metadata(meta, "bundle")}  # fmt: skip
