@@ -61,7 +61,7 @@ def _form(path: Path) -> str | None:
 PRECISIONS = ("float32", "int8")
 """The precisions an export offers (:func:`octopath.nn.export.quantize` makes the int8 graphs)."""
 
-PER_GRAPH = ("form", "beam_width", "precision", "reduce_range", "quantised")
+PER_GRAPH = ("form", "beam_width", "precision", "weights", "quantised")
 """Metadata that may differ between the graphs of one export."""
 
 

@@ -365,25 +365,28 @@ def _part(name: str) -> str:
 
 
 def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
-             reduce_range: bool | None = None,
+             unsigned: bool | None = None,
              parts: tuple[str, ...] = ("head",)) -> None:  # fmt: skip
     """Writes ``dst``, the int8 form of the exported unrolled graph ``src``: onnxruntime's
     dynamic quantisation (weights per output channel, activations at run time, so no
     calibration data) of the output layer's free logits, the ``MatMul`` of every
     ``/head`` (:class:`_Head`, unfolded), which is two thirds of the weights read per step;
     its ``MatMulInteger`` reads a quarter of the bytes. The rest stays float32, by measurement
-    on a trained model (``benches/bench_network.py``): quantising the encoder too (the window
-    embedding and the context's projection, run once, whose error reaches every step) kept the
-    same best trajectory on about 90 % of held-out samples, the recurrent cells about 89–97 %,
-    the output layer alone about 99 %. ``reduce_range`` (7-bit weights) defaults to on where the
-    CPU lacks VNNI, as onnxruntime advises: AVX2's 8-bit multiply-add saturates there (full
-    range gave garbage on this Xeon). ``parts`` (of :data:`PARTS`) chooses others, to measure.
-    The metadata is the source's, with form ``<form>_int8`` and ``precision`` int8."""
+    on a trained model (``benches/bench_network.py``, "int8 parts"): quantising the recurrent
+    cells and the encoder too (the window embedding and the context's projection, run once,
+    whose error reaches every step) changes the best trajectory of several times more samples.
+
+    ``unsigned`` weights (uint8) by default where the CPU lacks VNNI: there onnxruntime's int8
+    kernels multiply uint8 by int8 with AVX2's saturating 16-bit multiply-add (full-range
+    int8 weights gave garbage on this Xeon, and 7-bit ``reduce_range`` ones lost agreement),
+    while uint8 × uint8 widens first. ``parts`` (of :data:`PARTS`) quantises others, to measure.
+    The metadata is the source's, with form ``<form>_int8``, ``precision`` int8, and what was
+    quantised how."""
     import onnx
     from onnxruntime.quantization import QuantType, quantize_dynamic
 
     src, dst = Path(src), Path(dst)
-    rr = not has_vnni() if reduce_range is None else reduce_range
+    u8 = not has_vnni() if unsigned is None else unsigned
     if set(parts) - set(PARTS):
         raise ValueError(f"parts must be among {sorted(PARTS)}, got {parts}")
     nodes = [n.name for n in onnx.load(str(src)).graph.node
@@ -394,14 +397,14 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         quantize_dynamic(str(src), str(tmp), op_types_to_quantize=["MatMul"], per_channel=True,
-                         reduce_range=rr, weight_type=QuantType.QInt8,
+                         weight_type=QuantType.QUInt8 if u8 else QuantType.QInt8,
                          nodes_to_quantize=nodes)  # fmt: skip
     model = onnx.load(str(tmp))
     props = {p.key: p.value for p in onnx.load(str(src), load_external_data=False).metadata_props}
     props.update(
         form=f"{props['form']}_int8",
         precision="int8",
-        reduce_range=str(rr),
+        weights="uint8" if u8 else "int8",
         quantised=",".join(parts),
     )
     model.ir_version = min(model.ir_version, IR_VERSION)
