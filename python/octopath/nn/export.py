@@ -378,7 +378,7 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
 
     ``unsigned`` weights (uint8) by default where the CPU lacks VNNI: there onnxruntime's int8
     kernels multiply uint8 by int8 with AVX2's saturating 16-bit multiply-add (full-range
-    int8 weights gave garbage on this Xeon, and 7-bit ``reduce_range`` ones lost agreement),
+    int8 weights gave garbage on this AVX2 EPYC, and 7-bit ``reduce_range`` ones lost agreement),
     while uint8 × uint8 widens first. ``parts`` (of :data:`PARTS`) quantises others, to measure.
     The metadata is the source's, with form ``<form>_int8``, ``precision`` int8, and what was
     quantised how."""
