@@ -5,10 +5,12 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +23,7 @@ from octopath.data.dataset import DatasetConfig, build_dataset, load_split  # no
 from octopath.errors import FormatError  # noqa: E402
 from octopath.grid import GridSpec  # noqa: E402
 from octopath.nn.export import check_graph, export  # noqa: E402
-from octopath.nn.model import ModelConfig, OctoPathNet  # noqa: E402
+from octopath.nn.model import ModelConfig, OctoPathNet, beam_search  # noqa: E402
 from octopath.nn.train import TrainConfig, load_model, train  # noqa: E402
 from octopath.serve import Predictor  # noqa: E402
 
@@ -130,10 +132,11 @@ def _random_model(tmp_path: Path, tau_in: int, cell: str = "lstm") -> Path:
 @pytest.mark.parametrize(("tau_in", "cell"), [(1, "lstm"), (3, "gru"), (5, "lstm")])
 def test_onnx_matches_torch_for_every_form_and_batch(tmp_path: Path, tau_in: int, cell: str):
     model_path = _random_model(tmp_path, tau_in, cell)
-    report = export(model_path, tmp_path / "onnx")
+    report = export(model_path, tmp_path / "onnx", int8=False)
     for r in report.values():
         assert r["opset"] <= 17 and r["ir_version"] <= 8
     model, _ = load_model(model_path)
+    reference = _reference_graph(model, tmp_path / "reference.onnx", tau_in)
     pred = Predictor(tmp_path / "onnx", threads=1)
     assert pred.forms == ["beam5", "encoder", "greedy", "step"]
     rng = np.random.default_rng(0)
@@ -154,11 +157,39 @@ def test_onnx_matches_torch_for_every_form_and_batch(tmp_path: Path, tau_in: int
         np.testing.assert_allclose(s_t.numpy()[:, 0], teacher, atol=1e-4)
         g_o, _ = pred.decode(w, r, 1)
         np.testing.assert_array_equal(g_o[:, 0], g_t.numpy())
+        if b == 3:  # the graphs before fusion and two-stage top-k decode the same classes
+            c_r, s_r = reference.run(None, {"windows": w, "route": r})
+            np.testing.assert_array_equal(c_g, c_r)
+            np.testing.assert_allclose(s_g, s_r, atol=1e-4)
+
+
+class _ReferenceBeam(torch.nn.Module):
+    """The unrolled beam graph as it was first exported: the model's own beam search."""
+
+    def __init__(self, m: OctoPathNet) -> None:
+        super().__init__()
+        self.m = m
+
+    def forward(self, windows, route):
+        return beam_search(self.m, windows, route, 5)
+
+
+def _reference_graph(model: OctoPathNet, path: Path, tau_in: int):
+    import onnxruntime as ort
+
+    w, r = torch.zeros(1, tau_in, 16, 16), torch.zeros(1, tau_in + 6, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(_ReferenceBeam(model).eval(), (w, r), str(path), dynamo=False,
+                          input_names=["windows", "route"], output_names=["classes", "scores"],
+                          dynamic_axes={"windows": {0: "b"}, "route": {0: "b"}},
+                          opset_version=17)  # fmt: skip
+    return ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
 
 
 def test_predictor_checks_inputs_and_metadata(tmp_path: Path):
-    export(_random_model(tmp_path, 2), tmp_path / "a")
-    export(_random_model(tmp_path, 3), tmp_path / "b")
+    export(_random_model(tmp_path, 2), tmp_path / "a", int8=False)
+    export(_random_model(tmp_path, 3), tmp_path / "b", int8=False)
     pred = Predictor(tmp_path / "a" / "greedy.onnx")
     w = np.zeros((2, 16, 16), np.float32)
     r = np.zeros((8, 2), np.float32)
@@ -204,7 +235,7 @@ def test_ddp_training_with_two_processes(dataset: Path, tmp_path: Path):
 
 
 def test_bench_latency_command(tmp_path: Path):
-    export(_random_model(tmp_path, 5), tmp_path / "onnx")
+    export(_random_model(tmp_path, 5), tmp_path / "onnx", int8=False)
     out = subprocess.run([sys.executable, "-m", "octopath.cli", "bench-latency",
                           str(tmp_path / "onnx"), "--iterations", "2", "--resolution", "0.2"],
                          capture_output=True, text=True, check=False, timeout=300)  # fmt: skip
@@ -264,3 +295,44 @@ def test_mirror_is_the_left_right_reflection_of_a_sample(dataset: Path):
     twice = mirror_some((w, r, y, f), which, GRID.cols)
     for a, b in zip(twice, batch):
         np.testing.assert_array_equal(a.numpy(), b.numpy())
+
+
+def test_int8_graphs_score_their_beams_as_the_float_model_does(tmp_path: Path):
+    model_path = _random_model(tmp_path, 3)
+    report = export(model_path, tmp_path / "onnx")
+    for form in ("greedy_int8", "beam5_int8"):
+        assert report[form]["metadata"]["precision"] == "int8"
+        assert "MatMulInteger" in report[form]["ops"]  # the output layer
+        assert report[form]["metadata"]["quantised"] == "head"
+        assert report[form]["opset"] <= 17 and report[form]["ir_version"] <= 8
+    int8 = Predictor(tmp_path / "onnx", precision="int8")
+    assert {"greedy_int8", "beam5_int8"} <= set(int8.forms)
+    assert Predictor(tmp_path / "onnx" / "beam5_int8.onnx").precision == "int8"
+    model, _ = load_model(model_path)
+    rng = np.random.default_rng(1)
+    w = rng.uniform(-1, 1, (8, 3, 16, 16)).astype(np.float32)
+    r = rng.normal(0, 3, (8, 9, 2)).astype(np.float32)
+    classes, scores = int8.decode(w, r, 5)
+    assert np.all(np.diff(scores, axis=1) <= 0)  # best first
+    with torch.no_grad():  # the float model's log-probability of each int8 beam
+        logp = model(torch.from_numpy(np.repeat(w, 5, 0)), torch.from_numpy(np.repeat(r, 5, 0)),
+                     torch.from_numpy(classes.reshape(40, 6)))  # fmt: skip
+        truth = logp.gather(2, torch.from_numpy(classes.reshape(40, 6, 1))).sum((1, 2))
+    np.testing.assert_allclose(scores.reshape(-1), truth.numpy(), rtol=0.01)
+    # a float32 predictor leaves the int8 files alone; int8 without them is an error
+    assert Predictor(tmp_path / "onnx").forms == ["beam5", "encoder", "greedy", "step"]
+    shutil.copytree(tmp_path / "onnx", tmp_path / "float", ignore=shutil.ignore_patterns("*_int8*"))
+    with pytest.raises(FileNotFoundError, match="int8"):
+        Predictor(tmp_path / "float", precision="int8")
+    with pytest.raises(ValueError, match="precision"):
+        Predictor(tmp_path / "onnx", precision="fp16")
+
+
+def test_host_beam_ranking_is_a_stable_sort():
+    from octopath.serve import _top
+
+    rng = np.random.default_rng(0)
+    for k in (1, 3, 5, 40):
+        total = rng.integers(0, 6, (4, 40)).astype(np.float32)  # many ties
+        np.testing.assert_array_equal(_top(total, k),
+                                      np.argsort(-total, axis=1, kind="stable")[:, :k])  # fmt: skip
