@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from octopath.data.dataset import DatasetConfig, route_points, sensor_to_world
+from octopath.data.inputs import DatasetConfig, route_points, sensor_to_world
 from octopath.grid import GridSpec, ego_to_world, world_to_ego
 from octopath.planners import METHODS, Method, MethodResult, PlanInput, make_method
 

@@ -220,7 +220,7 @@ impl PyOctree {
     /// hold the max of their children again, and freed memory is returned. Returns the number
     /// of leaves removed (a pruned leaf crossing the boundary is split first).
     fn clear_outside(
-        &mut self,
+        &self,
         py: Python<'_>,
         bbx_min: &Bound<'_, PyAny>,
         bbx_max: &Bound<'_, PyAny>,
@@ -231,8 +231,7 @@ impl PyOctree {
                 "`bbx_min` must not exceed `bbx_max` on any axis",
             ));
         }
-        let tree = &mut self.inner;
-        py.detach(|| tree.clear_outside(lo, hi))
+        self.write(py, |t| t.clear_outside(lo, hi))
             .map_err(octree_error)
     }
 
