@@ -9,7 +9,8 @@
   binding with pre-allocated outputs.
 * int8 agreement: a model trained here on simulated drives, float32 against int8 on its
   held-out samples (share with the identical best trajectory, RMSE to the driven path).
-* The planning cycle, training throughput and model size.
+* Training throughput and model size (the planning cycle is bench_cycle.py's, through
+  octopath.LocalPlanner).
 
 Targets (issue 19): beam 5, 2 threads, <= 3 ms float32 and <= 2 ms int8, >= 4x eager torch;
 greedy <= 2 ms; int8 agreement >= 98 %.
@@ -31,7 +32,6 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import octopath as op
 from octopath.data.dataset import DatasetConfig, build_dataset, load_split
 from octopath.nn import export as onnx_export
 from octopath.nn.export import export
@@ -39,7 +39,6 @@ from octopath.nn.model import ModelConfig, OctoPathNet, beam_search
 from octopath.nn.train import TrainConfig, load_model, train
 from octopath.serve import Predictor
 from tests.drives import write_drive
-from tests.scans import street_scan
 
 
 def best_ms(fn, repeats: int = 30) -> float:
@@ -310,20 +309,6 @@ def main() -> str:
         progress(rows)
         rows += ["", *options(d / "onnx", feeds)]
         progress(rows)
-        # The planning cycle: one new scan, one new window, one prediction (beam 5, 2 threads).
-        tree = op.Octree(0.1, threads=2)
-        scan = street_scan(0, 1800)
-        tree.insert_point_cloud(scan, (0.0, 0.0, 1.8))
-        ring = [w[i] for i in range(cfg.tau_in)]
-        pred = Predictor(d / "onnx", threads=2)
-
-        def cycle() -> None:
-            tree.insert_point_cloud(scan, (0.0, 0.0, 1.8))
-            ring.append(tree.dense_window((4.0, 0.0), 0.0, (64, 64), 0.25, cfg.z_band))
-            ring.pop(0)
-            pred.predict(np.stack(ring), r, beam_width=5)
-
-        cycle_ms = best_ms(cycle, repeats=10)
         rows += ["", *agreement(d / "trained")]
     # Training throughput on random data of the real shapes.
     torch.set_num_threads(2)
@@ -345,6 +330,5 @@ def main() -> str:
     rows += ["", "| measure | value |", "|---|---|",
              f"| model size (greedy.onnx / greedy_int8.onnx) | {mb['greedy']:.1f} / "
              f"{mb['greedy_int8']:.1f} MB |",
-             f"| planning cycle (insert 72k pts @ 0.1 m + window + beam 5) | {cycle_ms:.1f} ms |",
              f"| training throughput (batch 64, 2 threads) | {sps:.0f} samples/s |"]  # fmt: skip
     return "\n".join(rows)
