@@ -65,6 +65,7 @@ def bench_latency(model: str | os.PathLike[str], scan: str | os.PathLike[str] | 
     """Median and p95 of each stage of the :class:`~octopath.LocalPlanner` cycle (insert,
     window, inference, whole cycle), per execution provider."""
     from dataclasses import replace
+    from pathlib import Path
 
     import onnxruntime as ort
 
@@ -72,6 +73,8 @@ def bench_latency(model: str | os.PathLike[str], scan: str | os.PathLike[str] | 
     from octopath.planner import LocalPlanner, _config_of
     from octopath.serve import Predictor
 
+    if not Path(model).exists():
+        raise FileNotFoundError(f"{model}: no such model (an export folder or .onnx file)")
     if not isinstance(iterations, int) or iterations < 1:
         raise ValueError(f"`iterations` must be a whole number >= 1, got {iterations!r}")
     if not isinstance(threads, int) or threads < 1:
