@@ -267,7 +267,7 @@ def test_simulate_killed_after_first_episode_resumes(tmp_path: Path):
     if (second / "manifest.json").exists() and (out / "indoor-3-1.json").exists():
         (out / "indoor-3-1.json").unlink()  # it finished before the kill: interrupt it here
     second.mkdir(exist_ok=True)
-    (second / "points.npy").write_bytes(b"torn")
+    (second / "scans.bin").write_bytes(b"torn")
     done = subprocess.run(_simulate_cli(out, cal), capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
     assert "wrote 2 recordings" in done.stdout
@@ -278,7 +278,7 @@ def test_simulate_killed_after_first_episode_resumes(tmp_path: Path):
     kw = {"calibration": cal, "duration": 1.0, "azimuth_step": 1.0, "show_progress": False}
     simulate("indoor", 2, 3, fresh, **kw)
     for k in (0, 1):
-        for name in ("points.npy", "ring.npy", "manifest.json"):
+        for name in ("scans.bin", "manifest.json"):  # the manifest holds every file's SHA-256
             a = (out / f"indoor-3-{k}" / name).read_bytes()
             assert a == (fresh / f"indoor-3-{k}" / name).read_bytes(), (k, name)
     # a finished episode of other settings is refused, not overwritten

@@ -227,5 +227,5 @@ def test_convert_command(tmp_path: Path, capsys):
     assert "5 frames" in capsys.readouterr().out
     _same_scans(scans, list(Recording(tmp_path / "new").scans()))
     (tmp_path / "bad").mkdir()
-    assert main(["convert", str(tmp_path / "bad"), str(tmp_path / "x")]) == 1
+    assert main(["convert", str(tmp_path / "bad"), str(tmp_path / "x")]) == 2
     assert "not a finished recording" in capsys.readouterr().err
