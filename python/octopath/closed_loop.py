@@ -272,6 +272,7 @@ def drive_from_run(
     import octopath as op
     from octopath.control import TrackingController
     from octopath.data.recording import LidarModel, RecordingWriter
+    from octopath.evaluate.closed_loop import run_planner
     from octopath.evaluate.config import config_from_dict, dataset_config
     from octopath.planners import METHODS
     from octopath.progress import progress
@@ -292,21 +293,7 @@ def drive_from_run(
     duration = duration or cfg.closed_loop.duration or cfg.duration
     sim = op.Simulator(family, cal, duration=duration, azimuth_step=cfg.azimuth_step,
                        route_shape=shape)  # fmt: skip
-    models = run / "models"
-    model: Any = {
-        "octopath": models / "octopath" / "onnx",
-        "octopath-greedy": models / "octopath" / "onnx",
-        "regression": models / "regression" / "regression.pt",
-        "neural-rrt": models / "heatmap" / "heatmap.pt",
-    }.get(method)
-    options: dict[str, Any] = {}
-    if method == "octopath":
-        options = {"beam_width": cfg.beam_width, "mask_occupied": mask_occupied}
-    elif method == "hybrid-astar":
-        options = dict(cfg.hybrid_astar)
-    elif method == "neural-rrt":
-        options = dict(cfg.rrt)
-    planner = LocalPlanner(method, model=model, config=dataset_config(cfg), **options)
+    planner = run_planner(method, cfg, run, dataset_config(cfg), mask_occupied)
     writer = None
     if out is not None:
         params = sim.params

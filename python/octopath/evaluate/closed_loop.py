@@ -29,26 +29,31 @@ from octopath.progress import progress as progress_bar
 EXPERT = "Expert"
 
 
-def planner_for(name: str, cfg: Any, root: Path, dcfg: Any) -> Any:
-    """The :class:`~octopath.LocalPlanner` of closed-loop method ``name`` for run ``root``."""
+def run_planner(kind: str, cfg: Any, root: Path, dcfg: Any, mask_occupied: bool = False) -> Any:
+    """The :class:`~octopath.LocalPlanner` of method ``kind`` (a LocalPlanner method name)
+    with the models of run folder ``root`` and its config's method settings."""
     import octopath as op
 
     models = root / "models"
-    kind = CLOSED_LOOP[name]
-    model: Any = None
+    model: Any = {
+        "octopath": models / "octopath" / "onnx",
+        "octopath-greedy": models / "octopath" / "onnx",
+        "regression": models / "regression" / "regression.pt",
+        "neural-rrt": models / "heatmap" / "heatmap.pt",
+    }.get(kind)
     options: dict[str, Any] = {}
-    if kind.startswith("octopath"):
-        model = models / "octopath" / "onnx"
-        if kind == "octopath":
-            options = {"beam_width": cfg.beam_width, "mask_occupied": name == "OctoPath masked"}
-    elif kind == "regression":
-        model = models / "regression" / "regression.pt"
-    elif kind == "neural-rrt":
-        model = models / "heatmap" / "heatmap.pt"
-        options = dict(cfg.rrt)
+    if kind == "octopath":
+        options = {"beam_width": cfg.beam_width, "mask_occupied": mask_occupied}
     elif kind == "hybrid-astar":
         options = dict(cfg.hybrid_astar)
+    elif kind == "neural-rrt":
+        options = dict(cfg.rrt)
     return op.LocalPlanner(kind, model=model, config=dcfg, **options)
+
+
+def planner_for(name: str, cfg: Any, root: Path, dcfg: Any) -> Any:
+    """The :class:`~octopath.LocalPlanner` of closed-loop method ``name`` for run ``root``."""
+    return run_planner(CLOSED_LOOP[name], cfg, root, dcfg, name == "OctoPath masked")
 
 
 def chosen_drives(cfg: Any, drives: list[Any]) -> list[Any]:
@@ -86,7 +91,7 @@ def run(cfg: Any, drives: list[Any], root: Path, show: bool,
 
     cl = cfg.closed_loop
     chosen = chosen_drives(cfg, drives)
-    names = [m for m in cl.methods]
+    names = list(cl.methods)
     cal = calibration or default_calibration()
     folder = root / "closed_loop"
     duration = cl.duration or cfg.duration
