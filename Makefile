@@ -60,7 +60,7 @@ $(PY):
 
 $(VENV)/.deps: pyproject.toml | $(PY)
 	$(PY) -m pip install -q "maturin>=1.9.4,<2"
-	$(PY) -m pip install -q $$($(PY) scripts/extras.py dev plot data train serve)
+	$(PY) -m pip install -q $$($(PY) scripts/extras.py dev plot data train serve cluster)
 	touch $@
 
 ## install: build the extension (release) and install the package into .venv

@@ -6,7 +6,7 @@ import argparse
 import sys
 import traceback
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import octopath
 
@@ -23,7 +23,9 @@ def _evaluate(args: argparse.Namespace) -> int:
     from octopath.evaluate.experiment import run
     from octopath.evaluate.report import summary_table
 
-    results = run(load_config(args.config), args.out, calibration=args.calibration)
+    cfg = load_config(args.config)
+    results = run(cfg, args.out, calibration=args.calibration,
+                  executor=_executor(args, cfg.workers))  # fmt: skip
     print(summary_table(results))
     print(f"report: {Path(args.out) / 'report' / 'report.md'}")
     return 0
@@ -68,7 +70,8 @@ def _dataset(args: argparse.Namespace) -> int:
                     y_min=args.y_min)  # fmt: skip
     cfg = DatasetConfig(grid=grid, resolution=args.resolution, tau_in=args.tau_in,
                         tau_out=args.tau_out, dt=args.dt, seed=args.seed)  # fmt: skip
-    manifest = build_dataset(args.recordings, args.out, cfg, workers=args.workers)
+    manifest = build_dataset(args.recordings, args.out, cfg, workers=args.workers,
+                             executor=_executor(args, args.workers))  # fmt: skip
     print(f"wrote {args.out}: samples {manifest['samples']}, "
           f"{manifest['clamped_labels']} labels clamped into the grid")  # fmt: skip
     return 0
@@ -110,7 +113,8 @@ def _simulate(args: argparse.Namespace) -> int:
 
     runs = simulate(args.family, args.episodes, args.seed, args.out,
                     calibration=args.calibration, duration=args.duration,
-                    azimuth_step=args.azimuth_step, pictures=args.pictures)  # fmt: skip
+                    azimuth_step=args.azimuth_step, pictures=args.pictures,
+                    executor=_executor(args, args.workers))  # fmt: skip
     km = sum(r["distance"] for r in runs) / 1000.0
     hits = sum(r["collisions"] for r in runs)
     print(f"wrote {len(runs)} recordings to {args.out}: {sum(r['frames'] for r in runs)} frames, "
@@ -173,6 +177,24 @@ def _convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def _executor_options(p: argparse.ArgumentParser, workers: bool = False) -> None:
+    """``--executor`` and ``--address`` (and ``--workers``) for the parallel commands."""
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="where episodes and shards run: a local process pool (default) or a "
+                        "Ray cluster (pip install 'octopath[cluster]')")  # fmt: skip
+    p.add_argument("--address", help="the Ray cluster to join (default: start a local one)")
+    if workers:
+        p.add_argument("--workers", type=int, default=None,
+                       help="local processes (default: one per CPU), or a local Ray "
+                            "cluster's CPUs")  # fmt: skip
+
+
+def _executor(args: argparse.Namespace, workers: int | None) -> Any:
+    from octopath.executor import make_executor
+
+    return make_executor(args.executor, args.address, workers)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``octopath``."""
     parser = argparse.ArgumentParser(
@@ -200,6 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("config", help="experiment config JSON, or `demo` / `full` (built in)")
     ev.add_argument("out", help="run folder (resumes what is already there)")
     ev.add_argument("--calibration", help="Pandar40P calibration CSV (default: ../shared/...)")
+    _executor_options(ev)
     ev.set_defaults(func=_evaluate)
 
     imp = sub.add_parser("import", help="convert a ROS 2 bag (LiDAR + odometry) to a recording")
@@ -232,7 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
     ds.add_argument("--tau-out", type=int, default=10)
     ds.add_argument("--dt", type=float, default=0.5, help="time between points (s)")
     ds.add_argument("--seed", type=int, default=0, help="seed of the split")
-    ds.add_argument("--workers", type=int, default=None)
+    _executor_options(ds, workers=True)
     ds.set_defaults(func=_dataset)
 
     tr = sub.add_parser("train", help="train OctoPath on a dataset (resumes from a checkpoint)")
@@ -281,6 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="Pandar40P calibration CSV (default: ../shared/data/lidar/pandar40p/Pandar40P.csv "
         "relative to the repository, if it exists; it is not shipped in the package)",
     )
+    _executor_options(si, workers=True)
     si.set_defaults(func=_simulate)
 
     rp = sub.add_parser("replay", help="re-derive a simulated recording's scans (and top view)")

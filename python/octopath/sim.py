@@ -23,6 +23,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from octopath._core import Simulator
+from octopath.executor import Executor
 
 RATE_HZ = 10.0
 
@@ -184,6 +185,7 @@ def simulate(
     azimuth_step: float = 0.2,
     pictures: bool = False,
     show_progress: bool = True,
+    executor: Executor | None = None,
     **params: Any,
 ) -> list[dict[str, Any]]:
     """Records ``episodes`` expert drives of ``family`` into ``OUT/<family>-<seed>-<k>`` (and
@@ -193,7 +195,8 @@ def simulate(
     ``OUT/<family>-<seed>-<k>.json``).
 
     A run that was stopped resumes: episodes an earlier run of the same settings finished are
-    skipped, an interrupted one is recorded again from its start."""
+    skipped, an interrupted one is recorded again from its start. With an ``executor``
+    (:mod:`octopath.executor`) each episode is a task; by default they run here in turn."""
     from octopath.progress import progress
 
     if not isinstance(episodes, int) or episodes < 1:
@@ -215,26 +218,57 @@ def simulate(
     frames = round(duration * RATE_HZ)
     bar = progress(episodes * frames, f"simulate {sim.family}", enabled=show_progress,
                    unit="frame")  # fmt: skip
-    summaries = []
+    sim_params = {"duration": duration, "azimuth_step": azimuth_step, **params}
+    jobs = {}
+    for k, d in enumerate(dirs):
+        pic = out / f"{d.name}.png" if pictures else None
+        if done[k] is not None:  # finished by an earlier run of the same settings
+            bar.update(frames)
+            if pic is not None and not pic.is_file():
+                replay_top_view(d, pic, calibration)
+        else:
+            jobs[k] = {"family": sim.family, "calibration": str(calibration), "params": sim_params,
+                       "seed": episode_seed(seed, k), "out": str(d),
+                       "picture": None if pic is None else str(pic),
+                       "summary": str(out / f"{d.name}.json")}  # fmt: skip
     try:
-        for k, d in enumerate(dirs):
-            pic = out / f"{d.name}.png" if pictures else None
-            summary = done[k]
-            if summary is not None:  # finished by an earlier run of the same settings
-                bar.update(frames)
-                if pic is not None and not pic.is_file():
-                    replay_top_view(d, pic, calibration)
-            else:
-                if d.exists():  # interrupted: start the episode again
-                    shutil.rmtree(d)
-                summary = record_episode(sim, episode_seed(seed, k), d, picture=pic,
-                                         route_id=d.name, on_frame=bar.update)  # fmt: skip
-                summary = json.loads(json.dumps(summary))  # as a resumed run reads it back
-                _write_json(out / f"{d.name}.json", summary)
-            summaries.append(summary)
+        if executor is None:  # in this process, with a bar that moves every frame
+            new = [record_job(job, on_frame=bar.update) for job in jobs.values()]
+        else:
+            new = executor.map(record_job, list(jobs.values()), lambda _i, _s: bar.update(frames))
     finally:
         bar.close()
-    return summaries
+    done.update(zip(jobs, new))
+    return [done[k] for k in range(episodes)]
+
+
+_SIMULATORS: dict[str, Simulator] = {}
+"""This process's simulators by their settings (a worker records many episodes)."""
+
+
+def record_job(job: dict[str, Any], on_frame: Any = None) -> dict[str, Any]:
+    """Records one episode, as a task of :mod:`octopath.executor`. ``job`` holds ``family``,
+    ``calibration``, ``params`` (:class:`Simulator` keywords), ``seed`` and ``out``, and
+    optionally ``picture`` (a top-view PNG) and ``summary`` (a JSON file the summary is written
+    to). An interrupted earlier try (its folder, or the unfinished one a killed process left) is
+    removed and recorded again from its start. Returns the summary, as a resumed run reads it
+    back."""
+    key = json.dumps([job["family"], str(job["calibration"]), job["params"]], sort_keys=True)
+    if key not in _SIMULATORS:
+        if len(_SIMULATORS) >= 16:
+            _SIMULATORS.clear()
+        _SIMULATORS[key] = Simulator(job["family"], job["calibration"], **job["params"])
+    out = Path(job["out"])
+    if out.exists():
+        shutil.rmtree(out)
+    for stale in out.parent.glob(f".{out.name}.*.partial"):  # a killed try's unfinished writes
+        shutil.rmtree(stale, ignore_errors=True)
+    summary = record_episode(_SIMULATORS[key], job["seed"], out, picture=job.get("picture"),
+                             route_id=out.name, on_frame=on_frame)  # fmt: skip
+    summary = json.loads(json.dumps(summary))
+    if job.get("summary"):
+        _write_json(Path(job["summary"]), summary)
+    return summary
 
 
 def _finished(folder: Path, sim: Simulator, seed: int) -> dict[str, Any] | None:

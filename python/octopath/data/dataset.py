@@ -30,9 +30,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -40,6 +38,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from octopath.data.inputs import DatasetConfig, rotation, route_points, sensor_to_world
+from octopath.executor import Executor, LocalExecutor
 from octopath.grid import world_to_ego
 
 __all__ = [
@@ -207,8 +206,11 @@ def build_dataset(
     workers: int | None = None,
     progress: bool = True,
     assign: Mapping[str, str] | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Any]:
     """Builds (or resumes building) a dataset folder from recordings; returns its manifest.
+    One task per recording runs on ``executor`` (:mod:`octopath.executor`; default: a local
+    pool of ``workers`` processes, one per CPU without it).
 
     ``assign`` fixes the split of recordings by folder name (an experiment's held-out
     scenarios are ``test`` by design, not by chance); the others split by the config's shares.
@@ -240,16 +242,7 @@ def build_dataset(
     jobs = [(str(r), str(out / f"{r.name}.parquet"), cfg_dict, splits[r.name]) for r in todo]
     bar = progress_bar(len(recs), "dataset", progress, unit="recording")
     bar.update(len(recs) - len(todo))
-    workers = workers or min(len(jobs), os.cpu_count() or 1) or 1
-    if workers > 1 and len(jobs) > 1:
-        # Spawned, not forked: polars' and rayon's thread pools do not survive a fork.
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            for _ in pool.map(_shard, jobs):
-                bar.update(1)
-    else:
-        for job in jobs:
-            _shard(job)
-            bar.update(1)
+    (executor or LocalExecutor(workers)).map(_shard, jobs, lambda _i, _r: bar.update(1))
     bar.close()
     counts = {s: 0 for s in ("train", "val", "test")}
     clamped = 0

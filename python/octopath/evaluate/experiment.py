@@ -39,6 +39,7 @@ from octopath.evaluate.config import (
 )
 from octopath.evaluate.drives import Drive, episode_seed, plan_drives
 from octopath.evaluate.methods import METHODS
+from octopath.executor import Executor, LocalExecutor
 from octopath.progress import progress as progress_bar
 
 
@@ -48,42 +49,32 @@ def simulate_drives(
     out: Path,
     show: bool,
     calibration: str | os.PathLike[str] | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Any]:
-    """Records every drive not yet recorded into ``out/<name>``; returns totals."""
-    import octopath as op
-    from octopath.sim import RATE_HZ, default_calibration, record_episode
+    """Records every drive not yet recorded into ``out/<name>``, one task per drive on
+    ``executor`` (default: a local pool of ``cfg.workers``); returns totals."""
+    from octopath.sim import RATE_HZ, default_calibration, record_job
 
     cal = calibration or default_calibration()
     if cal is None:
         raise ValueError("no Pandar40P calibration CSV (see `octopath simulate --help`)")
     todo = [d for d in drives if not (out / d.name / "manifest.json").exists()]
     frames = round(cfg.duration * RATE_HZ)
-    bar = progress_bar(len(todo) * frames, "simulate", show, "frame")
-    sims: dict[tuple[str, str, bool], Any] = {}
-    collisions = 0
+    jobs = []
     for d in todo:
-        perturb = perturb_kwargs(cfg) if d.group == "train" else {}
-        key = (d.family, d.shape, bool(perturb))
-        if key not in sims:
-            sims[key] = op.Simulator(
-                d.family,
-                cal,
-                duration=cfg.duration,
-                azimuth_step=cfg.azimuth_step,
-                route_shape=d.shape,
-                **perturb,
-            )
-        target = out / d.name
-        if target.exists():  # an interrupted recording: start it again
-            import shutil
-
-            shutil.rmtree(target)
-        s = record_episode(
-            sims[key], episode_seed(cfg, d), target, route_id=d.name, on_frame=bar.update
-        )
-        collisions += int(s["collisions"])
+        params = {
+            "duration": cfg.duration,
+            "azimuth_step": cfg.azimuth_step,
+            "route_shape": d.shape,
+            **(perturb_kwargs(cfg) if d.group == "train" else {}),
+        }
+        jobs.append({"family": d.family, "calibration": str(cal), "params": params,
+                     "seed": episode_seed(cfg, d), "out": str(out / d.name)})  # fmt: skip
+    bar = progress_bar(len(todo) * frames, "simulate", show, "frame")
+    executor = executor or LocalExecutor(cfg.workers)
+    summaries = executor.map(record_job, jobs, lambda _i, _s: bar.update(frames))
     bar.close()
-    return {"recorded": len(todo), "expert_collisions": collisions}
+    return {"recorded": len(todo), "expert_collisions": sum(s["collisions"] for s in summaries)}
 
 
 def build(
@@ -94,6 +85,7 @@ def build(
     show: bool,
     resolution: float | None = None,
     extra: dict[str, str] | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Any]:
     """The dataset of every drive (plus ``extra`` recordings, name → folder, all test)."""
     from octopath.data.dataset import build_dataset
@@ -108,6 +100,7 @@ def build(
         workers=cfg.workers,
         progress=show,
         assign=assign,
+        executor=executor,
     )
 
 
@@ -176,7 +169,13 @@ def train_models(cfg: ExperimentConfig, dataset: Path, models: Path, show: bool)
     return out
 
 
-def ablation(cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool) -> list[dict]:
+def ablation(
+    cfg: ExperimentConfig,
+    drives: list[Drive],
+    root: Path,
+    show: bool,
+    executor: Executor | None = None,
+) -> list[dict]:
     """Short training runs of each variant; RMSE (greedy) on every test sample and wall time.
 
     Model variants share the run's dataset; each further resolution rebuilds it from the same
@@ -195,7 +194,9 @@ def ablation(cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool)
         name = f"res{res:g}-" + "-".join(f"{k}{v}" for k, v in sorted(model.items()))
         dataset = root / "dataset" if res == base_res else root / f"dataset-{res:g}"
         if not (dataset / "dataset.json").is_file():
-            build(cfg, drives, root / "recordings", dataset, show, resolution=res)
+            build(
+                cfg, drives, root / "recordings", dataset, show, resolution=res, executor=executor
+            )
         folder = root / "ablation" / name
         result = folder / "result.json"
         if result.is_file():
@@ -325,8 +326,11 @@ def run(
     out: str | os.PathLike[str],
     show: bool = True,
     calibration: str | os.PathLike[str] | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Any]:
-    """The whole experiment into ``out``; returns the results (also in the report's JSON)."""
+    """The whole experiment into ``out``; returns the results (also in the report's JSON).
+    Simulation and the dataset builds run on ``executor`` (:mod:`octopath.executor`; default:
+    a local pool of ``cfg.workers``)."""
     import octopath
     from octopath.evaluate import closed_loop, report
 
@@ -354,19 +358,28 @@ def run(
         return value
 
     sim = stage(
-        "simulate", lambda: simulate_drives(cfg, drives, root / "recordings", show, calibration)
+        "simulate",
+        lambda: simulate_drives(cfg, drives, root / "recordings", show, calibration, executor),
     )
     extra = {Path(p).name: p for paths in cfg.recordings.values() for p in paths}
     manifest = stage(
         "dataset",
-        lambda: build(cfg, drives, root / "recordings", root / "dataset", show, extra=extra),
+        lambda: build(
+            cfg,
+            drives,
+            root / "recordings",
+            root / "dataset",
+            show,
+            extra=extra,
+            executor=executor,
+        ),
     )
     trained = stage("train", lambda: train_models(cfg, root / "dataset", root / "models", show))
     ev = stage("evaluate", lambda: evaluate_methods(cfg, drives, root, show))
     closed = None
     if cfg.closed_loop.episodes:
         closed = stage("closed loop", lambda: closed_loop.run(cfg, drives, root, show, calibration))
-    abl = stage("ablation", lambda: ablation(cfg, drives, root, show))
+    abl = stage("ablation", lambda: ablation(cfg, drives, root, show, executor))
     results = stage(
         "report",
         lambda: report.write(
