@@ -8,6 +8,8 @@
 //!   intensity, time, ring) with range limits and dual-return de-duplication.
 //! * [`ScanAssembler`] — feeds packets in order and hands out whole [`Revolution`]s cut at an
 //!   azimuth, with [`DecodeStats`] counting every packet accepted or rejected and why.
+//! * [`Receiver`] — a live stream: a UDP socket read on a thread of its own, revolutions
+//!   queued with host receive stamps, lost / late / malformed datagrams counted.
 //! * [`RangeCodec`] — revolutions as range images (rings × columns of 4 mm ranges), lossless:
 //!   points rebuilt from one are the decoder's or the simulator's to the bit.
 //! * [`timing`] — per-point firing times from the Pandar40P manual's tables.
@@ -40,6 +42,7 @@ mod decode;
 mod error;
 mod packet;
 mod range_image;
+mod receiver;
 mod scan;
 pub mod timing;
 
@@ -51,4 +54,8 @@ pub use packet::{
     PACKET_LEN_WITH_SEQUENCE,
 };
 pub use range_image::{grid_direction, ColumnModel, RangeCodec, RangeImage, RANGE_UNIT_M};
+pub use receiver::{
+    Next, Received, Receiver, ReceiverConfig, ReceiverError, ReceiverStats, SequenceCounts,
+    SequenceTracker, StreamEnd,
+};
 pub use scan::{AssemblerConfig, DecodeStats, Revolution, ScanAssembler};
