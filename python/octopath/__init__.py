@@ -20,6 +20,7 @@ from octopath._core import (
     Octree,
     OdometryEKF,
     PandarDecoder,
+    PandarReceiver,
     RangeCodec,
     ReedsShepp,
     RRTStar,
@@ -31,7 +32,9 @@ from octopath._core import (
     time_parameterise,
 )
 from octopath.control import TrackingController
+from octopath.live import PandarStream
 from octopath.planner import LocalPlanner, Plan
+from octopath.runner import LiveRunner
 from octopath.serve import Predictor
 
 __all__ = [
@@ -44,10 +47,13 @@ __all__ = [
     "FormatError",
     "HybridAStar",
     "IcrFit",
+    "LiveRunner",
     "LocalPlanner",
     "Octree",
     "OdometryEKF",
     "PandarDecoder",
+    "PandarReceiver",
+    "PandarStream",
     "Plan",
     "Predictor",
     "RRTStar",

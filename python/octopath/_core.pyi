@@ -20,6 +20,7 @@ __all__ = [
     "Octree",
     "OdometryEKF",
     "PandarDecoder",
+    "PandarReceiver",
     "RRTStar",
     "RangeCodec",
     "ReedsShepp",
@@ -311,6 +312,44 @@ class PandarDecoder:
     def elevations(self) -> _FloatArray: ...
     @property
     def azimuth_offsets(self) -> _FloatArray: ...
+
+class _Received(_Revolution):
+    host_time: float
+    host_time_completed: float
+
+@final
+class PandarReceiver:
+    """A live Pandar40 / Pandar40P stream: a UDP socket read by a Rust thread (no GIL), packets
+    decoded into whole revolutions stamped with the host clock on arrival. Bad datagrams are
+    counted and skipped; the stream ends after ``timeout`` s without datagrams, on ``stop()``
+    or on a socket error. ``port=0`` lets the system choose (see ``port``)."""
+
+    def __new__(
+        cls,
+        calibration: _Path,
+        port: int = 2368,
+        *,
+        host: str = "0.0.0.0",
+        timeout: float = 1.0,
+        queue: int = 4,
+        recv_buffer: int = 4194304,
+        min_range: float = 0.3,
+        max_range: float = 200.0,
+        cut_azimuth: float = 0.0,
+        emit_partial: bool = False,
+    ) -> PandarReceiver: ...
+    @property
+    def port(self) -> int: ...
+    @property
+    def host(self) -> str: ...
+    def next(self, wait: float | None = None) -> _Received | None:
+        """The next revolution within ``wait`` s (None: until one or the end), else None."""
+    @property
+    def ended(self) -> str | None:
+        """None while running; ``"timeout"``, ``"stopped"`` or ``"error: ..."`` after."""
+    @property
+    def stats(self) -> dict[str, Any]: ...
+    def stop(self) -> None: ...
 
 @final
 class RangeCodec:

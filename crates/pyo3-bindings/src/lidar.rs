@@ -1,14 +1,19 @@
 //! Bindings of `octopath-lidar`: `PandarDecoder`, a Pandar40/40P packet decoder and
-//! revolution assembler, and `RangeCodec`, lossless range images of its revolutions.
+//! revolution assembler, `PandarReceiver`, the same fed live from a UDP socket by a Rust
+//! thread, and `RangeCodec`, lossless range images of its revolutions.
 
-use std::path::PathBuf;
+use std::net::{IpAddr, SocketAddr};
+use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
+use std::time::Duration;
 
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use octopath_lidar::{
-    AssemblerConfig, Calibration, ColumnModel, DecodeStats, Decoder, DecoderConfig, PointCloud,
-    RangeCodec, ScanAssembler, LASER_COUNT,
+    AssemblerConfig, Calibration, ColumnModel, DecodeStats, Decoder, DecoderConfig, Next,
+    PointCloud, RangeCodec, Received, Receiver, ReceiverConfig, ReceiverError, ScanAssembler,
+    StreamEnd, LASER_COUNT,
 };
+use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
@@ -17,6 +22,7 @@ use crate::errors::value_error;
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPandarDecoder>()?;
+    m.add_class::<PyPandarReceiver>()?;
     m.add_class::<PyRangeCodec>()
 }
 
@@ -64,6 +70,34 @@ fn stats_dict<'py>(py: Python<'py>, s: &DecodeStats) -> PyResult<Bound<'py, PyDi
     Ok(d)
 }
 
+/// The assembler of a calibration CSV and the decoder's settings, errors named for Python.
+fn assembler(
+    calibration: &Path,
+    min_range: f64,
+    max_range: f64,
+    cut_azimuth: f64,
+    emit_partial: bool,
+) -> PyResult<ScanAssembler> {
+    let text = std::fs::read_to_string(calibration)
+        .map_err(|e| PyOSError::new_err(format!("{}: {e}", calibration.display())))?;
+    let cal = Calibration::from_csv(&text)
+        .map_err(|e| value_error(format!("{}: {e}", calibration.display())))?;
+    let decoder = Decoder::new(
+        cal,
+        DecoderConfig {
+            min_range_m: min_range,
+            max_range_m: max_range,
+        },
+    )
+    .map_err(value_error)?;
+    let config = AssemblerConfig {
+        cut_azimuth_deg: cut_azimuth,
+        emit_partial,
+        ..AssemblerConfig::default()
+    };
+    ScanAssembler::new(decoder, config).map_err(value_error)
+}
+
 /// Hesai Pandar40 / Pandar40P decoder: UDP payloads in, whole revolutions of points out.
 ///
 /// Points are in the sensor's frame as Hesai's drivers give it: y towards azimuth 0, x towards
@@ -101,25 +135,13 @@ impl PyPandarDecoder {
         cut_azimuth: f64,
         emit_partial: bool,
     ) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&calibration).map_err(|e| {
-            pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", calibration.display()))
-        })?;
-        let cal = Calibration::from_csv(&text)
-            .map_err(|e| value_error(format!("{}: {e}", calibration.display())))?;
-        let decoder = Decoder::new(
-            cal,
-            DecoderConfig {
-                min_range_m: min_range,
-                max_range_m: max_range,
-            },
-        )
-        .map_err(value_error)?;
-        let config = AssemblerConfig {
-            cut_azimuth_deg: cut_azimuth,
+        let assembler = assembler(
+            &calibration,
+            min_range,
+            max_range,
+            cut_azimuth,
             emit_partial,
-            ..AssemblerConfig::default()
-        };
-        let assembler = ScanAssembler::new(decoder, config).map_err(value_error)?;
+        )?;
         Ok(Self {
             assembler: Mutex::new(assembler),
         })
@@ -214,6 +236,151 @@ impl PyPandarDecoder {
             c.max_range_m,
             a.config().cut_azimuth_deg
         )
+    }
+}
+
+/// Seconds as a `Duration`, or a `ValueError` naming the argument.
+fn seconds(v: f64, name: &str) -> PyResult<Duration> {
+    if !(v.is_finite() && (0.0..=86_400.0).contains(&v)) {
+        return Err(value_error(format!(
+            "`{name}` must be finite and in [0, 86400] s, got {v}"
+        )));
+    }
+    Ok(Duration::from_secs_f64(v))
+}
+
+/// A live Pandar40 / Pandar40P stream: a UDP socket read by a Rust thread (no GIL), packets
+/// decoded and assembled into whole revolutions, each stamped with the host clock on arrival.
+/// Bad datagrams are counted and skipped; the stream ends after `timeout` seconds without
+/// datagrams, on `stop()`, or on a socket error.
+#[pyclass(name = "PandarReceiver", module = "octopath", frozen)]
+pub struct PyPandarReceiver {
+    receiver: Receiver,
+}
+
+#[pymethods]
+impl PyPandarReceiver {
+    #[new]
+    #[pyo3(signature = (calibration, port = 2368, *, host = "0.0.0.0", timeout = 1.0,
+        queue = 4, recv_buffer = 4_194_304, min_range = 0.3, max_range = 200.0, cut_azimuth = 0.0,
+        emit_partial = false))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        calibration: PathBuf,
+        port: u16,
+        host: &str,
+        timeout: f64,
+        queue: usize,
+        recv_buffer: usize,
+        min_range: f64,
+        max_range: f64,
+        cut_azimuth: f64,
+        emit_partial: bool,
+    ) -> PyResult<Self> {
+        let ip: IpAddr = host
+            .parse()
+            .map_err(|_| value_error(format!("`host` must be an IP address, got {host:?}")))?;
+        let assembler = assembler(
+            &calibration,
+            min_range,
+            max_range,
+            cut_azimuth,
+            emit_partial,
+        )?;
+        let config = ReceiverConfig {
+            bind: SocketAddr::new(ip, port),
+            idle_timeout: seconds(timeout, "timeout")?,
+            queue,
+            recv_buffer,
+        };
+        let receiver = Receiver::bind(assembler, config).map_err(|e| match e {
+            ReceiverError::Config(c) => value_error(c),
+            e @ ReceiverError::Socket { .. } => PyOSError::new_err(e.to_string()),
+        })?;
+        Ok(Self { receiver })
+    }
+
+    /// The port bound (the system's choice when `port` was 0).
+    #[getter]
+    fn port(&self) -> u16 {
+        self.receiver.local_addr().port()
+    }
+
+    /// The address bound, as text.
+    #[getter]
+    fn host(&self) -> String {
+        self.receiver.local_addr().ip().to_string()
+    }
+
+    /// The next revolution (a dict like `PandarDecoder.pop()`'s plus `host_time`, the arrival
+    /// of its first datagram, and `host_time_completed`, of the one that completed it; UNIX
+    /// seconds), waiting up to `wait` seconds (None: until one comes or the stream ends) with
+    /// the GIL released. None when the wait elapsed or the stream is over (see `ended`).
+    #[pyo3(signature = (wait = None))]
+    fn next<'py>(
+        &self,
+        py: Python<'py>,
+        wait: Option<f64>,
+    ) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let wait = wait.map(|w| seconds(w, "wait")).transpose()?;
+        let receiver = &self.receiver;
+        let Next::Revolution(r) = py.detach(|| receiver.next(wait)) else {
+            return Ok(None);
+        };
+        let Received {
+            revolution: rev,
+            first_arrival,
+            completed_arrival,
+        } = *r;
+        let d = cloud_dict(py, rev.points)?;
+        d.set_item("index", rev.index)?;
+        d.set_item("complete", rev.complete)?;
+        d.set_item("packets", rev.packets)?;
+        d.set_item("azimuth_gaps", rev.azimuth_gaps)?;
+        d.set_item("host_time", first_arrival)?;
+        d.set_item("host_time_completed", completed_arrival)?;
+        Ok(Some(d))
+    }
+
+    /// Why the stream ended: None while it runs, else `"timeout"`, `"stopped"` or
+    /// `"error: <the system's message>"`. Revolutions may still be waiting in `next()`.
+    #[getter]
+    fn ended(&self) -> Option<String> {
+        self.receiver.ended().map(|e| match e {
+            StreamEnd::IdleTimeout => "timeout".to_string(),
+            StreamEnd::Stopped => "stopped".to_string(),
+            StreamEnd::SocketError(m) => format!("error: {m}"),
+        })
+    }
+
+    /// Counts: `datagrams`, `bytes`, the decoder's (`packets_accepted`, `packets_rejected`,
+    /// `rejected` by reason, points, `azimuth_gaps`, ...), the sequence numbers' (`numbered`,
+    /// `lost`, `out_of_order`, `duplicates`, `sequence_restarts`), `revolutions` queued and
+    /// `revolutions_dropped` from a full queue.
+    #[getter]
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.receiver.stats();
+        let d = stats_dict(py, &s.decode)?;
+        d.set_item("datagrams", s.datagrams)?;
+        d.set_item("bytes", s.bytes)?;
+        d.set_item("numbered", s.sequence.numbered)?;
+        d.set_item("lost", s.sequence.lost)?;
+        d.set_item("out_of_order", s.sequence.out_of_order)?;
+        d.set_item("duplicates", s.sequence.duplicates)?;
+        d.set_item("sequence_restarts", s.sequence.restarts)?;
+        d.set_item("revolutions", s.revolutions)?;
+        d.set_item("revolutions_dropped", s.revolutions_dropped)?;
+        Ok(d)
+    }
+
+    /// Stops the receive thread and closes the socket (queued revolutions stay readable).
+    fn stop(&self, py: Python<'_>) {
+        let receiver = &self.receiver;
+        py.detach(|| receiver.stop());
+    }
+
+    fn __repr__(&self) -> String {
+        format!("PandarReceiver({})", self.receiver.local_addr())
     }
 }
 
