@@ -147,13 +147,16 @@ def drive(
     control_rate: float = 20.0,
     on_frame: Callable[[dict[str, Any]], None] | None = None,
     writer: Any = None,
+    log: Any = None,
 ) -> DriveResult:
     """Drives episode ``seed`` of ``sim`` (an :class:`octopath.Simulator` with a LiDAR) with
     ``planner`` and ``controller`` (a :class:`~octopath.control.TrackingController` by
     default). ``on_frame(frame)`` is called for every LiDAR frame (progress bars); with a
     ``writer`` (:class:`~octopath.data.recording.RecordingWriter`) every frame is recorded and
-    the recording finished, so ``octopath replay`` shows the drive. The planner is reset
-    first."""
+    the recording finished, so ``octopath replay`` shows the drive. With a ``log``
+    (:class:`~octopath.mcap_log.McapLog`, closed by the caller) the route, every frame's scan
+    and estimated pose, every plan and the occupied cells at each plan go into an MCAP file.
+    The planner is reset first."""
     from octopath.control import TrackingController
     from octopath.planners import make_method
 
@@ -180,6 +183,8 @@ def drive(
     step = 0
     mount = np.asarray(sim.mount, np.float64)
     planner.mount = mount
+    if log is not None:
+        log.route(0.0, route)
     while not ep.done:
         frame = ep.step_with(*cmd)
         step += 1
@@ -191,6 +196,8 @@ def drive(
             if writer is not None:
                 _record(writer, frame)
             snaps = planner.observe(frame["points"], est[:3], float(frame["t"]))
+            if log is not None:
+                log.frame(float(frame["t"]), est[:3], frame["points"])
             if snaps or (planner.is_controller and frame["t"] >= warmup_until - 1e-9):
                 speed, yaw_rate = float(est[3]), float(est[4])
                 t0 = time.perf_counter()
@@ -200,6 +207,9 @@ def drive(
                     plan = planner.plan(route, speed, yaw_rate)
                     cycles.append(plan.timings.get("cycle", time.perf_counter() - t0))
                 plans.append(plan)
+                if log is not None:
+                    log.plan(plan)
+                    log.occupied(plan.t, planner.tree, est[:2])
                 if plan.command is not None:  # a controller: its command goes to the robot
                     cmd = controller.saturate(*plan.command)
             if on_frame is not None:
@@ -260,12 +270,14 @@ def drive_from_run(
     mask_occupied: bool = False,
     calibration: str | Any = None,
     show: bool = True,
+    mcap: str | Any = None,
 ) -> DriveResult:
     """``octopath drive``: one closed-loop drive of episode ``seed`` of ``family`` with
     ``method``, using the models of an ``octopath evaluate`` run folder ``run`` and its
     simulator settings (``duration``, LiDAR azimuth step). With ``out`` the drive is written
     as an ordinary recording (``octopath replay`` re-derives its scans); ``picture`` is its
-    top-view PNG. Returns the drive with its metrics (and the expert's progress on the seed)."""
+    top-view PNG; ``mcap`` an MCAP log of it for Foxglove (:mod:`octopath.mcap_log`). Returns
+    the drive with its metrics (and the expert's progress on the seed)."""
     import json
     from pathlib import Path
 
@@ -303,17 +315,28 @@ def drive_from_run(
             params=params,
             lidar=LidarModel.from_calibration(params["calibration"], params["azimuth_step"]),
         )  # fmt: skip
+    log = None
+    if mcap is not None:
+        from octopath.mcap_log import McapLog
+
+        log = McapLog(mcap, mount=sim.mount, metadata={
+            "command": "octopath drive", "run": str(run), "family": family, "seed": str(seed),
+            "method": method})  # fmt: skip
     bar = progress(round(duration * RATE_HZ), f"drive {method}", show, "frame")
     try:
         result = drive(sim, seed, planner, TrackingController(**cfg.closed_loop.controller),
                        control_rate=cfg.closed_loop.control_rate,
-                       on_frame=lambda _f: bar.update(1), writer=writer)  # fmt: skip
+                       on_frame=lambda _f: bar.update(1), writer=writer, log=log)  # fmt: skip
     except BaseException:
         if writer is not None:
             writer.abort()  # no half-written recording is left behind
+        if log is not None:
+            log.abort()
         raise
     finally:
         bar.close()
+    if log is not None:
+        log.close()
     expert = expert_drive(op.Simulator(family, None, duration=duration, route_shape=shape), seed)
     result.metrics = drive_metrics(result, expert.metrics["progress"])
     if picture is not None:
