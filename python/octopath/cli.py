@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+import time
 import traceback
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import octopath
 
@@ -146,7 +148,7 @@ def _drive(args: argparse.Namespace) -> int:
     res = drive_from_run(args.run, args.family, args.seed, args.method, out=args.out,
                          picture=picture, shape=args.shape, duration=args.duration,
                          mask_occupied=args.mask_occupied,
-                         calibration=args.calibration)  # fmt: skip
+                         calibration=args.calibration, mcap=args.mcap)  # fmt: skip
     m = res.metrics
     print(f"{args.method} on {args.family} seed {args.seed}: "
           f"{'success' if m['success'] else 'no success'}; {m['collisions']} collisions "
@@ -158,7 +160,90 @@ def _drive(args: argparse.Namespace) -> int:
           f"{m['deadline_misses']} of {m['planning_cycles']} cycles over 100 ms")  # fmt: skip
     if args.out:
         print(f"recording: {args.out}")
+    if args.mcap:
+        print(f"MCAP log: {args.mcap}")
     print(f"top view: {picture}")
+    return 0
+
+
+def _replay_udp(args: argparse.Namespace) -> int:
+    import time
+
+    from octopath.live import replay_udp
+
+    t0 = time.perf_counter()
+    sent = replay_udp(args.source, args.port, host=args.host, rate=args.rate, repeat=args.loop,
+                      number=not args.no_number)  # fmt: skip
+    took = time.perf_counter() - t0
+    print(f"sent {sent} datagrams to {args.host}:{args.port} in {took:.2f} s "
+          f"({sent / max(took, 1e-9):,.0f}/s)")  # fmt: skip
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from octopath.data.inputs import DatasetConfig
+    from octopath.live import PandarStream
+    from octopath.planner import LocalPlanner
+    from octopath.runner import HESAI_MOUNT, LiveRunner
+
+    route = np.loadtxt(args.route, delimiter=",", ndmin=2)
+    model = None if args.model == "-" else args.model
+    config = None if args.resolution is None else DatasetConfig(resolution=args.resolution)
+    planner = LocalPlanner(args.method, model=model, config=config, deadline=0.1,
+                           cruise_speed=args.speed)  # fmt: skip
+    log = None
+    csv_path = None
+    if args.out is not None and str(args.out).endswith(".mcap"):
+        from octopath.mcap_log import McapLog
+
+        log = McapLog(args.out, mount=args.sensor_mount or HESAI_MOUNT,
+                      metadata={"command": "octopath run", "method": args.method})  # fmt: skip
+        log.route(time.time(), route)
+    elif args.out is not None:
+        csv_path = args.out
+
+    def show(plan: Any) -> None:
+        t = plan.timings
+        print(f"plan at {plan.t:.3f}: insert {t.get('insert', 0) * 1e3:.1f} ms, window "
+              f"{t.get('window', 0) * 1e3:.1f} ms, inference {t.get('inference', 0) * 1e3:.1f} "
+              f"ms, cycle {t.get('cycle', 0) * 1e3:.1f} ms{' (late)' if plan.late else ''}",
+              flush=True)  # fmt: skip
+
+    with PandarStream(args.calibration, args.udp, host=args.host, timeout=args.timeout) as s:
+        print(f"listening on {args.host}:{s.port}", flush=True)
+        runner = LiveRunner(planner, s, route, control_rate=args.control_rate,
+                            mount=args.sensor_mount or HESAI_MOUNT, log=log,
+                            csv_path=csv_path, on_plan=show)  # fmt: skip
+        try:
+            summary = runner.run(args.duration)
+        except BaseException:
+            if log is not None:
+                log.abort()
+            raise
+    if log is not None:
+        log.close()
+    cyc = np.asarray(summary.cycles) * 1e3
+    st = summary.stream
+    print(
+        f"{summary.revolutions} revolutions ({summary.skipped} skipped), {summary.plans} "
+        f"plans, cycle {np.median(cyc) if len(cyc) else math.nan:.1f} ms median / "
+        f"{cyc.max() if len(cyc) else math.nan:.1f} ms max, {summary.misses} over the "
+        f"deadline; {summary.ticks} commands; {st['datagrams']} datagrams, "
+        f"{st['packets_rejected']} malformed, {st['lost']} lost; stream {summary.ended}"
+    )
+    if args.out:
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _export_mcap(args: argparse.Namespace) -> int:
+    from octopath.mcap_log import export_recording
+
+    counts = export_recording(args.recording, args.out, map_every=0.0 if args.no_map else
+                              args.map_every, resolution=args.resolution)  # fmt: skip
+    print(f"wrote {args.out}: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v))
     return 0
 
 
@@ -305,7 +390,51 @@ def build_parser() -> argparse.ArgumentParser:
     dr.add_argument("--shape", help="route shape (default: the family's random choice)")
     dr.add_argument("--duration", type=float, help="seconds (default: the run's)")
     dr.add_argument("--calibration", help="Pandar40P calibration CSV (default: ../shared/...)")
+    dr.add_argument("--mcap", help="write the drive as an MCAP log (Foxglove) here")
     dr.set_defaults(func=_drive)
+
+    ru = sub.add_parser(
+        "replay-udp", help="send a bag's or capture's Pandar packets over UDP as the sensor would"
+    )
+    ru.add_argument("source", help="ROS 2 bag (PandarScan) or pcap / pcapng capture")
+    ru.add_argument("--port", type=int, required=True, help="destination UDP port")
+    ru.add_argument("--host", default="127.0.0.1", help="destination address (default: loopback)")
+    ru.add_argument("--rate", type=float, default=1.0, help="speed-up of the recorded timing")
+    ru.add_argument("--loop", type=int, default=1, help="send the recording this many times")
+    ru.add_argument("--no-number", action="store_true",
+                    help="send the packets as recorded, without UDP sequence numbers")  # fmt: skip
+    ru.set_defaults(func=_replay_udp)
+
+    rn = sub.add_parser("run", help="plan live from the Pandar UDP stream (prints cycle times)")
+    rn.add_argument("model", help="OctoPath export folder or model file, or - for methods "
+                    "without one")  # fmt: skip
+    rn.add_argument("--udp", type=int, default=2368, help="UDP port to listen on (default 2368)")
+    rn.add_argument("--host", default="0.0.0.0", help="address to bind (default: all)")
+    rn.add_argument("--calibration", required=True, help="the sensor's calibration CSV")
+    rn.add_argument("--route", required=True, help="reference route CSV of x,y rows (world)")
+    rn.add_argument("--method", default="octopath", help="planning method (default octopath)")
+    rn.add_argument("--out", help="control-rate log: a .csv file, or a .mcap log (Foxglove)")
+    rn.add_argument("--duration", type=float, help="stop after this many seconds")
+    rn.add_argument("--timeout", type=float, default=2.0,
+                    help="end when no packet came for this many seconds (default 2)")  # fmt: skip
+    rn.add_argument("--control-rate", type=float, default=20.0, help="commands per second")
+    rn.add_argument("--speed", type=float, help="cruise speed of path planners (m/s)")
+    rn.add_argument("--resolution", type=float,
+                    help="octree resolution (m; default: the model's)")  # fmt: skip
+    rn.add_argument(
+        "--sensor-mount", type=float, nargs=6, metavar=("X", "Y", "Z", "R", "P", "YAW"),
+        help="the sensor's Hesai frame on the robot (default: 0 0 0 0 0 -pi/2)",
+    )  # fmt: skip
+    rn.set_defaults(func=_run)
+
+    em = sub.add_parser("export-mcap", help="write a recording as an MCAP log (Foxglove)")
+    em.add_argument("recording")
+    em.add_argument("out", help="the .mcap file to write")
+    em.add_argument("--map-every", type=float, default=0.5,
+                    help="seconds between occupied-cell clouds (default 0.5)")  # fmt: skip
+    em.add_argument("--no-map", action="store_true", help="no octree, no occupied cells")
+    em.add_argument("--resolution", type=float, default=0.1, help="octree resolution (m)")
+    em.set_defaults(func=_export_mcap)
 
     cv = sub.add_parser("convert", help="rewrite a recording in the current (compact) format")
     cv.add_argument("recording")
