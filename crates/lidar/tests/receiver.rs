@@ -158,3 +158,30 @@ fn sequence_numbers_count_losses_late_arrivals_and_restarts() {
     }
     assert_eq!((r.counts().restarts, r.counts().lost), (1, 0));
 }
+
+#[test]
+fn a_full_queue_drops_the_oldest_revolutions_and_counts_them() {
+    // The fixture twice over: several revolutions (partial ones kept) complete while nobody
+    // takes them from a queue of one.
+    let fixture = common::fixture_packets();
+    let packets: Vec<Vec<u8>> = fixture.iter().chain(fixture.iter()).cloned().collect();
+    let want = direct(&packets);
+    assert!(want.len() >= 3, "{} revolutions", want.len());
+    let config = ReceiverConfig {
+        bind: SocketAddr::from(([127, 0, 0, 1], 0)),
+        idle_timeout: Duration::from_millis(300),
+        queue: 1,
+        ..ReceiverConfig::default()
+    };
+    let rx = Receiver::bind(assembler(), config).unwrap();
+    send_all(rx.local_addr(), &packets);
+    while rx.ended().is_none() {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (got, _) = drain(&rx);
+    let s = rx.stats();
+    assert_eq!(got.last(), want.last());
+    assert_eq!(got.len(), 1);
+    assert_eq!(s.revolutions, want.len() as u64);
+    assert_eq!(s.revolutions_dropped, want.len() as u64 - 1);
+}
