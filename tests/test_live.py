@@ -64,6 +64,7 @@ def test_replay_at_rate_1_equals_decoding_the_bag(packets, calibration):
     assert sent == len(packets) == 1439
     assert stats["datagrams"] == stats["numbered"] == stats["packets_accepted"] == sent
     assert stats["lost"] == stats["out_of_order"] == stats["packets_rejected"] == 0
+    assert (stats["first_sequence"], stats["last_sequence"]) == (1, sent)
     assert stats["revolutions"] == 2 and stats["revolutions_dropped"] == 0
     for r in revs:
         assert r["host_time"] <= r["host_time_completed"]
@@ -77,10 +78,12 @@ def test_replay_at_rate_4_keeps_up_or_counts_exactly_what_it_lost(packets, calib
                                                         repeat=repeat))  # fmt: skip
         stats = stream.stats
     assert sent == repeat * len(packets)
-    # Every datagram numbered by the sender is either received or counted lost.
-    assert stats["numbered"] + stats["lost"] == sent
-    assert stats["datagrams"] == stats["numbered"]
-    if stats["lost"] == 0:
+    first, last = stats["first_sequence"], stats["last_sequence"]
+    # Between the first and the last number it saw, every datagram was received or counted lost
+    # (loopback does not duplicate datagrams).
+    assert stats["numbered"] + stats["lost"] == last - first + 1
+    assert 1 <= first <= last <= sent and stats["datagrams"] == stats["numbered"]
+    if stats["lost"] == 0 and (first, last) == (1, sent):
         assert_same(revs, direct(calibration, [p for _, p in packets] * repeat))
 
 

@@ -114,6 +114,15 @@ def path_message(t: float, xy: Any, frame: str = ODOM, times: Any = None) -> dic
     return {"header": _header(t, frame), "poses": poses}
 
 
+def occupied_cells(tree: Any, center: Any, radius: float = 20.0) -> np.ndarray:
+    """Centres ``(N, 3)`` of the occupied leaves of ``tree`` (an :class:`~octopath.Octree`)
+    within ``radius`` m of ``center`` ``(x, y)`` in x and y (a pruned leaf is one point)."""
+    cx, cy = (float(v) for v in np.asarray(center, dtype=np.float64)[:2])
+    lo, hi = (cx - radius, cy - radius, -1e4), (cx + radius, cy + radius, 1e4)
+    centres, _, logodds = tree.leaves_in_bbox(lo, hi)
+    return centres[np.asarray(logodds) >= 0.0]  # OctoMap's default threshold 0.5
+
+
 class McapLog:
     """One drive's MCAP log (see the module docs). ``mount`` is the sensor's pose on the base
     ``(x, y, z, roll, pitch, yaw)``, written once on ``/tf_static``; ``metadata`` (text
@@ -194,15 +203,14 @@ class McapLog:
         self._write(PLAN, float(plan.t), path_message(float(plan.t), xy, times=times))
 
     def occupied(self, t: float, tree: Any, center: Any, radius: float = 20.0) -> int:
-        """The occupied leaves of ``tree`` (an :class:`~octopath.Octree`) within ``radius`` m
-        of ``center`` ``(x, y)`` in x and y, as their centres (a pruned leaf shows as one
-        point). Returns how many."""
-        cx, cy = (float(v) for v in np.asarray(center, dtype=np.float64)[:2])
-        lo, hi = (cx - radius, cy - radius, -1e4), (cx + radius, cy + radius, 1e4)
-        centres, _, logodds = tree.leaves_in_bbox(lo, hi)
-        occ = centres[np.asarray(logodds) >= 0.0]  # OctoMap's default threshold 0.5
-        self._write(MAP, t, point_cloud(t, ODOM, occ))
-        return len(occ)
+        """The :func:`occupied_cells` of ``tree`` near ``center`` at ``t``; returns how many."""
+        cells = occupied_cells(tree, center, radius)
+        self.cells(t, cells)
+        return len(cells)
+
+    def cells(self, t: float, centres: Any) -> None:
+        """Occupied cell centres ``(N, 3)`` (world frame) on ``/map/occupied``."""
+        self._write(MAP, t, point_cloud(t, ODOM, centres))
 
     def command(self, t: float, v: float, omega: float) -> None:
         """The ``(v, ω)`` command sent to the robot at ``t`` (``/cmd_vel``)."""

@@ -6,7 +6,9 @@ the revolution's host receive time (the newest revolution only: if planning fell
 waiting ones are skipped and counted), and when a snapshot is due the planner plans. At the
 control rate (20 Hz by default) the controller turns the latest plan into ``(v, ω)``, handed to
 ``on_command`` and written with the plan's setpoint to a CSV or MCAP log. The receiver is a
-Rust thread of its own, so nothing here (planning, logging) ever blocks it.
+Rust thread of its own, so nothing here (planning, logging) ever blocks it; MCAP messages are
+serialised and compressed on a worker thread of their own, so a log slows planning little
+(up to 32 writes wait for it; then the loop waits rather than cut the log).
 
 Odometry comes in through :meth:`LiveRunner.odometry` ``(t, x, y, yaw, v)``, called by whatever
 the robot has (a CAN reader, a ROS subscriber), from any thread; ``t`` is on the host clock of
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import math
+import queue
 import threading
 import time
 from bisect import bisect_left
@@ -50,6 +53,39 @@ class RunSummary:
     stream: dict[str, Any] = field(default_factory=dict)
     """The stream's counts at the end."""
     ended: str | None = None
+
+
+class _Worker:
+    """Runs calls in order on one thread of its own; at most ``size`` wait. The first error
+    stops the work and is raised by the next :meth:`submit` or by :meth:`close`."""
+
+    def __init__(self, size: int = 32) -> None:
+        self._calls: queue.Queue[tuple[Callable[..., Any], tuple[Any, ...]] | None] = queue.Queue(
+            maxsize=size
+        )
+        self.error: BaseException | None = None
+        self._thread = threading.Thread(target=self._loop, name="octopath-log", daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        while (item := self._calls.get()) is not None:
+            fn, args = item
+            if self.error is None:
+                try:
+                    fn(*args)
+                except BaseException as e:  # handed to the loop's thread
+                    self.error = e
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> None:
+        if self.error is not None:
+            raise self.error
+        self._calls.put((fn, args))
+
+    def close(self) -> None:
+        self._calls.put(None)
+        self._thread.join()
+        if self.error is not None:
+            raise self.error
 
 
 class LiveRunner:
@@ -96,6 +132,7 @@ class LiveRunner:
         self._odom: deque[tuple[float, float, float, float, float]] = deque(maxlen=10_000)
         self._lock = threading.Lock()
         self._last_t: float | None = None
+        self._log: _Worker | None = None
 
     # -- odometry -------------------------------------------------------------------------------
 
@@ -140,17 +177,20 @@ class LiveRunner:
         pose, v, rate = self.pose_at(t)
         snaps = self.planner.observe(rev["xyz"], pose, t, self.mount)
         self.summary.revolutions += 1
-        if self.log is not None:
-            self.log.frame(t, pose, rev["xyz"], rev.get("intensity"))
+        if self._log is not None:
+            self._log.submit(self.log.frame, t, pose, rev["xyz"], rev.get("intensity"))
         if not (snaps or self.planner.is_controller):
             return
         plan = self.planner.plan(self.route, v, rate)
         self.plan = plan
         self.summary.plans += 1
         self.summary.cycles.append(float(plan.timings.get("cycle", 0.0)))
-        if self.log is not None:
-            self.log.plan(plan)
-            self.log.occupied(plan.t, self.planner.tree, plan.pose[:2])
+        if self._log is not None:
+            from octopath.mcap_log import occupied_cells
+
+            cells = occupied_cells(self.planner.tree, plan.pose[:2])  # the map as planned
+            self._log.submit(self.log.plan, plan)
+            self._log.submit(self.log.cells, plan.t, cells)
         if self.on_plan is not None:
             self.on_plan(plan)
 
@@ -164,8 +204,8 @@ class LiveRunner:
         self.summary.ticks += 1
         if self.on_command is not None:
             self.on_command(now, v, w)
-        if self.log is not None:
-            self.log.command(now, v, w)
+        if self._log is not None:
+            self._log.submit(self.log.command, now, v, w)
         if rows is not None:
             sx, sy = plan.at(now) if plan is not None else (math.nan, math.nan)
             rows.writerow([f"{now:.6f}", f"{plan.t:.6f}" if plan is not None else "",
@@ -182,6 +222,7 @@ class LiveRunner:
             out = open(self.csv_path, "w", newline="")
             rows = csv.writer(out)
             rows.writerow(["t", "plan_t", "setpoint_x", "setpoint_y", "v", "omega"])
+        self._log = _Worker() if self.log is not None else None
         try:
             start = self.clock()
             tick = start
@@ -203,6 +244,9 @@ class LiveRunner:
         finally:
             if out is not None:
                 out.close()
+            if self._log is not None:
+                worker, self._log = self._log, None
+                worker.close()  # every message written before the log is closed
         self.summary.misses = int(self.planner.misses)
         self.summary.stream = self.stream.stats
         self.summary.ended = self.stream.ended

@@ -149,6 +149,12 @@ pub struct SequenceCounts {
     pub duplicates: u64,
     /// Jumps of more than [`SequenceTracker::RESTART`] either way, taken as a sensor restart.
     pub restarts: u64,
+    /// The first number seen (since the last restart). Datagrams lost before it or after
+    /// `highest` cannot be known; between them, without restarts, every number is received or
+    /// lost: `numbered − duplicates + lost == highest − first + 1` (modulo 2³²).
+    pub first: Option<u32>,
+    /// The highest number seen.
+    pub highest: Option<u32>,
 }
 
 /// Counts lost and late datagrams from their sequence numbers (u32, wrapping).
@@ -158,7 +164,6 @@ pub struct SequenceCounts {
 /// (forwards or back) restarts the count from the new number.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SequenceTracker {
-    highest: Option<u32>,
     counts: SequenceCounts,
 }
 
@@ -169,23 +174,24 @@ impl SequenceTracker {
 
     /// Records one datagram's number.
     pub fn see(&mut self, seq: u32) {
-        self.counts.numbered += 1;
-        let Some(high) = self.highest else {
-            self.highest = Some(seq);
+        let c = &mut self.counts;
+        c.numbered += 1;
+        let Some(high) = c.highest else {
+            (c.first, c.highest) = (Some(seq), Some(seq));
             return;
         };
         let step = i64::from(seq.wrapping_sub(high) as i32);
         if step.abs() > Self::RESTART {
-            self.counts.restarts += 1;
-            self.highest = Some(seq);
+            c.restarts += 1;
+            (c.first, c.highest) = (Some(seq), Some(seq));
         } else if step > 0 {
-            self.counts.lost += (step - 1) as u64;
-            self.highest = Some(seq);
+            c.lost += (step - 1) as u64;
+            c.highest = Some(seq);
         } else if step == 0 {
-            self.counts.duplicates += 1;
+            c.duplicates += 1;
         } else {
-            self.counts.out_of_order += 1;
-            self.counts.lost = self.counts.lost.saturating_sub(1);
+            c.out_of_order += 1;
+            c.lost = c.lost.saturating_sub(1);
         }
     }
 

@@ -152,11 +152,19 @@ fn sequence_numbers_count_losses_late_arrivals_and_restarts() {
         w.see(s);
     }
     assert_eq!((w.counts().lost, w.counts().out_of_order), (1, 0));
+    assert_eq!(
+        (w.counts().first, w.counts().highest),
+        (Some(u32::MAX - 1), Some(2))
+    );
     let mut r = SequenceTracker::default();
     for s in [10, 5_000_000, 5_000_001] {
         r.see(s);
     }
     assert_eq!((r.counts().restarts, r.counts().lost), (1, 0));
+    assert_eq!(
+        (r.counts().first, r.counts().highest),
+        (Some(5_000_000), Some(5_000_001))
+    );
 }
 
 #[test]

@@ -355,7 +355,8 @@ impl PyPandarReceiver {
 
     /// Counts: `datagrams`, `bytes`, the decoder's (`packets_accepted`, `packets_rejected`,
     /// `rejected` by reason, points, `azimuth_gaps`, ...), the sequence numbers' (`numbered`,
-    /// `lost`, `out_of_order`, `duplicates`, `sequence_restarts`), `revolutions` queued and
+    /// `lost`, `out_of_order`, `duplicates`, `sequence_restarts`, `first_sequence` and
+    /// `last_sequence`, None before any), `revolutions` queued and
     /// `revolutions_dropped` from a full queue.
     #[getter]
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -368,6 +369,8 @@ impl PyPandarReceiver {
         d.set_item("out_of_order", s.sequence.out_of_order)?;
         d.set_item("duplicates", s.sequence.duplicates)?;
         d.set_item("sequence_restarts", s.sequence.restarts)?;
+        d.set_item("first_sequence", s.sequence.first)?;
+        d.set_item("last_sequence", s.sequence.highest)?;
         d.set_item("revolutions", s.revolutions)?;
         d.set_item("revolutions_dropped", s.revolutions_dropped)?;
         Ok(d)
