@@ -24,6 +24,7 @@
 
 #![deny(missing_docs)]
 
+mod brick;
 mod clear;
 mod error;
 mod insert;
@@ -33,6 +34,7 @@ mod query;
 mod ray;
 pub mod sensor;
 mod tree;
+mod update;
 
 pub use error::OctreeError;
 pub use insert::InsertStats;

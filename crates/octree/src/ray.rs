@@ -1,7 +1,7 @@
 //! Amanatides-Woo ray traversal reproducing `OcTreeBaseImpl::computeRayKeys`
 //! bit for bit (float points and direction, double `tMax`/`tDelta`).
 
-use crate::insert::BrickMap;
+use crate::brick::BrickMap;
 use crate::key::{KeyCoder, OcTreeKey};
 
 /// `(p - o).norm()` as OctoMap computes it: float squares summed in float,
@@ -252,7 +252,7 @@ pub(crate) fn mark_ray_free(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::insert::finish_bricks;
+    use crate::brick::finish_bricks;
     use rand::{Rng, SeedableRng};
 
     /// Bricks marked by the fused walk vs the plain traversal + `set`.
