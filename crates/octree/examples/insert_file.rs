@@ -1,6 +1,12 @@
 //! Time `insert_point_cloud` on a raw scan file (little-endian `f32`
 //! triples), for profiling: `cargo run --release --example insert_file --
 //! SCAN RES THREADS REPEATS [MAX_RANGE] [OX OY OZ]`.
+//!
+//! Besides wall time it reports CPU times, which a shared machine disturbs
+//! far less: that of the calling thread (the serial part of an insert: the
+//! workers of the pool do the parallel parts) and that of all threads of
+//! the process. On an idle machine `serial + (all - serial) / threads`
+//! is the wall time to expect, so it is printed as the "critical path".
 
 use std::time::Instant;
 
@@ -13,6 +19,31 @@ fn thread_cpu() -> f64 {
         .ok()
         .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
         .map_or(0.0, |ns| ns * 1e-9)
+}
+
+/// CPU time of each thread of this process in seconds, by thread id
+/// (Linux; empty elsewhere).
+fn threads_cpu() -> std::collections::HashMap<String, f64> {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return Default::default();
+    };
+    dir.filter_map(|e| {
+        let e = e.ok()?;
+        let s = std::fs::read_to_string(e.path().join("schedstat")).ok()?;
+        let ns = s.split_whitespace().next()?.parse::<f64>().ok()?;
+        Some((e.file_name().to_string_lossy().into_owned(), ns * 1e-9))
+    })
+    .collect()
+}
+
+/// CPU time all threads spent between two [`threads_cpu`] readings.
+fn cpu_between(
+    a: &std::collections::HashMap<String, f64>,
+    b: &std::collections::HashMap<String, f64>,
+) -> f64 {
+    b.iter()
+        .map(|(t, v)| v - a.get(t).copied().unwrap_or(0.0))
+        .sum()
 }
 
 fn main() {
@@ -42,25 +73,31 @@ fn main() {
     };
     let mut best = f64::INFINITY;
     let mut best_cpu = f64::INFINITY;
+    let mut best_all = f64::INFINITY;
     let mut nodes = 0;
     for _ in 0..repeats {
         let mut t = Octree::new(res).expect("resolution");
         t.set_threads(threads).expect("threads");
-        let (t0, c0) = (Instant::now(), thread_cpu());
+        let (t0, c0, a0) = (Instant::now(), thread_cpu(), threads_cpu());
         let s = t
             .insert_point_cloud(&pts, origin, max_range, false, false)
             .expect("insert");
         best = best.min(t0.elapsed().as_secs_f64());
         best_cpu = best_cpu.min(thread_cpu() - c0);
+        best_all = best_all.min(cpu_between(&a0, &threads_cpu()));
         nodes = s.num_nodes;
         if repeats == 1 {
             println!("{s:?}");
         }
     }
+    let path = best_cpu + (best_all - best_cpu).max(0.0) / threads.max(1) as f64;
     println!(
-        "{} points @ {res} m, {threads} thread(s): best {:.1} ms wall, {:.1} ms CPU of the calling thread, {nodes} nodes",
+        "{} points @ {res} m, {threads} thread(s): best {:.1} ms wall, CPU {:.1} ms serial \
+         (calling thread), {:.1} ms all threads, critical path {:.1} ms, {nodes} nodes",
         pts.len(),
         best * 1e3,
-        best_cpu * 1e3
+        best_cpu * 1e3,
+        best_all * 1e3,
+        path * 1e3
     );
 }

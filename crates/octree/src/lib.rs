@@ -33,6 +33,7 @@ pub mod key;
 mod query;
 mod ray;
 pub mod sensor;
+mod slots;
 mod tree;
 mod update;
 

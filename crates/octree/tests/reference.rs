@@ -301,9 +301,12 @@ proptest! {
         discretize in any::<bool>(),
         maxrange in prop::sample::select(vec![-1.0f64, 3.0, 6.5]),
         model_kind in 0u8..4,
+        threads in prop::sample::select(vec![1usize, 2, 4]),
     ) {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
         let mut fast = Octree::new(res).unwrap();
+        // with threads the batch is written as subtrees in parallel
+        fast.set_threads(threads).unwrap();
         let model = match model_kind {
             // saturates after one or two updates: many aborts and prunes
             0 => SensorModel::from_probabilities(0.97, 0.12, 0.12, 0.97, 0.5).unwrap(),
