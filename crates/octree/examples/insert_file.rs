@@ -7,6 +7,10 @@
 //! workers of the pool do the parallel parts) and that of all threads of
 //! the process. On an idle machine `serial + (all - serial) / threads`
 //! is the wall time to expect, so it is printed as the "critical path".
+//!
+//! With `WARM=N` in the environment each timed insert goes into a map that
+//! already holds `N` copies of the scan moved 0.4 m apart (as the planning
+//! cycle's map), the timed one moved on by 0.01 m per repeat.
 
 use std::time::Instant;
 
@@ -75,12 +79,29 @@ fn main() {
     let mut best_cpu = f64::INFINITY;
     let mut best_all = f64::INFINITY;
     let mut nodes = 0;
-    for _ in 0..repeats {
-        let mut t = Octree::new(res).expect("resolution");
+    let warm: usize = std::env::var("WARM").map_or(0, |s| s.parse().expect("WARM"));
+    let moved = |dx: f32| -> (Vec<[f32; 3]>, [f32; 3]) {
+        let p = pts.iter().map(|p| [p[0] + dx, p[1], p[2]]).collect();
+        (p, [origin[0] + dx, origin[1], origin[2]])
+    };
+    let mut map = Octree::new(res).expect("resolution");
+    map.set_threads(threads).expect("threads");
+    for k in 0..warm {
+        let (p, o) = moved(0.4 * k as f32);
+        map.insert_point_cloud(&p, o, max_range, false, false)
+            .expect("insert");
+    }
+    for r in 0..repeats {
+        let mut t = if warm > 0 {
+            map.clone()
+        } else {
+            Octree::new(res).expect("resolution")
+        };
         t.set_threads(threads).expect("threads");
+        let (p, o) = moved(if warm > 0 { 4.0 + 0.01 * r as f32 } else { 0.0 });
         let (t0, c0, a0) = (Instant::now(), thread_cpu(), threads_cpu());
         let s = t
-            .insert_point_cloud(&pts, origin, max_range, false, false)
+            .insert_point_cloud(&p, o, max_range, false, false)
             .expect("insert");
         best = best.min(t0.elapsed().as_secs_f64());
         best_cpu = best_cpu.min(thread_cpu() - c0);

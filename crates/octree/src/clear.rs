@@ -8,7 +8,6 @@
 //! exactly as `updateInnerOccupancy` would leave it.
 
 use crate::key::TREE_DEPTH;
-use crate::slots::Slots;
 use crate::tree::{Node, Octree, LEAF};
 use crate::OctreeError;
 
@@ -187,6 +186,5 @@ impl Octree {
         out.shrink_to_fit();
         self.nodes = out;
         self.free_heads = [u32::MAX; 9];
-        self.free_count = [0; 9];
     }
 }

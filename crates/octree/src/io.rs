@@ -11,7 +11,6 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::path::Path;
 
 use crate::key::TREE_DEPTH;
-use crate::slots::Slots;
 use crate::tree::{Node, Octree, LEAF, MAX_SLOTS};
 use crate::OctreeError;
 

@@ -33,7 +33,6 @@ pub mod key;
 mod query;
 mod ray;
 pub mod sensor;
-mod slots;
 mod tree;
 mod update;
 

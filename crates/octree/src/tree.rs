@@ -6,7 +6,6 @@ use std::sync::Arc;
 
 use crate::key::{KeyCoder, OcTreeKey, TREE_DEPTH};
 use crate::sensor::SensorModel;
-use crate::slots::Slots;
 use crate::OctreeError;
 
 /// One node: log-odds plus the arena offset of its child group. 8 bytes.
@@ -16,7 +15,7 @@ use crate::OctreeError;
 /// node with `k` children costs `k + 1` slots. Freed groups go to one free
 /// list per size and are reused.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(8))]
+#[repr(C)]
 pub(crate) struct Node {
     pub val: f32,
     /// `LEAF` or the offset of the child group header.
@@ -74,8 +73,6 @@ pub struct Octree {
     pub(crate) model: SensorModel,
     pub(crate) nodes: Vec<Node>,
     pub(crate) free_heads: [u32; 9],
-    /// Length of each free list.
-    pub(crate) free_count: [usize; 9],
     pub(crate) root_exists: bool,
     pub(crate) num_nodes: usize,
     pub(crate) threads: usize,
@@ -108,7 +105,6 @@ impl Octree {
                 child: LEAF,
             }],
             free_heads: [NONE; 9],
-            free_count: [0; 9],
             root_exists: false,
             num_nodes: 0,
             threads: 1,
@@ -191,7 +187,6 @@ impl Octree {
             child: LEAF,
         }];
         self.free_heads = [NONE; 9];
-        self.free_count = [0; 9];
         self.root_exists = false;
         self.num_nodes = 0;
     }
@@ -243,20 +238,25 @@ impl Octree {
     /// Allocate a group for `mask`; the caller fills the child slots.
     pub(crate) fn alloc_group(&mut self, mask: u8) -> usize {
         let k = mask.count_ones() as usize;
-        let g = match self.pop_free(k) {
-            Some(g) => g,
-            None => {
-                let g = self.nodes.len();
-                self.reserve_slots(k + 1);
-                self.nodes.resize(
-                    g + k + 1,
-                    Node {
-                        val: 0.0,
-                        child: LEAF,
-                    },
-                );
-                g
+        let head = self.free_heads[k];
+        let g = if head != NONE {
+            self.free_heads[k] = self.nodes[head as usize].child;
+            head as usize
+        } else {
+            let g = self.nodes.len();
+            if g + k + 1 > self.nodes.capacity() {
+                // grow by 1/4 instead of doubling to bound the slack
+                let add = (self.nodes.capacity() / 4).max(k + 1).max(64);
+                self.nodes.reserve_exact(add);
             }
+            self.nodes.resize(
+                g + k + 1,
+                Node {
+                    val: 0.0,
+                    child: LEAF,
+                },
+            );
+            g
         };
         self.nodes[g] = Node {
             val: 0.0,
@@ -265,31 +265,53 @@ impl Octree {
         g
     }
 
-    /// A freed group with `k` children, taken off its free list.
-    pub(crate) fn pop_free(&mut self, k: usize) -> Option<usize> {
-        let head = self.free_heads[k];
-        if head == NONE {
-            return None;
-        }
-        self.free_heads[k] = self.nodes[head as usize].child;
-        self.free_count[k] -= 1;
-        Some(head as usize)
-    }
-
-    /// Room for `n` more slots, growing by a quarter instead of doubling to
-    /// bound the slack.
-    pub(crate) fn reserve_slots(&mut self, n: usize) {
-        if self.nodes.len() + n > self.nodes.capacity() {
-            let add = (self.nodes.capacity() / 4).max(n).max(64);
-            self.nodes.reserve_exact(add);
-        }
-    }
-
     pub(crate) fn free_group(&mut self, g: usize) {
         let k = (self.nodes[g].child as u8).count_ones() as usize;
         self.nodes[g].child = self.free_heads[k];
         self.free_heads[k] = g as u32;
-        self.free_count[k] += 1;
+    }
+
+    /// Make node `n` have at least the children in `want` (new ones get
+    /// `fill`), moving its group if it must grow. Returns the new children.
+    pub(crate) fn ensure_children(&mut self, n: usize, want: u8, fill: Node) -> u8 {
+        let old_g = self.nodes[n].child;
+        let old = self.mask_of(n);
+        let new = old | want;
+        if new == old {
+            return 0;
+        }
+        let g = self.alloc_group(new);
+        let mut src = old_g as usize + 1;
+        let mut dst = g + 1;
+        for c in 0..8 {
+            if (new >> c) & 1 == 0 {
+                continue;
+            }
+            self.nodes[dst] = if (old >> c) & 1 == 1 {
+                src += 1;
+                self.nodes[src - 1]
+            } else {
+                fill
+            };
+            dst += 1;
+        }
+        if old_g != LEAF {
+            self.free_group(old_g as usize);
+        }
+        self.nodes[n].child = g as u32;
+        new & !old
+    }
+
+    /// Give leaf `n` 8 children carrying its value (OctoMap `expandNode`).
+    pub(crate) fn expand_node(&mut self, n: usize) {
+        let v = self.nodes[n].val;
+        let g = self.alloc_group(0xff);
+        self.nodes[g + 1..g + 9].fill(Node {
+            val: v,
+            child: LEAF,
+        });
+        self.nodes[n].child = g as u32;
+        self.num_nodes += 8;
     }
 
     /// Visit every node in pre-order (children 0..7): `(key_of_min_corner, depth, node, is_leaf)`.
@@ -373,6 +395,49 @@ impl Octree {
             log_odds: node.val,
             is_leaf: node.child == LEAF || d == TREE_DEPTH,
         })
+    }
+
+    /// `pruneNode` if collapsible, else `updateOccupancyChildren` (max of children).
+    pub(crate) fn prune_or_max(&mut self, n: usize) {
+        if !self.try_prune(n) {
+            self.set_max_child(n);
+        }
+    }
+
+    #[inline]
+    pub(crate) fn set_max_child(&mut self, n: usize) {
+        let mut m = -f32::MAX;
+        for (_, slot) in self.kids(n) {
+            let v = self.nodes[slot].val;
+            if v > m {
+                m = v;
+            }
+        }
+        self.nodes[n].val = m;
+    }
+
+    /// OctoMap `pruneNode`: collapse 8 existing, childless, equal children.
+    fn try_prune(&mut self, n: usize) -> bool {
+        let g = self.nodes[n].child;
+        if g == LEAF || self.nodes[g as usize].child as u8 != 0xff {
+            return false;
+        }
+        let base = g as usize + 1;
+        let first = self.nodes[base];
+        if first.child != LEAF {
+            return false;
+        }
+        if self.nodes[base + 1..base + 8]
+            .iter()
+            .any(|c| c.child != LEAF || c.val != first.val)
+        {
+            return false;
+        }
+        self.nodes[n].val = first.val;
+        self.free_group(g as usize);
+        self.nodes[n].child = LEAF;
+        self.num_nodes -= 8;
+        true
     }
 
     /// OctoMap `prune()`: passes from depth 15 up to 1, stopping after the

@@ -8,19 +8,8 @@
 //! not exist yet is written directly in its final, pruned form (every leaf
 //! in it gets `apply(0, hit|miss)`, so prune-or-max only depends on which
 //! leaves are present and of which kind).
-//!
-//! With threads the pass is cut into disjoint subtrees of about equal
-//! numbers of bricks: the levels above them are opened serially, the
-//! subtrees are written in parallel ([`Part`]: in place, new groups beside
-//! the arena), stitched into the arena, and the levels above get their
-//! prune-or-max step last, bottom-up. Each subtree's result depends only on
-//! its own bricks and nodes, so the tree is the same for every thread count.
-
-use rayon::prelude::*;
 
 use crate::brick::Brick;
-use crate::sensor::SensorModel;
-use crate::slots::{shared_view, Part, Slots, Written};
 use crate::tree::{Node, Octree, LEAF, MAX_SLOTS};
 use crate::OctreeError;
 
@@ -91,27 +80,6 @@ fn has(b: &Brick, f: Filt) -> bool {
 }
 
 impl<'a> Pending<'a> {
-    /// Number of bricks pending.
-    fn len(&self) -> usize {
-        match *self {
-            Pending::Bricks(bs) => bs.len(),
-            Pending::Brick(_) => 1,
-        }
-    }
-
-    /// Number of cells pending.
-    fn cells(&self) -> usize {
-        let bits = |b: &Brick| -> usize {
-            (0..8)
-                .map(|w| (b.occ[w] | b.free[w]).count_ones() as usize)
-                .sum()
-        };
-        match *self {
-            Pending::Bricks(bs) => bs.iter().map(bits).sum(),
-            Pending::Brick(b) => bits(b),
-        }
-    }
-
     fn any(&self, f: Filt) -> bool {
         match *self {
             Pending::Bricks(bs) => bs.iter().any(|b| has(b, f)),
@@ -147,28 +115,6 @@ impl<'a> Pending<'a> {
     }
 }
 
-/// Batches with fewer bricks are written serially even with threads.
-const PARALLEL_MIN_BRICKS: usize = 16;
-
-/// A subtree written by one thread in a parallel pass.
-struct Task<'p> {
-    slot: usize,
-    depth: u32,
-    created: bool,
-    p: Pending<'p>,
-    f: Filt,
-}
-
-/// The levels above the tasks, in post-order, for the last, bottom-up step.
-enum Step {
-    /// The next task's subtree.
-    Task,
-    /// A subtree where nothing can change.
-    Nothing,
-    /// Node `slot`, after its `kids` pending children.
-    Up { slot: usize, kids: usize },
-}
-
 impl Octree {
     /// Apply one batch of de-duplicated updates in a single depth-first pass.
     /// `bricks` must be sorted by code with unique codes.
@@ -191,89 +137,76 @@ impl Octree {
             self.num_nodes += 1;
             created = true;
         }
-        let (model, fresh) = (self.model, self.fresh(lazy));
-        let all = Pending::Bricks(bricks);
-        match self.pool.clone() {
-            Some(pool) if bricks.len() >= PARALLEL_MIN_BRICKS => {
-                let grain = bricks.len().div_ceil(8 * self.threads);
-                let mut tasks = Vec::new();
-                let mut steps = Vec::new();
-                let mut w = Writer::new(self, model, fresh, lazy);
-                w.plan(0, 0, created, all, Filt::ALL, grain, &mut tasks, &mut steps);
-                let touched = self.write_parts(&pool, &tasks, model, fresh, lazy);
-                self.finish_upper(&steps, touched, lazy);
-            }
-            _ => {
-                Writer::new(self, model, fresh, lazy).apply_rec(0, 0, created, all, Filt::ALL);
-            }
-        }
+        let fresh = self.fresh(lazy);
+        self.apply_rec(
+            0,
+            0,
+            created,
+            Pending::Bricks(bricks),
+            Filt::ALL,
+            fresh,
+            lazy,
+        );
         Ok(())
     }
 
-    /// Write the tasks' subtrees in parallel, then stitch what they made
-    /// into the arena; returns whether each task changed anything.
-    fn write_parts(
+    #[allow(clippy::too_many_arguments)]
+    fn apply_rec(
         &mut self,
-        pool: &rayon::ThreadPool,
-        tasks: &[Task<'_>],
-        model: SensorModel,
+        n: usize,
+        depth: u32,
+        created: bool,
+        p: Pending<'_>,
+        mut f: Filt,
         fresh: Option<Fresh>,
         lazy: bool,
-    ) -> Vec<bool> {
-        // free groups are shared out by brick count, so parts reuse them
-        let total: usize = tasks.iter().map(|t| t.p.len()).sum::<usize>().max(1);
-        let counts = self.free_count;
-        let gifts: Vec<[Vec<u32>; 9]> = tasks
-            .iter()
-            .map(|t| {
-                let want = std::array::from_fn(|k| counts[k] * t.p.len() / total);
-                self.take_free(&want)
-            })
-            .collect();
-        let view = shared_view(&mut self.nodes);
-        let done: Vec<(bool, Written)> = pool.install(|| {
-            tasks
-                .par_iter()
-                .zip(gifts)
-                .map(|(t, free)| {
-                    // room for the groups a subtree makes, to spare the reallocations
-                    let cells = t.p.cells();
-                    let room = if t.created {
-                        cells + cells / 4
-                    } else {
-                        cells / 8
-                    };
-                    let mut part = Part::new(view, free, room);
-                    let touched = Writer::new(&mut part, model, fresh, lazy)
-                        .apply_rec(t.slot, t.depth, t.created, t.p, t.f);
-                    (touched, part.finish())
-                })
-                .collect()
-        });
-        let (touched, parts): (Vec<bool>, Vec<Written>) = done.into_iter().unzip();
-        self.stitch(parts);
-        touched
-    }
-
-    /// The prune-or-max step of the levels above the tasks, bottom-up.
-    fn finish_upper(&mut self, steps: &[Step], touched: Vec<bool>, lazy: bool) {
-        let mut results = touched.into_iter();
-        let mut stack: Vec<bool> = Vec::new();
-        for step in steps {
-            let t = match *step {
-                Step::Task => results.next().unwrap_or(false),
-                Step::Nothing => false,
-                Step::Up { slot, kids } => {
-                    let at = stack.len().saturating_sub(kids);
-                    let t = stack.drain(at..).fold(false, |a, b| a | b);
-                    if t && !lazy {
-                        self.prune_or_max(slot);
-                    }
-                    t
-                }
-            };
-            stack.push(t);
+    ) -> bool {
+        if let Pending::Brick(b) = p {
+            return self.update_brick(n, created, b, f, fresh, lazy);
         }
+        if self.nodes[n].child == LEAF && !created {
+            // known (possibly pruned) leaf: updates at its clamp are no-ops;
+            // expand only if something would really change (updateNode + expandNode)
+            let v = self.nodes[n].val;
+            let f2 = Filt {
+                hit: f.hit && !self.model.saturated(v, self.model.hit),
+                miss: f.miss && !self.model.saturated(v, self.model.miss),
+            };
+            if !p.any(f2) {
+                return false;
+            }
+            f = f2;
+            self.expand_node(n);
+        }
+        let kids = p.children(depth, f);
+        let mut want = 0u8;
+        for (c, k) in kids.iter().enumerate() {
+            if k.is_some() {
+                want |= 1 << c;
+            }
+        }
+        let new = self.ensure_children(
+            n,
+            want,
+            Node {
+                val: 0.0,
+                child: LEAF,
+            },
+        );
+        self.num_nodes += new.count_ones() as usize;
+        let g = self.nodes[n].child as usize;
+        let mask = self.nodes[g].child as u8;
+        let mut touched = false;
+        for (c, sub) in kids.into_iter().enumerate() {
+            let Some(sub) = sub else { continue };
+            let ci = g + 1 + (mask & ((1u8 << c) - 1)).count_ones() as usize;
+            let cc = (new >> c) & 1 == 1;
+            touched |= self.apply_rec(ci, depth + 1, cc, sub, f, fresh, lazy);
+        }
+        if touched && !lazy {
+            self.prune_or_max(n);
+        }
+        touched
     }
 
     /// Leaf values for the build path of fresh subtrees, or `None` for
@@ -293,147 +226,6 @@ impl Octree {
             lazy,
         })
     }
-}
-
-/// The write path over any [`Slots`]: the tree itself, or one [`Part`].
-struct Writer<'s, S: Slots> {
-    s: &'s mut S,
-    model: SensorModel,
-    fresh: Option<Fresh>,
-    lazy: bool,
-}
-
-impl<'s, S: Slots> Writer<'s, S> {
-    fn new(s: &'s mut S, model: SensorModel, fresh: Option<Fresh>, lazy: bool) -> Self {
-        Writer {
-            s,
-            model,
-            fresh,
-            lazy,
-        }
-    }
-
-    /// Apply the updates `p` below node `n` at `depth` (`created`: `n` was
-    /// just made); true if anything below changed.
-    fn apply_rec(&mut self, n: usize, depth: u32, created: bool, p: Pending<'_>, f: Filt) -> bool {
-        if let Pending::Brick(b) = p {
-            return self.update_brick(n, created, b, f);
-        }
-        let Some((kids, f)) = self.open_upper(n, created, p, depth, f) else {
-            return false;
-        };
-        let (g, mask, new) = self.open_children(n, want_of(&kids));
-        let mut touched = false;
-        for (c, sub) in kids.into_iter().enumerate() {
-            let Some(sub) = sub else { continue };
-            let ci = g + 1 + (mask & ((1u8 << c) - 1)).count_ones() as usize;
-            touched |= self.apply_rec(ci, depth + 1, (new >> c) & 1 == 1, sub, f);
-        }
-        if touched && !self.lazy {
-            self.s.prune_or_max(n);
-        }
-        touched
-    }
-
-    /// `apply_rec` for the levels above subtrees of at most `grain` bricks:
-    /// those become `tasks`, and `steps` records the levels above them.
-    #[allow(clippy::too_many_arguments)]
-    fn plan<'p>(
-        &mut self,
-        n: usize,
-        depth: u32,
-        created: bool,
-        p: Pending<'p>,
-        f: Filt,
-        grain: usize,
-        tasks: &mut Vec<Task<'p>>,
-        steps: &mut Vec<Step>,
-    ) {
-        if matches!(p, Pending::Brick(_)) || p.len() <= grain {
-            tasks.push(Task {
-                slot: n,
-                depth,
-                created,
-                p,
-                f,
-            });
-            steps.push(Step::Task);
-            return;
-        }
-        let Some((kids, f)) = self.open_upper(n, created, p, depth, f) else {
-            steps.push(Step::Nothing);
-            return;
-        };
-        let (g, mask, new) = self.open_children(n, want_of(&kids));
-        let mut count = 0;
-        for (c, sub) in kids.into_iter().enumerate() {
-            let Some(sub) = sub else { continue };
-            let ci = g + 1 + (mask & ((1u8 << c) - 1)).count_ones() as usize;
-            self.plan(
-                ci,
-                depth + 1,
-                (new >> c) & 1 == 1,
-                sub,
-                f,
-                grain,
-                tasks,
-                steps,
-            );
-            count += 1;
-        }
-        steps.push(Step::Up {
-            slot: n,
-            kids: count,
-        });
-    }
-
-    /// The known-leaf step of `updateNode` above depth 13 (see
-    /// `open_node`), then the split of `p` among the children; `None`:
-    /// nothing below can change.
-    #[allow(clippy::type_complexity)]
-    fn open_upper<'p>(
-        &mut self,
-        n: usize,
-        created: bool,
-        p: Pending<'p>,
-        depth: u32,
-        mut f: Filt,
-    ) -> Option<([Option<Pending<'p>>; 8], Filt)> {
-        let node = self.s.get(n);
-        if node.child == LEAF && !created {
-            // known (possibly pruned) leaf: updates at its clamp are no-ops;
-            // expand only if something would really change (updateNode + expandNode)
-            let f2 = self.unsaturated(node.val, f);
-            if !p.any(f2) {
-                return None;
-            }
-            f = f2;
-            self.s.expand_node(n);
-        }
-        Some((p.children(depth, f), f))
-    }
-
-    /// `f` without the update kinds a known leaf of value `v` is saturated
-    /// for (the early abort of `updateNode`).
-    #[inline]
-    fn unsaturated(&self, v: f32, f: Filt) -> Filt {
-        Filt {
-            hit: f.hit && !self.model.saturated(v, self.model.hit),
-            miss: f.miss && !self.model.saturated(v, self.model.miss),
-        }
-    }
-
-    #[inline]
-    fn set_val(&mut self, n: usize, val: f32) {
-        let child = self.s.get(n).child;
-        self.s.put(n, Node { val, child });
-    }
-
-    #[inline]
-    fn set_child(&mut self, n: usize, child: u32) {
-        let val = self.s.get(n).val;
-        self.s.put(n, Node { val, child });
-    }
 
     /// The known-leaf step of `updateNode` for an inner level: a known
     /// (possibly pruned) leaf drops the update kinds it is saturated for and
@@ -448,15 +240,18 @@ impl<'s, S: Slots> Writer<'s, S> {
         any_m: bool,
         f: Filt,
     ) -> Option<Filt> {
-        let node = self.s.get(n);
-        if created || node.child != LEAF {
+        if created || self.nodes[n].child != LEAF {
             return Some(f);
         }
-        let f2 = self.unsaturated(node.val, f);
+        let v = self.nodes[n].val;
+        let f2 = Filt {
+            hit: f.hit && !self.model.saturated(v, self.model.hit),
+            miss: f.miss && !self.model.saturated(v, self.model.miss),
+        };
         if !((f2.hit && any_h) || (f2.miss && any_m)) {
             return None;
         }
-        self.s.expand_node(n);
+        self.expand_node(n);
         Some(f2)
     }
 
@@ -464,7 +259,7 @@ impl<'s, S: Slots> Writer<'s, S> {
     /// returns (group, child mask, newly created children).
     #[inline]
     fn open_children(&mut self, n: usize, want: u8) -> (usize, u8, u8) {
-        let new = self.s.ensure_children(
+        let new = self.ensure_children(
             n,
             want,
             Node {
@@ -472,16 +267,24 @@ impl<'s, S: Slots> Writer<'s, S> {
                 child: LEAF,
             },
         );
-        self.s.count((new.count_ones() as usize) as isize);
-        let g = self.s.get(n).child as usize;
-        (g, self.s.get(g).child as u8, new)
+        self.num_nodes += new.count_ones() as usize;
+        let g = self.nodes[n].child as usize;
+        (g, self.nodes[g].child as u8, new)
     }
 
     /// Apply a brick's updates below depth-13 node `n` (the three lowest
     /// levels without the generic recursion; same steps as `apply_rec`).
-    fn update_brick(&mut self, n: usize, created: bool, b: &Brick, f: Filt) -> bool {
+    fn update_brick(
+        &mut self,
+        n: usize,
+        created: bool,
+        b: &Brick,
+        f: Filt,
+        fresh: Option<Fresh>,
+        lazy: bool,
+    ) -> bool {
         if created {
-            if let Some(fr) = self.fresh {
+            if let Some(fr) = fresh {
                 if self.build_brick(n, b, f, fr) {
                     return true;
                 }
@@ -509,21 +312,30 @@ impl<'s, S: Slots> Writer<'s, S> {
                 continue;
             }
             let ci = g + 1 + (mask & ((1u8 << w) - 1)).count_ones() as usize;
-            touched |= self.update_word(ci, (new >> w) & 1 == 1, h[w], m[w], f);
+            touched |= self.update_word(ci, (new >> w) & 1 == 1, h[w], m[w], f, fresh, lazy);
         }
-        if touched && !self.lazy {
-            self.s.prune_or_max(n);
+        if touched && !lazy {
+            self.prune_or_max(n);
         }
         touched
     }
 
     /// Depth-14 node `n`: leaves `h` (hits) and `m` (misses), bit `8 j + c`
     /// = grandchild `j`, leaf `c`. Like `Pending::Word`, not filtered by `f`.
-    fn update_word(&mut self, n: usize, created: bool, h: u64, m: u64, f: Filt) -> bool {
+    #[allow(clippy::too_many_arguments)]
+    fn update_word(
+        &mut self,
+        n: usize,
+        created: bool,
+        h: u64,
+        m: u64,
+        f: Filt,
+        fresh: Option<Fresh>,
+        lazy: bool,
+    ) -> bool {
         if created {
-            if let Some(fr) = self.fresh {
-                let added = self.build_word(n, h, m, fr);
-                self.s.count(added as isize);
+            if let Some(fr) = fresh {
+                self.num_nodes += self.build_word(n, h, m, fr);
                 return true;
             }
         }
@@ -544,21 +356,30 @@ impl<'s, S: Slots> Writer<'s, S> {
             }
             let ci = g + 1 + (mask & ((1u8 << j) - 1)).count_ones() as usize;
             let (hb, mb) = ((h >> (8 * j)) as u8, (m >> (8 * j)) as u8);
-            touched |= self.update_byte(ci, (new >> j) & 1 == 1, hb, mb, f);
+            touched |= self.update_byte(ci, (new >> j) & 1 == 1, hb, mb, f, fresh, lazy);
         }
-        if touched && !self.lazy {
-            self.s.prune_or_max(n);
+        if touched && !lazy {
+            self.prune_or_max(n);
         }
         touched
     }
 
     /// Depth-15 node `n` with leaf bits `h` (hits) and `m` (misses); the
     /// leaves get `updateNodeLogOdds` unless a known leaf is saturated.
-    fn update_byte(&mut self, n: usize, created: bool, h: u8, m: u8, f: Filt) -> bool {
+    #[allow(clippy::too_many_arguments)]
+    fn update_byte(
+        &mut self,
+        n: usize,
+        created: bool,
+        h: u8,
+        m: u8,
+        f: Filt,
+        fresh: Option<Fresh>,
+        lazy: bool,
+    ) -> bool {
         if created {
-            if let Some(fr) = self.fresh {
-                let added = self.build_byte(n, h, m, fr);
-                self.s.count(added as isize);
+            if let Some(fr) = fresh {
+                self.num_nodes += self.build_byte(n, h, m, fr);
                 return true;
             }
         }
@@ -578,15 +399,15 @@ impl<'s, S: Slots> Writer<'s, S> {
             } else {
                 self.model.miss
             };
-            let v = self.s.get(ci).val;
+            let v = self.nodes[ci].val;
             if (new >> c) & 1 == 0 && self.model.saturated(v, u) {
                 continue;
             }
-            self.set_val(ci, self.model.apply(v, u));
+            self.nodes[ci].val = self.model.apply(v, u);
             touched = true;
         }
-        if touched && !self.lazy {
-            self.s.prune_or_max(n);
+        if touched && !lazy {
+            self.prune_or_max(n);
         }
         touched
     }
@@ -610,7 +431,7 @@ impl<'s, S: Slots> Writer<'s, S> {
         }
         let all_full = occ.iter().zip(&free).all(|(h, m)| (h | m) == u64::MAX);
         if !fr.lazy {
-            self.set_val(n, fr.val(any_h, any_m));
+            self.nodes[n].val = fr.val(any_h, any_m);
             if all_full && (!any_h || !any_m || fr.uni) {
                 return true;
             }
@@ -622,8 +443,8 @@ impl<'s, S: Slots> Writer<'s, S> {
             }
         }
         let mut added = wmask.count_ones() as usize;
-        let g = self.s.alloc(wmask);
-        self.set_child(n, g as u32);
+        let g = self.alloc_group(wmask);
+        self.nodes[n].child = g as u32;
         let mut slot = g + 1;
         for w in 0..8 {
             if occ[w] | free[w] != 0 {
@@ -631,7 +452,7 @@ impl<'s, S: Slots> Writer<'s, S> {
                 slot += 1;
             }
         }
-        self.s.count((added) as isize);
+        self.num_nodes += added;
         true
     }
 
@@ -640,7 +461,7 @@ impl<'s, S: Slots> Writer<'s, S> {
     fn build_word(&mut self, n: usize, h: u64, m: u64, fr: Fresh) -> usize {
         let val = if fr.lazy { 0.0 } else { fr.val(h != 0, m != 0) };
         if fr.pruned(h, m, u64::MAX) {
-            self.s.put(n, Node { val, child: LEAF });
+            self.nodes[n] = Node { val, child: LEAF };
             return 0;
         }
         let mut bmask = 0u8;
@@ -650,14 +471,11 @@ impl<'s, S: Slots> Writer<'s, S> {
             }
         }
         let mut added = bmask.count_ones() as usize;
-        let g = self.s.alloc(bmask);
-        self.s.put(
-            n,
-            Node {
-                val,
-                child: g as u32,
-            },
-        );
+        let g = self.alloc_group(bmask);
+        self.nodes[n] = Node {
+            val,
+            child: g as u32,
+        };
         let mut slot = g + 1;
         for j in 0..8 {
             let (hb, mb) = ((h >> (8 * j)) as u8, (m >> (8 * j)) as u8);
@@ -674,42 +492,25 @@ impl<'s, S: Slots> Writer<'s, S> {
     fn build_byte(&mut self, n: usize, h: u8, m: u8, fr: Fresh) -> usize {
         let val = if fr.lazy { 0.0 } else { fr.val(h != 0, m != 0) };
         if fr.pruned(h as u64, m as u64, 0xff) {
-            self.s.put(n, Node { val, child: LEAF });
+            self.nodes[n] = Node { val, child: LEAF };
             return 0;
         }
         let lmask = h | m;
-        let g = self.s.alloc(lmask);
-        self.s.put(
-            n,
-            Node {
-                val,
-                child: g as u32,
-            },
-        );
+        let g = self.alloc_group(lmask);
+        self.nodes[n] = Node {
+            val,
+            child: g as u32,
+        };
         let mut slot = g + 1;
         for c in 0..8 {
             if (lmask >> c) & 1 == 1 {
-                self.s.put(
-                    slot,
-                    Node {
-                        val: if (h >> c) & 1 == 1 { fr.vh } else { fr.vm },
-                        child: LEAF,
-                    },
-                );
+                self.nodes[slot] = Node {
+                    val: if (h >> c) & 1 == 1 { fr.vh } else { fr.vm },
+                    child: LEAF,
+                };
                 slot += 1;
             }
         }
         lmask.count_ones() as usize
     }
-}
-
-/// The child mask of the children that have updates pending.
-fn want_of(kids: &[Option<Pending<'_>>; 8]) -> u8 {
-    let mut want = 0u8;
-    for (c, k) in kids.iter().enumerate() {
-        if k.is_some() {
-            want |= 1 << c;
-        }
-    }
-    want
 }
