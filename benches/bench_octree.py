@@ -11,6 +11,10 @@ from nearby poses. Queries: classes of 1 M points (OctoMap's batched ``getLabels
 export: a 256 x 256 x 32 window vs filling the same grid from OctoMap's bounding-box leaf
 iterator. Targets (issue 14): >= 50x at 0.1 m and >= 25x at 0.2 m on one thread for both
 scans, two threads >= 1.7x one thread, <= 16 bytes per node, the cycle's insert <= 25 ms.
+
+Wall-clock scaling means little on a loaded machine, so two threads are also compared by CPU
+critical path: the calling thread's CPU time (the serial parts of an insert) plus the rest of
+the process's CPU time shared among the threads, the wall time an idle machine would give.
 """
 
 from __future__ import annotations
@@ -59,14 +63,20 @@ def insert_rows(label: str, points: np.ndarray, origin, res: float, repeats: int
     best = {"octomap": [math.inf, math.inf], "ours 1": [math.inf, math.inf],
             "ours 2": [math.inf, math.inf]}  # fmt: skip
     trees = {}
+    path = {"ours 1": math.inf, "ours 2": math.inf}  # CPU critical path of an insert
     for _ in range(repeats):  # interleaved, so load changes hit every contender alike
         for name in best:
             if name == "octomap":
                 tree = octomap.OcTree(res)
                 cpu, wall, _ = timed(lambda t=tree: t.insertPointCloud(p64, o64))
             else:
-                tree = op.Octree(res, threads=int(name.split()[1]))
+                threads = int(name.split()[1])
+                tree = op.Octree(res, threads=threads)
+                serial = time.thread_time()
                 cpu, wall, _ = timed(lambda t=tree: t.insert_point_cloud(points, origin))
+                # the calling thread runs the serial parts, the pool's workers the rest
+                serial = time.thread_time() - serial
+                path[name] = min(path[name], serial + max(cpu - serial, 0.0) / threads)
             best[name] = [min(best[name][0], cpu), min(best[name][1], wall)]
             trees[name] = tree
     om = trees["octomap"]
@@ -79,7 +89,7 @@ def insert_rows(label: str, points: np.ndarray, origin, res: float, repeats: int
         task = f"insert {label} ({len(points)} pts) @ {res} m, "
         task += "OctoMap" if name == "octomap" else f"ours {name.split()[1]} thread(s)"
         rows.append((task, cpu, wall, base_cpu / cpu, base_wall / wall))
-    scaling = best["ours 1"][1] / best["ours 2"][1]
+    scaling = (best["ours 1"][1] / best["ours 2"][1], path["ours 1"] / path["ours 2"])
     memory = (
         trees["ours 1"].memory_bytes() / trees["ours 1"].num_nodes(),
         om.memoryUsage() / om.size(),
@@ -87,9 +97,18 @@ def insert_rows(label: str, points: np.ndarray, origin, res: float, repeats: int
     return rows, scaling, memory, trees["ours 1"], om
 
 
+def critical(fn, threads: int):
+    """``timed(fn)`` plus the CPU critical path (see the module docs), in seconds."""
+    serial = time.thread_time()
+    cpu, wall, _ = timed(fn)
+    serial = time.thread_time() - serial
+    return cpu, wall, serial + max(cpu - serial, 0.0) / threads
+
+
 def cycle_insert_ms(points: np.ndarray, repeats: int = 15) -> dict[str, float]:
-    """The planning cycle's insert (0.1 m, max_range 20, two threads): median wall and CPU
-    (both threads) ms into a fresh tree and into a map already holding ten nearby scans."""
+    """The planning cycle's insert (0.1 m, max_range 20, two threads): median wall, CPU (both
+    threads) and CPU critical path in ms, into a fresh tree and into a map already holding ten
+    nearby scans."""
 
     def moved(dx: float, dy: float) -> tuple[np.ndarray, tuple[float, ...]]:
         shift = np.array([dx, dy, 0.0], np.float32)
@@ -98,20 +117,23 @@ def cycle_insert_ms(points: np.ndarray, repeats: int = 15) -> dict[str, float]:
     fresh = []
     for _ in range(repeats):
         tree = op.Octree(0.1, threads=2)
-        fresh.append(timed(lambda t=tree: t.insert_point_cloud(points, STREET_ORIGIN, 20.0)))
+        fresh.append(critical(lambda t=tree: t.insert_point_cloud(points, STREET_ORIGIN, 20.0), 2))
     tree = op.Octree(0.1, threads=2)
     for k in range(10):
         tree.insert_point_cloud(*moved(0.4 * k, 0.05 * k), 20.0)
     warm = []
     for k in range(repeats):
         scan = moved(4.0 + 0.01 * k, 0.5)
-        warm.append(timed(lambda s=scan: tree.insert_point_cloud(*s, 20.0)))
+        warm.append(critical(lambda s=scan: tree.insert_point_cloud(*s, 20.0), 2))
 
     def med(runs: list, i: int) -> float:
         return statistics.median(r[i] for r in runs) * 1e3
 
-    return {"fresh wall": med(fresh, 1), "fresh cpu": med(fresh, 0),
-            "warm wall": med(warm, 1), "warm cpu": med(warm, 0)}  # fmt: skip
+    out = {}
+    for name, runs in (("fresh", fresh), ("warm", warm)):
+        for i, kind in enumerate(("cpu", "wall", "path")):
+            out[f"{name} {kind}"] = med(runs, i)
+    return out
 
 
 def clear_outside_note(points: np.ndarray) -> str:
@@ -160,7 +182,8 @@ def main() -> str:
             )
             for task, cpu, wall, s_cpu, s_wall in rows:
                 lines.append(f"| {task} | {cpu:.3f} | {wall:.3f} | {s_cpu:.1f}x | {s_wall:.1f}x |")
-            notes.append(f"{label} @ {res} m: two threads {scaling:.2f}x one thread (wall); "
+            notes.append(f"{label} @ {res} m: two threads {scaling[0]:.2f}x one thread (wall), "
+                         f"{scaling[1]:.2f}x by CPU critical path; "
                          f"bytes per node ours {ours_b:.1f}, OctoMap {om_b:.1f} "
                          f"({ours.num_nodes()} nodes)")  # fmt: skip
             if label == "street" and res == 0.1:
@@ -168,8 +191,9 @@ def main() -> str:
     c = cycle_insert_ms(street)
     notes.append(f"planning cycle: street scan ({len(street)} pts) @ 0.1 m, max_range 20, "
                  f"2 threads (target 25 ms): into a fresh tree {c['fresh wall']:.1f} ms wall, "
-                 f"{c['fresh cpu']:.1f} ms CPU; into a map of ten earlier scans "
-                 f"{c['warm wall']:.1f} ms wall, {c['warm cpu']:.1f} ms CPU (medians)")  # fmt: skip
+                 f"{c['fresh cpu']:.1f} ms CPU, {c['fresh path']:.1f} ms CPU critical path; into "
+                 f"a map of ten earlier scans {c['warm wall']:.1f} ms wall, {c['warm cpu']:.1f} "
+                 f"ms CPU, {c['warm path']:.1f} ms critical path (medians)")  # fmt: skip
     notes.append(clear_outside_note(street))
     ours, om = street_tree, street_om
 
