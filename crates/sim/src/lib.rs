@@ -3,9 +3,11 @@
 //! real robot's sensor, a Hesai Pandar40P, and its skid-steer base. Pure Rust; the Python
 //! binding and the recording format live elsewhere.
 //!
-//! * [`scene`] — scene families (streets, indoor, outdoor) generated from a seed and a few
-//!   [`SceneParams`]; static obstacles on and beside a reference [`Route`]; a ground plane,
-//!   walls, oriented boxes and cylinders ([`geometry`]) in a uniform 2-D grid ([`grid`]).
+//! * [`scene`] — the scene model: static obstacles on and beside a reference [`Route`], moving
+//!   actors, a ground plane, walls, oriented boxes and cylinders ([`geometry`]) in a uniform
+//!   2-D grid ([`grid`]), and its ray, clearance and collision queries.
+//! * `generate` (private) — the scene families (streets, indoor, outdoor) generated from a
+//!   seed and a few [`SceneParams`], one file per family.
 //! * [`actors`] — pedestrians and cars on paths, their pose a pure function of time.
 //! * [`lidar`] — the Pandar40P beam model from a [`octopath_lidar::Calibration`], parallel ray
 //!   casting identical to serial, points in the REP-103 sensor frame.
@@ -43,6 +45,7 @@
 pub mod actors;
 mod error;
 pub mod expert;
+mod generate;
 pub mod geometry;
 pub mod grid;
 pub mod lidar;
