@@ -23,6 +23,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from octopath._core import Simulator
+from octopath.atomic import write_atomic
 
 RATE_HZ = 10.0
 
@@ -144,11 +145,8 @@ def top_view(
     ax.set_ylabel("y (m)")
     ax.set_title(f"{scene['family']} / {scene['route_shape']}, seed {scene['seed']}")
     ax.legend(loc="upper right", fontsize=7)
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, format="png")
+    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png"))
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def draw_scene(ax: Any, scene: dict[str, Any]) -> None:
@@ -257,9 +255,7 @@ def _finished(folder: Path, sim: Simulator, seed: int) -> dict[str, Any] | None:
 
 def _write_json(path: Path, value: Any) -> None:
     """Writes JSON atomically (a temporary file renamed into place)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(value, indent=2) + "\n")
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(value, indent=2) + "\n")
 
 
 _REBUILD = ("route_shape", "duration", "obstacle_density", "on_route_fraction", "actor_count",

@@ -39,6 +39,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from octopath.atomic import write_atomic
 from octopath.data.inputs import DatasetConfig, rotation, route_points, sensor_to_world
 from octopath.grid import world_to_ego
 
@@ -194,9 +195,10 @@ def _shard(args: tuple[str, str, dict[str, Any], str]) -> tuple[str, int, int]:
         "motion": pl.Series(s["motion"], dtype=pl.Array(pl.Float64, 2)),
     })  # fmt: skip
     meta = {"format": FORMAT, "version": VERSION, "config": cfg_dict, "split": split}
-    tmp = Path(shard_path).with_name(f".{Path(shard_path).name}.tmp")
-    df.write_parquet(tmp, metadata={"octopath": json.dumps(meta, sort_keys=True)})
-    os.replace(tmp, shard_path)
+    write_atomic(
+        shard_path,
+        lambda tmp: df.write_parquet(tmp, metadata={"octopath": json.dumps(meta, sort_keys=True)}),
+    )
     return Path(rec_path).name, n, int(s["clamped"].sum())
 
 
@@ -261,9 +263,7 @@ def build_dataset(
         clamped += int(df["clamped"].sum())
     manifest = {"format": FORMAT, "version": VERSION, "config": cfg_dict, "splits": splits,
                 "samples": counts, "clamped_labels": clamped}  # fmt: skip
-    tmp = out / ".dataset.json.tmp"
-    tmp.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-    os.replace(tmp, manifest_path)
+    write_atomic(manifest_path, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
     return manifest
 
 

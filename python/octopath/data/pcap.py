@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import BinaryIO, Iterable, Iterator
 
+from octopath.atomic import write_atomic
 from octopath.errors import FormatError
 
 PANDAR_PORT = 2368
@@ -211,15 +212,12 @@ def write_pcap(
     dst: str = "255.255.255.255",
 ) -> None:
     """Writes UDP payloads as an Ethernet/IPv4 pcap (microsecond stamps), atomically."""
-    import tempfile
 
     def ip(a: str) -> bytes:
         return bytes(int(x) for x in a.split("."))
 
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
             f.write(struct.pack("<IHHiIII", 0xA1B2C3D4, 2, 4, 0, 0, 65535, _ETHERNET))
             for ident, (t, payload) in enumerate(payloads):
                 udp = struct.pack("!HHHH", 10000, port, 8 + len(payload), 0) + payload
@@ -233,7 +231,5 @@ def write_pcap(
                 sec = int(t)
                 usec = min(round((t - sec) * 1e6), 999_999)
                 f.write(struct.pack("<4I", sec, usec, len(frame), len(frame)) + frame)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    write_atomic(path, write)

@@ -10,13 +10,13 @@ records (``binary``). ``binary_compressed`` (LZF) is refused with a clear error.
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 
+from octopath.atomic import write_atomic
 from octopath.errors import FormatError
 
 _MAX_HEADER = 1 << 16
@@ -268,17 +268,4 @@ def write_pcd(
                 values += [repr(float(x)) if v.dtype.kind == "f" else str(int(x)) for x in v]
             lines.append(" ".join(values))
         body = ("\n".join(lines) + ("\n" if lines else "")).encode("ascii")
-    _atomic_write(path, header.encode("ascii") + body)
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    """Writes ``data`` to a temporary file beside ``path``, then renames it into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, header.encode("ascii") + body)

@@ -12,12 +12,12 @@ the paper's error figure), the learning curves, the ablation and trajectories ov
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from octopath.atomic import write_atomic
 from octopath.evaluate.methods import COLORS, METHODS
 from octopath.evaluate.metrics import trajectory_metrics
 
@@ -32,10 +32,8 @@ def _plt() -> Any:
 
 
 def _save(fig: Any, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight"))
     _plt().close(fig)
-    os.replace(tmp, path)
 
 
 def method_metrics(
@@ -412,7 +410,7 @@ def write(
         lines += ["", "![ablation](ablation.png)", ""]
     lines += ["## Wall time per stage", "", "| stage | seconds |", "|---|---|"]
     lines += [f"| {k} | {v:.0f} |" for k, v in stages.items()] + [""]
-    (folder / "report.md").write_text("\n".join(lines) + "\n")
+    write_atomic(folder / "report.md", "\n".join(lines) + "\n")
     results = {
         "per_setting": per_setting,
         "per_group": per_group,
@@ -425,7 +423,7 @@ def write(
         "closed_loop": closed_summary,
         "closed_loop_drives": [] if closed is None else closed["drives"],
     }
-    (folder / "results.json").write_text(json.dumps(results, indent=2, default=float) + "\n")
+    write_atomic(folder / "results.json", json.dumps(results, indent=2, default=float) + "\n")
     return results
 
 

@@ -31,6 +31,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from octopath.atomic import write_atomic
 from octopath.nn.model import OctoPathNet
 from octopath.nn.train import load_model
 
@@ -299,21 +300,22 @@ def _export(module: nn.Module, args: tuple, path: Path, inputs: list[str], outpu
             dynamic: dict[str, dict[int, str]], props: dict[str, str]) -> None:  # fmt: skip
     import onnx
 
-    tmp = path.with_name(f".{path.name}.tmp")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        torch.onnx.export(module, args, str(tmp), input_names=inputs, output_names=outputs,
-                          dynamic_axes=dynamic, opset_version=OPSET, dynamo=False,
-                          do_constant_folding=True)  # fmt: skip
-    model = onnx.load(str(tmp))
-    model.ir_version = min(model.ir_version, IR_VERSION)
-    del model.metadata_props[:]
-    for k, v in props.items():
-        entry = model.metadata_props.add()
-        entry.key, entry.value = k, v
-    onnx.save(model, str(tmp))
-    os.replace(tmp, path)
-    (path.with_suffix(".json")).write_text(json.dumps(props, indent=2, sort_keys=True) + "\n")
+    def write(tmp: Path) -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            torch.onnx.export(module, args, str(tmp), input_names=inputs, output_names=outputs,
+                              dynamic_axes=dynamic, opset_version=OPSET, dynamo=False,
+                              do_constant_folding=True)  # fmt: skip
+        model = onnx.load(str(tmp))
+        model.ir_version = min(model.ir_version, IR_VERSION)
+        del model.metadata_props[:]
+        for k, v in props.items():
+            entry = model.metadata_props.add()
+            entry.key, entry.value = k, v
+        onnx.save(model, str(tmp))
+
+    write_atomic(path, write)
+    write_atomic(path.with_suffix(".json"), json.dumps(props, indent=2, sort_keys=True) + "\n")
 
 
 def check_graph(path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -394,13 +396,6 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
              if n.op_type == "MatMul" and _part(n.name) in parts]  # fmt: skip
     if not nodes:
         raise ValueError(f"{src}: no MatMul of {parts} to quantise (not an unrolled graph?)")
-    tmp = dst.with_name(f".{dst.name}.tmp")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        quantize_dynamic(str(src), str(tmp), op_types_to_quantize=["MatMul"], per_channel=True,
-                         weight_type=QuantType.QUInt8 if u8 else QuantType.QInt8,
-                         nodes_to_quantize=nodes)  # fmt: skip
-    model = onnx.load(str(tmp))
     props = {p.key: p.value for p in onnx.load(str(src), load_external_data=False).metadata_props}
     props.update(
         form=f"{props['form']}_int8",
@@ -408,14 +403,24 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
         weights="uint8" if u8 else "int8",
         quantised=",".join(parts),
     )
-    model.ir_version = min(model.ir_version, IR_VERSION)
-    del model.metadata_props[:]
-    for k, v in props.items():
-        entry = model.metadata_props.add()
-        entry.key, entry.value = k, v
-    onnx.save(model, str(tmp))
-    os.replace(tmp, dst)
-    dst.with_suffix(".json").write_text(json.dumps(props, indent=2, sort_keys=True) + "\n")
+
+    def write(tmp: Path) -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            quantize_dynamic(str(src), str(tmp), op_types_to_quantize=["MatMul"],
+                             per_channel=True,
+                             weight_type=QuantType.QUInt8 if u8 else QuantType.QInt8,
+                             nodes_to_quantize=nodes)  # fmt: skip
+        model = onnx.load(str(tmp))
+        model.ir_version = min(model.ir_version, IR_VERSION)
+        del model.metadata_props[:]
+        for k, v in props.items():
+            entry = model.metadata_props.add()
+            entry.key, entry.value = k, v
+        onnx.save(model, str(tmp))
+
+    write_atomic(dst, write)
+    write_atomic(dst.with_suffix(".json"), json.dumps(props, indent=2, sort_keys=True) + "\n")
 
 
 def export(model_path: str | os.PathLike[str], out: str | os.PathLike[str],
@@ -463,7 +468,7 @@ def export(model_path: str | os.PathLike[str], out: str | os.PathLike[str],
             report[f"{name}_int8"] = check_graph(out / f"{name}_int8.onnx")
     bundle = {"format": FORMAT, "version": VERSION, "forms": {k: f"{k}.onnx" for k in report},
               "metadata": metadata(meta, "bundle")}  # fmt: skip
-    (out / "bundle.json").write_text(json.dumps(bundle, indent=2, sort_keys=True) + "\n")
+    write_atomic(out / "bundle.json", json.dumps(bundle, indent=2, sort_keys=True) + "\n")
     return report
 
 
