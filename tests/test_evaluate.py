@@ -99,7 +99,7 @@ def test_configs_load_and_refuse_typos():
         cfg = load_config(name)
         assert [s.name for s in cfg.settings] == ["streets", "indoor", "outdoor"]
     d = load_config("demo").to_dict()
-    with pytest.raises(ValueError, match="unknown keys"):
+    with pytest.raises(ValueError, match=r"config\.epochz: unknown key"):
         config_from_dict({**d, "epochz": 3})
     bad = dict(d)
     bad["settings"] = [{**d["settings"][0], "family": "moon"}]
@@ -143,7 +143,7 @@ def test_tiny_experiment_end_to_end(tmp_path, capsys):
 
     if default_calibration() is None:
         pytest.skip("the Pandar40P calibration next to the repository is absent")
-    from .drives import write_drive
+    from octopath.testing.drives import write_drive
 
     write_drive(tmp_path / "drive-a", 3)  # a recorded (not simulated) drive, as from a bag
     tiny = {**TINY, "recordings": {"corridor": [str(tmp_path / "drive-a")]}}

@@ -319,21 +319,21 @@ def _with(path: str, value: object) -> dict:
 @pytest.mark.parametrize(
     ("path", "value", "where"),
     [
-        ("hybrid_astar.time_budgt", 1.0, "config.hybrid_astar"),
+        ("hybrid_astar.time_budgt", 1.0, "config.hybrid_astar.time_budgt: unknown key"),
         ("hybrid_astar.heading_bins", 0, "config.hybrid_astar"),
-        ("rrt.max_iteratons", 10, "config.rrt"),
+        ("rrt.max_iteratons", 10, "config.rrt.max_iteratons: unknown key"),
         ("rrt.seed", 3, "config.rrt.seed"),
-        ("dataset.grid.rows", 2.5, "config.dataset.grid: GridSpec.rows"),
-        ("dataset.resolutoin", 0.1, "config.dataset: unknown keys"),
-        ("dataset.splits", [math.nan, 0.5, 0.5], "config.dataset: DatasetConfig.splits"),
-        ("octopath.epochs", -1, "config.octopath: TrainConfig.epochs"),
-        ("octopath.model.hiden", 16, "config.octopath.model: unknown keys"),
-        ("octopath.model.rows", 16, "config.octopath.model: .'rows'. come from the dataset"),
+        ("dataset.grid.rows", 2.5, "config.dataset.grid.rows must be a whole number"),
+        ("dataset.resolutoin", 0.1, "config.dataset.resolutoin: unknown key"),
+        ("dataset.splits", [math.nan, 0.5, 0.5], r"config.dataset.splits\[0\] must be finite"),
+        ("octopath.epochs", -1, "config.octopath.epochs must be >= 1"),
+        ("octopath.model.hiden", 16, "config.octopath.model.hiden: unknown key"),
+        ("octopath.model.rows", 16, "config.octopath.model.rows: comes from the dataset"),
         ("octopath.mirror", True, "config.octopath.mirror"),
-        ("regression.model.dropout", 1.5, "config.regression.model: ModelConfig.dropout"),
-        ("heatmap.model.depth", 2, "config.heatmap.model: unknown keys"),
-        ("heatmap.lr", "fast", "config.heatmap: TrainConfig.lr"),
-        ("ablation.models[1].cell", "rnn", r"config.ablation.models\[1\]: ModelConfig.cell"),
+        ("regression.model.dropout", 1.5, "config.regression.model.dropout must be < 1"),
+        ("heatmap.model.depth", 2, "config.heatmap.model.depth: unknown key"),
+        ("heatmap.lr", "fast", "config.heatmap.lr must be a number"),
+        ("ablation.models[1].cell", "rnn", r"config.ablation.models\[1\].cell must be 'lstm'"),
         ("ablation.resolutions", [0.0], r"config.ablation.resolutions\[0\]"),
         ("ablation.epochs", 0, "config.ablation.epochs"),
         ("settings[0].train.circle", -1, r"config.settings\[0\]"),
@@ -344,11 +344,10 @@ def _with(path: str, value: object) -> dict:
     ],
 )
 def test_evaluate_config_checks_every_section_before_any_work(tmp_path: Path, path, value, where):
-    """A typo or a bad value anywhere fails at load time with its key path; ``run`` then does
-    nothing (no folder is made)."""
+    """A typo or a bad value anywhere fails with its key path when the config is made, at
+    load time or in code, so no work (and no run folder) can start from it."""
     pytest.importorskip("torch")
     from octopath.evaluate.config import ExperimentConfig, config_from_dict, load_config
-    from octopath.evaluate.experiment import run
 
     assert isinstance(config_from_dict(TINY), ExperimentConfig)
     bad = _with(path, value)
@@ -357,10 +356,9 @@ def test_evaluate_config_checks_every_section_before_any_work(tmp_path: Path, pa
         load_config(tmp_path / "bad.json")
     section = path.split(".")[0].split("[")[0]
     if section in ("hybrid_astar", "rrt", "dataset", "octopath", "regression", "heatmap"):
-        cfg = dataclasses.replace(config_from_dict(TINY), **{section: bad[section]})
-        with pytest.raises(ValueError, match=where.split(":")[0]):
-            run(cfg, tmp_path / "run", show=False)
-        assert not (tmp_path / "run").exists()
+        # a config made in code is checked as it is made, so run() is never reached
+        with pytest.raises(ValueError, match=where):
+            dataclasses.replace(config_from_dict(TINY), **{section: bad[section]})
 
 
 def test_builtin_configs_pass_the_checks():

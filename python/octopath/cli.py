@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
 import traceback
+from dataclasses import MISSING, fields
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Callable, Sequence
 
 import octopath
+from octopath.data.inputs import DatasetConfig
+from octopath.evaluate.config import ExperimentConfig
+from octopath.grid import GridSpec
+from octopath.nn.config import ModelConfig, TrainConfig
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -60,28 +66,36 @@ def _inspect(args: argparse.Namespace) -> int:
     return 0
 
 
-def _dataset(args: argparse.Namespace) -> int:
-    from octopath.data.dataset import DatasetConfig, build_dataset
-    from octopath.grid import GridSpec
-
+def dataset_config(args: argparse.Namespace) -> DatasetConfig:
+    """The :class:`~octopath.data.inputs.DatasetConfig` of ``octopath dataset``'s arguments."""
     grid = GridSpec(cell=args.cell, rows=args.rows, cols=args.cols, x_min=args.x_min,
                     y_min=args.y_min)  # fmt: skip
-    cfg = DatasetConfig(grid=grid, resolution=args.resolution, tau_in=args.tau_in,
-                        tau_out=args.tau_out, dt=args.dt, seed=args.seed)  # fmt: skip
-    manifest = build_dataset(args.recordings, args.out, cfg, workers=args.workers)
+    return DatasetConfig(grid=grid, resolution=args.resolution, tau_in=args.tau_in,
+                         tau_out=args.tau_out, dt=args.dt, seed=args.seed)  # fmt: skip
+
+
+def _dataset(args: argparse.Namespace) -> int:
+    from octopath.data.dataset import build_dataset
+
+    manifest = build_dataset(args.recordings, args.out, dataset_config(args), workers=args.workers)
     print(f"wrote {args.out}: samples {manifest['samples']}, "
           f"{manifest['clamped_labels']} labels clamped into the grid")  # fmt: skip
     return 0
 
 
-def _train(args: argparse.Namespace) -> int:
-    from octopath.nn.train import TrainConfig, train
-
+def train_config(args: argparse.Namespace) -> TrainConfig:
+    """The :class:`~octopath.nn.config.TrainConfig` of ``octopath train``'s arguments (the
+    model's sizes come from the dataset)."""
     model = {"hidden": args.hidden, "layers": args.layers, "cell": args.cell}
-    cfg = TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
-                      patience=args.patience, seed=args.seed, threads=args.threads,
-                      model=model)  # fmt: skip
-    summary = train(args.dataset, args.out, cfg)
+    return TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
+                       patience=args.patience, seed=args.seed, threads=args.threads,
+                       model=model)  # fmt: skip
+
+
+def _train(args: argparse.Namespace) -> int:
+    from octopath.nn.train import train
+
+    summary = train(args.dataset, args.out, train_config(args))
     print(f"best epoch {summary['best_epoch']}: validation NLL {summary['best_val_nll']:.3f}; "
           f"wrote {args.out}/model.pt and learning_curve.png")  # fmt: skip
     return 0
@@ -173,8 +187,20 @@ def _convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def default(owner: type | Callable[..., Any], name: str) -> Any:
+    """The default of field ``name`` of the dataclass ``owner`` (or of its parameter, for a
+    function): the command line's defaults are those of what it feeds, never repeated here."""
+    if not isinstance(owner, type):
+        return inspect.signature(owner).parameters[name].default
+    f = next(f for f in fields(owner) if f.name == name)
+    return f.default_factory() if f.default is MISSING else f.default  # type: ignore[misc]
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``octopath``."""
+    from octopath.latency import bench_latency
+    from octopath.sim import simulate
+
     parser = argparse.ArgumentParser(
         prog="octopath",
         description="OctoPath: learned local trajectory planning for mobile robots.",
@@ -222,46 +248,52 @@ def build_parser() -> argparse.ArgumentParser:
     ds = sub.add_parser("dataset", help="self-supervised samples from recordings")
     ds.add_argument("recordings", nargs="+", help="recording folders")
     ds.add_argument("out", help="dataset folder")
-    ds.add_argument("--resolution", type=float, default=0.1, help="octree resolution (m)")
-    ds.add_argument("--cell", type=float, default=0.25, help="local grid cell (m)")
-    ds.add_argument("--rows", type=int, default=64)
-    ds.add_argument("--cols", type=int, default=64)
-    ds.add_argument("--x-min", type=float, default=-4.0, help="rear edge of the grid (m)")
-    ds.add_argument("--y-min", type=float, default=-8.0, help="right edge of the grid (m)")
-    ds.add_argument("--tau-in", type=int, default=5)
-    ds.add_argument("--tau-out", type=int, default=10)
-    ds.add_argument("--dt", type=float, default=0.5, help="time between points (s)")
-    ds.add_argument("--seed", type=int, default=0, help="seed of the split")
+    data = DatasetConfig
+    ds.add_argument("--resolution", type=float, default=default(data, "resolution"),
+                    help="octree resolution (m)")  # fmt: skip
+    ds.add_argument("--cell", type=float, default=default(GridSpec, "cell"),
+                    help="local grid cell (m)")  # fmt: skip
+    ds.add_argument("--rows", type=int, default=default(GridSpec, "rows"))
+    ds.add_argument("--cols", type=int, default=default(GridSpec, "cols"))
+    ds.add_argument("--x-min", type=float, default=default(GridSpec, "x_min"),
+                    help="rear edge of the grid (m)")  # fmt: skip
+    ds.add_argument("--y-min", type=float, default=default(GridSpec, "y_min"),
+                    help="right edge of the grid (m)")  # fmt: skip
+    ds.add_argument("--tau-in", type=int, default=default(data, "tau_in"))
+    ds.add_argument("--tau-out", type=int, default=default(data, "tau_out"))
+    ds.add_argument("--dt", type=float, default=default(data, "dt"),
+                    help="time between points (s)")  # fmt: skip
+    ds.add_argument("--seed", type=int, default=default(data, "seed"), help="seed of the split")
     ds.add_argument("--workers", type=int, default=None)
     ds.set_defaults(func=_dataset)
 
     tr = sub.add_parser("train", help="train OctoPath on a dataset (resumes from a checkpoint)")
     tr.add_argument("dataset")
     tr.add_argument("out")
-    tr.add_argument("--epochs", type=int, default=30)
-    tr.add_argument("--batch-size", type=int, default=64)
-    tr.add_argument("--lr", type=float, default=3e-4)
-    tr.add_argument("--patience", type=int, default=5)
-    tr.add_argument("--hidden", type=int, default=256)
-    tr.add_argument("--layers", type=int, default=1)
-    tr.add_argument("--cell", choices=("lstm", "gru"), default="lstm")
-    tr.add_argument("--seed", type=int, default=0)
-    tr.add_argument("--threads", type=int, default=None)
+    for name, kind in (("epochs", int), ("batch_size", int), ("lr", float), ("patience", int)):
+        tr.add_argument(
+            f"--{name.replace('_', '-')}", type=kind, default=default(TrainConfig, name)
+        )
+    tr.add_argument("--hidden", type=int, default=default(ModelConfig, "hidden"))
+    tr.add_argument("--layers", type=int, default=default(ModelConfig, "layers"))
+    tr.add_argument("--cell", choices=("lstm", "gru"), default=default(ModelConfig, "cell"))
+    tr.add_argument("--seed", type=int, default=default(TrainConfig, "seed"))
+    tr.add_argument("--threads", type=int, default=default(TrainConfig, "threads"))
     tr.set_defaults(func=_train)
 
     ex = sub.add_parser("export", help="export a trained model to ONNX (all forms)")
     ex.add_argument("model", help="model.pt written by octopath train")
     ex.add_argument("out", help="folder for the .onnx files")
-    ex.add_argument("--beam-width", type=int, default=5)
+    ex.add_argument("--beam-width", type=int, default=default(ExperimentConfig, "beam_width"))
     ex.set_defaults(func=_export)
 
     bl = sub.add_parser("bench-latency", help="time the planning cycle with an exported model")
     bl.add_argument("model", help="export folder or .onnx file")
     bl.add_argument("--scan", help="a PCD scan to insert (default: a synthetic 72k-point scan)")
     bl.add_argument("--resolution", type=float, default=None, help="octree resolution (m)")
-    bl.add_argument("--threads", type=int, default=2)
-    bl.add_argument("--iterations", type=int, default=30)
-    bl.add_argument("--beam-width", type=int, default=5)
+    bl.add_argument("--threads", type=int, default=default(bench_latency, "threads"))
+    bl.add_argument("--iterations", type=int, default=default(bench_latency, "iterations"))
+    bl.add_argument("--beam-width", type=int, default=default(bench_latency, "beam_width"))
     bl.add_argument(
         "--max-range", type=float, default=None,
         help="cut rays at this range (m; default: the model's dataset setting)",
@@ -273,8 +305,10 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--family", choices=("indoor", "streets", "outdoor"), default="indoor")
     si.add_argument("--episodes", type=int, default=1)
     si.add_argument("--seed", type=int, default=0, help="seed of the run (episode k derives)")
-    si.add_argument("--duration", type=float, default=30.0, help="episode length (s)")
-    si.add_argument("--azimuth-step", type=float, default=0.2, help="LiDAR azimuth step (deg)")
+    si.add_argument("--duration", type=float, default=default(simulate, "duration"),
+                    help="episode length (s)")  # fmt: skip
+    si.add_argument("--azimuth-step", type=float, default=default(simulate, "azimuth_step"),
+                    help="LiDAR azimuth step (deg)")  # fmt: skip
     si.add_argument("--pictures", action="store_true", help="a top-view PNG per episode")
     si.add_argument(
         "--calibration",

@@ -45,9 +45,9 @@ def run_planner(kind: str, cfg: Any, root: Path, dcfg: Any, mask_occupied: bool 
     if kind == "octopath":
         options = {"beam_width": cfg.beam_width, "mask_occupied": mask_occupied}
     elif kind == "hybrid-astar":
-        options = dict(cfg.hybrid_astar)
+        options = cfg.hybrid_astar.kwargs()
     elif kind == "neural-rrt":
-        options = dict(cfg.rrt)
+        options = cfg.rrt.kwargs()
     return op.LocalPlanner(kind, model=model, config=dcfg, **options)
 
 

@@ -24,21 +24,23 @@ from __future__ import annotations
 import json
 import os
 import time
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from octopath.atomic import write_atomic
 from octopath.evaluate.config import (
     ExperimentConfig,
     check_sections,
-    clear_stages,
+    config_from_dict,
     dataset_config,
     perturb_kwargs,
-    stale_stages,
 )
 from octopath.evaluate.drives import Drive, episode_seed, plan_drives
 from octopath.evaluate.methods import METHODS
+from octopath.evaluate.stages import clear_stages, stale_stages
 from octopath.progress import progress as progress_bar
 
 
@@ -111,14 +113,13 @@ def build(
     )
 
 
-def train_config(overrides: dict[str, Any], seed: int, epochs: int | None = None) -> Any:
-    """A :class:`~octopath.nn.train.TrainConfig` from a config section."""
-    from octopath.nn.train import TrainConfig
+def train_config(section: Any, seed: int, epochs: int | None = None) -> Any:
+    """A :class:`~octopath.nn.config.TrainConfig` from a config section (a dict gets the
+    experiment's ``seed`` unless it sets one), ``epochs`` overriding."""
+    from octopath.nn.config import TrainConfig
 
-    d = {"seed": seed, **overrides}
-    if epochs is not None:
-        d["epochs"] = epochs
-    return TrainConfig(**d)
+    cfg = section if isinstance(section, TrainConfig) else TrainConfig(**{"seed": seed, **section})
+    return cfg if epochs is None else replace(cfg, epochs=epochs)
 
 
 def train_models(cfg: ExperimentConfig, dataset: Path, models: Path, show: bool) -> dict[str, Any]:
@@ -136,19 +137,17 @@ def train_models(cfg: ExperimentConfig, dataset: Path, models: Path, show: bool)
         (
             "octopath",
             "model.pt",
-            lambda d: train(dataset, d, train_config(cfg.octopath, cfg.seed), progress=show),
+            lambda d: train(dataset, d, cfg.octopath, progress=show),
         ),
         (
             "regression",
             "regression.pt",
-            lambda d: train_regression(
-                dataset, d, train_config(cfg.regression, cfg.seed), progress=show
-            ),
+            lambda d: train_regression(dataset, d, cfg.regression, progress=show),
         ),
         (
             "heatmap",
             "heatmap.pt",
-            lambda d: train_heatmap(dataset, d, train_config(cfg.heatmap, cfg.seed), progress=show),
+            lambda d: train_heatmap(dataset, d, cfg.heatmap, progress=show),
         ),
     )
     for name, final, run in runs:
@@ -167,8 +166,7 @@ def train_models(cfg: ExperimentConfig, dataset: Path, models: Path, show: bool)
             "seconds": time.perf_counter() - t0,
             **{k: v for k, v in summary.items() if k != "history"},
         }
-        folder.mkdir(parents=True, exist_ok=True)
-        summary_path.write_text(json.dumps(summary, indent=2) + "\n")
+        write_atomic(summary_path, json.dumps(summary, indent=2) + "\n")
         out[name] = summary
     onnx = models / "octopath" / "onnx"
     if not (onnx / "bundle.json").is_file():
@@ -184,15 +182,21 @@ def ablation(cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool)
     import torch
 
     from octopath.data.dataset import load_split
+    from octopath.nn.config import ModelConfig
     from octopath.nn.train import evaluate, load_model, tensors, train
 
     a = cfg.ablation
+    base = cfg.octopath.model
+    defaults = ModelConfig(rows=base.rows, cols=base.cols, tau_in=base.tau_in,
+                           tau_out=base.tau_out)  # fmt: skip
     base_res = dataset_config(cfg).resolution
     variants = [(m, base_res) for m in a.models] + [({}, r) for r in a.resolutions]
     rows = []
-    for model, res in variants:
-        model = {**cfg.octopath.get("model", {}), **model}
-        name = f"res{res:g}-" + "-".join(f"{k}{v}" for k, v in sorted(model.items()))
+    for variant, res in variants:
+        model = replace(base, **variant)
+        # named by what differs from the default model
+        changed = {k: v for k, v in asdict(model).items() if v != getattr(defaults, k)}
+        name = f"res{res:g}-" + "-".join(f"{k}{v}" for k, v in sorted(changed.items()))
         dataset = root / "dataset" if res == base_res else root / f"dataset-{res:g}"
         if not (dataset / "dataset.json").is_file():
             build(cfg, drives, root / "recordings", dataset, show, resolution=res)
@@ -203,9 +207,9 @@ def ablation(cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool)
             continue
         if show:
             print(f"ablation {name} ...", flush=True)
-        overrides = {**cfg.octopath, "model": model}
         t0 = time.perf_counter()
-        summary = train(dataset, folder, train_config(overrides, cfg.seed, a.epochs), show)
+        training = replace(cfg.octopath, model=model, epochs=a.epochs)
+        summary = train(dataset, folder, training, show)
         seconds = time.perf_counter() - t0
         net, _ = load_model(folder / "model.pt")
         test = load_split(dataset, "test")
@@ -217,14 +221,14 @@ def ablation(cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool)
         row = {
             "variant": name,
             "resolution": res,
-            **model,
+            **changed,
             "epochs": len(summary["history"]),
             "train_seconds": seconds,
             "test_rmse": rmse,
             "test_nll": nll,
             "parameters": sum(p.numel() for p in net.parameters()),
         }
-        result.write_text(json.dumps(row, indent=2) + "\n")
+        write_atomic(result, json.dumps(row, indent=2) + "\n")
         rows.append(row)
     return rows
 
@@ -278,11 +282,13 @@ def evaluate_methods(
     bar = progress_bar(5 * n, "evaluate", show, "plan")
     out["OctoPath"] = methods.octopath_net(predictor, w, r, cfg.beam_width, bar.update)
     out["OctoPath greedy"] = methods.octopath_net(predictor, w, r, 1, bar.update)
-    out["Hybrid A*"] = methods.hybrid_astar(w, r, mo, grid, tau, dt, bar.update, **cfg.hybrid_astar)
+    out["Hybrid A*"] = methods.hybrid_astar(
+        w, r, mo, grid, tau, dt, bar.update, **cfg.hybrid_astar.kwargs()
+    )
     out["Regression"] = methods.regression(regression, w, r, bar.update)
     goals = out["Hybrid A*"].extra["goals"]
     out["Neural RRT*"] = methods.neural_rrt(
-        w, r, mo, goals, grid, tau, dt, heatmap, bar.update, seed=cfg.seed, **cfg.rrt
+        w, r, mo, goals, grid, tau, dt, heatmap, bar.update, seed=cfg.seed, **cfg.rrt.kwargs()
     )
     out["Follow route"] = methods.follow_route(r, mo, tau, dt)
     out["Constant motion"] = methods.constant_motion(mo, tau, dt)
@@ -336,12 +342,17 @@ def run(
     cfg_json = {"octopath_version": octopath.__version__, "config": cfg.to_dict()}
     cfg_path = root / "config.json"
     if cfg_path.is_file():  # a folder is reused: redo only what the config's changes affect
+        try:  # compared in the plain form of this version (a file may hold an older one)
+            old = config_from_dict(json.loads(cfg_path.read_text())["config"]).to_dict()
+        except (ValueError, KeyError) as e:
+            raise ValueError(f"{cfg_path}: its config does not load ({e}); use a new folder"
+                             ) from None  # fmt: skip
         try:
-            stale = stale_stages(json.loads(cfg_path.read_text())["config"], cfg_json["config"])
+            stale = stale_stages(old, cfg_json["config"])
         except ValueError as e:
             raise ValueError(f"{root}: {e}") from None
         clear_stages(root, stale)
-    cfg_path.write_text(json.dumps(cfg_json, indent=2) + "\n")
+    write_atomic(cfg_path, json.dumps(cfg_json, indent=2) + "\n")
     drives = plan_drives(cfg)
     stages: dict[str, float] = {}
 

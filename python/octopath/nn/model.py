@@ -14,56 +14,11 @@ LSTM by default, as the paper's text says; GRU as an option, since its equations
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 
 import torch
 from torch import nn
 
-from octopath.checks import assign, boolean, integer, real
-
-
-@dataclass(frozen=True)
-class ModelConfig:
-    """Sizes of the network (defaults: 256 units, the paper's optimum)."""
-
-    rows: int = 64
-    cols: int = 64
-    tau_in: int = 5
-    tau_out: int = 10
-    hidden: int = 256
-    layers: int = 1
-    cell: str = "lstm"
-    window_embed: int = 64
-    class_embed: int = 16
-    route_scale: float = 8.0
-    """Route points are divided by this (m) before entering the network."""
-    position_head: bool = True
-    """Add a located term to the output logits (see :meth:`OctoPathNet.logits`)."""
-    dropout: float = 0.0
-    """Dropout on the window embedding and the context while training (identity when
-    serving and in the exported graphs)."""
-
-    def __post_init__(self) -> None:
-        if self.cell not in ("lstm", "gru"):
-            raise ValueError(f"ModelConfig.cell must be 'lstm' or 'gru', got {self.cell!r}")
-        sizes = ("rows", "cols", "tau_in", "tau_out", "hidden", "layers", "window_embed",
-                 "class_embed")  # fmt: skip
-        assign(self, **{k: integer(getattr(self, k), f"ModelConfig.{k}", 1) for k in sizes})
-        assign(
-            self,
-            route_scale=real(self.route_scale, "ModelConfig.route_scale", above=0.0),
-            position_head=boolean(self.position_head, "ModelConfig.position_head"),
-            dropout=real(self.dropout, "ModelConfig.dropout", minimum=0.0, below=1.0),
-        )
-
-    @property
-    def num_classes(self) -> int:
-        """Number of output classes (grid cells)."""
-        return self.rows * self.cols
-
-    def to_dict(self) -> dict:
-        """Plain values, for checkpoints and metadata."""
-        return asdict(self)
+from octopath.nn.config import ModelConfig
 
 
 class CellEmbedding(nn.Module):

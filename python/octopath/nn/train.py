@@ -13,7 +13,7 @@ import json
 import math
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -22,49 +22,13 @@ import torch
 import torch.distributed as dist
 from torch import nn
 
-from octopath.checks import assign, boolean, integer, real
+from octopath.atomic import write_atomic
 from octopath.data.dataset import Samples, load_split
-from octopath.nn.model import ModelConfig, OctoPathNet
+from octopath.nn.config import ModelConfig, TrainConfig, can_mirror
+from octopath.nn.model import OctoPathNet
 from octopath.progress import progress as progress_bar
 
 CHECKPOINT = "checkpoint.pt"
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """Optimisation settings."""
-
-    epochs: int = 30
-    batch_size: int = 64
-    lr: float = 3e-4
-    patience: int = 5
-    seed: int = 0
-    threads: int | None = None
-    model: dict[str, Any] = field(default_factory=dict)
-    """Overrides of :class:`ModelConfig` (hidden, layers, cell, ...)."""
-    mirror: bool = False
-    """Train on the left-right mirror image of a random half of every batch (a mirrored
-    drive is as valid as the drive); needs a grid symmetric about the ego x axis."""
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.model, dict) or not all(isinstance(k, str) for k in self.model):
-            raise ValueError(f"TrainConfig.model must be a dict of overrides, got {self.model!r}")
-        threads = self.threads
-        assign(
-            self,
-            epochs=integer(self.epochs, "TrainConfig.epochs", 1),
-            batch_size=integer(self.batch_size, "TrainConfig.batch_size", 1),
-            lr=real(self.lr, "TrainConfig.lr", above=0.0),
-            patience=integer(self.patience, "TrainConfig.patience", 1),
-            seed=integer(self.seed, "TrainConfig.seed", 0),
-            threads=None if threads is None else integer(threads, "TrainConfig.threads", 1),
-            mirror=boolean(self.mirror, "TrainConfig.mirror"),
-        )
-
-
-def can_mirror(grid: Any) -> bool:
-    """Whether the grid is symmetric about the ego x axis (``y_min = −cols·cell/2``)."""
-    return abs(grid.y_min + 0.5 * grid.cols * grid.cell) < 1e-9
 
 
 def mirror_some(batch: tuple[torch.Tensor, ...], which: np.ndarray, cols: int
@@ -119,11 +83,15 @@ class BestWeights:
         return self.waited >= self.patience
 
 
-def model_config(samples: Samples, overrides: dict[str, Any]) -> ModelConfig:
-    """The model's sizes: grid and horizons from the dataset, the rest from ``overrides``."""
+def model_config(samples: Samples, model: ModelConfig | dict[str, Any]) -> ModelConfig:
+    """The network of a training run: a :class:`ModelConfig` as it is (its sizes checked
+    against the dataset's), or overrides of one whose grid and horizons come from the dataset."""
     cfg = samples.config
-    return ModelConfig(rows=cfg.grid.rows, cols=cfg.grid.cols, tau_in=cfg.tau_in,
-                       tau_out=cfg.tau_out, **overrides)  # fmt: skip
+    sizes = {"rows": cfg.grid.rows, "cols": cfg.grid.cols, "tau_in": cfg.tau_in,
+             "tau_out": cfg.tau_out}  # fmt: skip
+    if isinstance(model, ModelConfig):
+        return model.fit(**sizes)
+    return ModelConfig(**sizes, **model)
 
 
 def tensors(s: Samples) -> tuple[torch.Tensor, ...]:
@@ -153,9 +121,7 @@ def evaluate(model: OctoPathNet, data: tuple[torch.Tensor, ...], centres: torch.
 
 
 def _save_atomic(obj: Any, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
+    write_atomic(path, lambda tmp: torch.save(obj, tmp))
 
 
 def save_learning_curve(history: list[dict[str, float]], path: Path) -> None:
@@ -173,10 +139,8 @@ def save_learning_curve(history: list[dict[str, float]], path: Path) -> None:
     ax.set_ylabel("NLL per step")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, bbox_inches="tight"))
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
@@ -201,13 +165,14 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
     start_epoch = 1
     ckpt_path = out / CHECKPOINT
     # What identifies a run; epochs and patience may change when a run is resumed or extended.
-    identity = {k: v for k, v in asdict(cfg).items() if k not in ("epochs", "patience", "threads")}
+    identity = {k: v for k, v in asdict(cfg).items()
+                if k not in ("epochs", "patience", "threads", "model")}  # fmt: skip
     meta = {"model": mcfg.to_dict(), "train": identity, "dataset": train_s.config.to_dict(),
             "start_class": grid.origin_class()}  # fmt: skip
     meta = json.loads(json.dumps(meta))  # plain JSON values, as stored
     if ckpt_path.exists():
         ckpt = torch.load(ckpt_path, weights_only=False)
-        if ckpt["meta"] != meta:
+        if _run_of(ckpt["meta"]) != meta:
             raise ValueError(f"{out} holds a run with other settings; use a new folder")
         model.load_state_dict(ckpt["model"])
         optim.load_state_dict(ckpt["optim"])
@@ -267,12 +232,20 @@ def train(dataset: str | os.PathLike[str], out: str | os.PathLike[str],
     summary = {"history": history, "best_epoch": best["epoch"], "best_val_nll": best["val_nll"]}
     if rank == 0:
         _save_atomic({"meta": meta, "model": best["state"] or model.state_dict()}, out / "model.pt")
-        (out / "history.json").write_text(json.dumps(summary, indent=2) + "\n")
+        write_atomic(out / "history.json", json.dumps(summary, indent=2) + "\n")
         if history:
             save_learning_curve(history, out / "learning_curve.png")
     if distributed:
         dist.barrier()
     return summary
+
+
+def _run_of(meta: dict[str, Any]) -> dict[str, Any]:
+    """What identifies a checkpoint's run: its metadata without the training section's model
+    (older checkpoints kept the model overrides there; ``meta["model"]`` holds the whole
+    model either way)."""
+    train = {k: v for k, v in meta.get("train", {}).items() if k != "model"}
+    return {**meta, "train": train}
 
 
 def load_model(path: str | os.PathLike[str]) -> tuple[OctoPathNet, dict[str, Any]]:
