@@ -1,7 +1,7 @@
 """The real-time planning cycle of ``octopath.LocalPlanner`` against the hand-written cycle it
 replaced (issue #13).
 
-One cycle: one full Pandar40P-like scan (72k points, ``octopath.latency.synthetic_scan``)
+One cycle: one full Pandar40P-like scan (72k points, ``octopath.scans.street_scan``)
 inserted, the ego window exported, and beam-5 OctoPath inference (onnxruntime, 2 threads, an
 untrained model of the default size: the weights do not change the time). The robot moves
 0.5 m per cycle, so every cycle maps new space. Targets: median <= 30 ms at 0.2 m and <= 50 ms
@@ -24,7 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import octopath as op
 from octopath.data.dataset import DatasetConfig
-from octopath.latency import synthetic_scan, time_cycles
+from octopath.latency import time_cycles
+from octopath.scans import street_scan
 
 ITERATIONS = 20
 
@@ -59,7 +60,7 @@ def main() -> str:
     from octopath.nn.export import export
     from octopath.nn.model import ModelConfig, OctoPathNet
 
-    points = synthetic_scan()
+    points = street_scan()
     rows = [
         "| resolution | max_range | insert | window | inference | cycle (median / p95 ms) | "
         "hand-written cycle (ms) | speed-up | target |",

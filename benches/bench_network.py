@@ -38,7 +38,7 @@ from octopath.nn.export import export
 from octopath.nn.model import ModelConfig, OctoPathNet, beam_search
 from octopath.nn.train import TrainConfig, load_model, train
 from octopath.serve import Predictor
-from tests.drives import write_drive
+from octopath.testing.drives import write_drive
 
 
 def best_ms(fn, repeats: int = 30) -> float:

@@ -1,7 +1,7 @@
 """The octree against OctoMap 1.10 (``octomap-python``) in the same process, on the same scans.
 
 Insert, two scans: the Pandar40P-like street scan of the planning cycle
-(``octopath.latency.synthetic_scan``, sensor at 1.8 m) and a dense close-range scan (a frame of
+(``octopath.scans.street_scan``, sensor at 1.8 m) and a dense close-range scan (a frame of
 the simulator's indoor family with the real Pandar40P calibration, sensor frame, median range
 about 3 m), at 0.2 m and 0.1 m, on one and two threads; interleaved runs, best CPU (process) and
 wall time; the trees are checked equal first. Memory: bytes per node (our allocation vs
@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import octomap
 
 import octopath as op
-from octopath.latency import synthetic_scan
+from octopath.scans import street_scan
 
 STREET_ORIGIN = (0.0, 0.0, 1.8)
 CALIBRATION = Path(__file__).resolve().parents[2] / "shared/data/lidar/pandar40p/Pandar40P.csv"
@@ -151,7 +151,7 @@ def main() -> str:
         "|---|---|---|---|---|",
     ]
     notes = []
-    street = synthetic_scan()
+    street = street_scan()
     scans = [("street", street, STREET_ORIGIN), ("dense indoor", dense_scan(), (0.0, 0.0, 0.0))]
     for label, points, origin in scans:
         for res, repeats in ((0.2, 3), (0.1, 3)):

@@ -3,7 +3,7 @@ intensity.npy, ring.npy), on the same simulated drives at full Pandar40P resolut
 10 Hz): size on disk, write and read speed, the dataset builder's time on each, and the
 simulator with recording writes on one thread (target >= 20x real time per family).
 
-Version 1 is written by the independent old-layout writer of ``tests/recordings_v1.py``.
+Version 1 is written by the independent old-layout writer of ``octopath.testing.recordings_v1``.
 Best of ``REPEATS`` runs where timed (the machine is shared).
 """
 
@@ -25,7 +25,7 @@ from octopath.data.convert import folder_bytes  # noqa: E402
 from octopath.data.dataset import DatasetConfig, samples_from_recording  # noqa: E402
 from octopath.data.recording import LidarModel, Recording, RecordingWriter, Scan  # noqa: E402
 from octopath.sim import default_calibration, record_episode  # noqa: E402
-from tests.recordings_v1 import write_v1  # noqa: E402
+from octopath.testing.recordings_v1 import write_v1  # noqa: E402
 
 DURATION = 5.0
 REPEATS = 2

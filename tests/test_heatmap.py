@@ -23,8 +23,7 @@ from octopath.nn.heatmap import (  # noqa: E402
     train_heatmap,
 )
 from octopath.nn.train import TrainConfig  # noqa: E402
-
-from .drives import write_drive  # noqa: E402
+from octopath.testing.drives import write_drive  # noqa: E402
 
 GRID = GridSpec(cell=0.5, rows=32, cols=32, x_min=-4.0, y_min=-8.0)
 CFG = DatasetConfig(grid=GRID, resolution=0.2)

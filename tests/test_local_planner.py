@@ -19,8 +19,7 @@ from octopath.data.dataset import (
 from octopath.data.recording import Recording, RecordingWriter, Scan
 from octopath.grid import GridSpec
 from octopath.planners import METHODS, MethodResult
-
-from .drives import write_drive
+from octopath.testing.drives import write_drive
 
 CFG = DatasetConfig(grid=GridSpec(cell=0.5, rows=24, cols=24, x_min=-2.0, y_min=-6.0),
                     resolution=0.2, tau_in=3, tau_out=4, dt=0.5)  # fmt: skip

@@ -26,8 +26,7 @@ from octopath.nn.export import check_graph, export  # noqa: E402
 from octopath.nn.model import ModelConfig, OctoPathNet, beam_search  # noqa: E402
 from octopath.nn.train import TrainConfig, load_model, train  # noqa: E402
 from octopath.serve import Predictor  # noqa: E402
-
-from .drives import write_drive  # noqa: E402
+from octopath.testing.drives import write_drive  # noqa: E402
 
 GRID = GridSpec(cell=0.5, rows=32, cols=32, x_min=-4.0, y_min=-8.0)
 CFG = DatasetConfig(grid=GRID, resolution=0.2)

@@ -11,8 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import octopath as op
-
-from .scans import street_scan
+from octopath.scans import street_scan
 
 
 @pytest.fixture(scope="module")

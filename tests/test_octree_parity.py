@@ -13,8 +13,9 @@ import pytest
 
 import octopath as op
 from octopath.data import read_pcd
+from octopath.scans import street_scan
 
-from .scans import random_scan, sphere_scan, street_scan
+from .scans import random_scan, sphere_scan
 
 octomap = pytest.importorskip("octomap")
 

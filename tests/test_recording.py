@@ -18,8 +18,7 @@ from octopath.data.convert import convert, folder_bytes
 from octopath.data.recording import LidarModel, Recording, RecordingWriter, Scan, layout_counts
 from octopath.errors import FormatError
 from octopath.sim import default_calibration, record_episode
-
-from .recordings_v1 import write_v1
+from octopath.testing.recordings_v1 import write_v1
 
 needs_calibration = pytest.mark.skipif(default_calibration() is None,
                                        reason="no Pandar40P calibration")  # fmt: skip

@@ -15,8 +15,8 @@ import pytest
 from octopath.data import checks
 from octopath.data.recording import Recording
 from octopath.errors import FormatError
+from octopath.testing.recordings_v1 import write_v1
 
-from .recordings_v1 import write_v1
 from .test_recording import _drive, _scans, _states
 
 

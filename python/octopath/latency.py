@@ -4,33 +4,26 @@ One cycle is what the robot does every LiDAR frame, through :class:`octopath.Loc
 insert the new scan into the octree, export the new ego window, and predict the next τo points
 from the last τi windows. It is timed with
 onnxruntime on the CPU and, where onnxruntime offers them, with the TensorRT and CUDA execution
-providers. The scan is synthetic (40 rings × 1800 azimuths, a street-like scene) unless a PCD
-file is given.
+providers. The scan is :func:`octopath.scans.street_scan` (40 rings × 1800 azimuths in a
+street) unless a PCD file is given.
 """
 
 from __future__ import annotations
 
 import os
+import warnings
 from typing import Any
 
 import numpy as np
 
+from octopath.scans import street_scan
+
 
 def synthetic_scan(azimuths: int = 1800, height: float = 1.8) -> np.ndarray:
-    """A Pandar40P-like scan (sensor at ``height``): ground, building fronts at ±12 m, a wall
-    ring at 40 m; world-frame float32 end points."""
-    el = np.radians(np.concatenate([np.linspace(15, 2, 6), np.linspace(1.67, -6, 24),
-                                    np.linspace(-7, -25, 10)]))[:, None]  # fmt: skip
-    az = np.linspace(0, 2 * np.pi, azimuths, endpoint=False)[None, :]
-    d = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el) + 0 * az], -1)
-    d = d.reshape(-1, 3)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(d[:, 2] < 0, -height / d[:, 2], np.inf)
-        tw = np.where(np.abs(d[:, 1]) > 1e-9, 12.0 / np.abs(d[:, 1]), np.inf)
-        t = np.minimum(t, tw)
-        t = np.minimum(t, 40.0 / np.hypot(d[:, 0], d[:, 1]))
-    keep = np.isfinite(t) & (t < 80)
-    return (np.array([0.0, 0.0, height]) + d[keep] * t[keep, None]).astype(np.float32)
+    """Deprecated: :func:`octopath.scans.street_scan`, the one synthetic street scan."""
+    warnings.warn("octopath.latency.synthetic_scan is deprecated: use octopath.scans.street_scan",
+                  DeprecationWarning, stacklevel=2)  # fmt: skip
+    return street_scan(azimuths=azimuths, origin=(0.0, 0.0, height))
 
 
 def time_cycles(planner: Any, points: np.ndarray, height: float, iterations: int,
@@ -79,7 +72,7 @@ def bench_latency(model: str | os.PathLike[str], scan: str | os.PathLike[str] | 
         raise ValueError(f"`iterations` must be a whole number >= 1, got {iterations!r}")
     if not isinstance(threads, int) or threads < 1:
         raise ValueError(f"`threads` must be a whole number >= 1, got {threads!r}")
-    points = synthetic_scan() if scan is None else read_pcd(scan).xyz()
+    points = street_scan() if scan is None else read_pcd(scan).xyz()
     height = 1.8 if scan is None else 0.0
     rows = []
     available = ort.get_available_providers()
