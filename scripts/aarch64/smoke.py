@@ -220,6 +220,45 @@ def hybrid_astar(ctx: Context) -> dict[str, object]:
     }
 
 
+# --- the experiment config: loaded and checked as on the robot (no torch there) ----------------
+
+
+@case()
+def experiment_config(ctx: Context) -> dict[str, object]:
+    """The shipped demo config loads on the target's Python and NumPy (without torch its
+    ``rrt`` section is checked for its keys only), comes back from its plain form, plans the same
+    drives with the same simulator seeds, and a typo is refused with its key path."""
+    from octopath.evaluate.config import config_from_dict, load_config
+    from octopath.evaluate.drives import episode_seed, plan_drives
+
+    cfg = load_config("demo")
+    drives = plan_drives(cfg)
+    seeds = ",".join(str(episode_seed(cfg, d)) for d in drives).encode()
+    typo = cfg.to_dict()
+    typo["hybrid_astar"] = {"step_lenght": 0.5}
+    try:
+        config_from_dict(typo)
+        refused = 0
+    except ValueError as e:
+        refused = int(str(e).startswith("config.hybrid_astar.step_lenght: unknown key"))
+    grid = cfg.dataset.grid
+    return {
+        "drives": len(drives),
+        "seeds_sha256_head": int(hashlib.sha256(seeds).hexdigest()[:12], 16),
+        "round_trip": int(config_from_dict(cfg.to_dict()) == cfg),
+        "typo_refused": refused,
+        "model_sizes": np.array(
+            [
+                cfg.octopath.model.rows,
+                cfg.octopath.model.cols,
+                cfg.octopath.model.tau_in,
+                cfg.octopath.model.tau_out,
+            ]
+        ),
+        "dataset": np.array([cfg.dataset.resolution, cfg.dataset.max_range, grid.cell]),
+    }
+
+
 def encode(value: object) -> dict[str, object]:
     """A result as hex floats (exact), with its shape, dtype and a hash of its bytes."""
     if isinstance(value, (bool, int, np.integer)) and not isinstance(value, np.floating):
