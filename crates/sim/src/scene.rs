@@ -2,7 +2,7 @@
 //! the paper's experiments (streets, indoor, outdoor). This module is the scene model — its
 //! parameters ([`SceneParams`]), obstacles, actors and route — and its queries: ray casts,
 //! clearance and collisions, answered from uniform acceleration grids. How a scene is made from
-//! a seed is the `generate` module's (one file per family).
+//! a seed ([`Scene::generate`]) is the `generate` module's (one file per family).
 //!
 //! Positions are often given in route coordinates `(s, d)`: arc length along the route and
 //! lateral offset, positive to the left.
@@ -326,14 +326,13 @@ impl Scene {
         ))
     }
 
-    /// Generates a scene of `params.family` from `seed`. Parameters are validated first.
-    pub fn generate(params: &SceneParams, seed: u64) -> Result<Self, SimError> {
-        let shape = params.validate()?;
-        let parts = crate::generate::generate(params, shape, seed)?;
-        Ok(Self::assemble(shape, seed, *params, parts))
-    }
-
-    fn assemble(route_shape: RouteShape, seed: u64, params: SceneParams, parts: Parts) -> Self {
+    /// A scene of `params` (the family is theirs) from its parts, with its acceleration grids.
+    pub(crate) fn assemble(
+        route_shape: RouteShape,
+        seed: u64,
+        params: SceneParams,
+        parts: Parts,
+    ) -> Self {
         let Parts {
             obstacles,
             actors,

@@ -27,7 +27,7 @@ use crate::actors::Actor;
 use crate::error::SimError;
 use crate::geometry::{Shape, Wall};
 use crate::route::Route;
-use crate::scene::{ObstacleKind, Parts, RouteShape, SceneParams, StaticObstacle};
+use crate::scene::{ObstacleKind, Parts, RouteShape, Scene, SceneParams, StaticObstacle};
 use crate::Family;
 
 mod indoor;
@@ -36,13 +36,18 @@ mod outdoor;
 mod placement;
 mod streets;
 
-/// Generates the parts of a scene of `params.family` with route `shape` (already validated)
-/// from `seed`.
-pub(crate) fn generate(
-    params: &SceneParams,
-    shape: RouteShape,
-    seed: u64,
-) -> Result<Parts, SimError> {
+impl Scene {
+    /// Generates a scene of `params.family` from `seed`. Parameters are validated first.
+    pub fn generate(params: &SceneParams, seed: u64) -> Result<Self, SimError> {
+        let shape = params.validate()?;
+        let parts = parts(params, shape, seed)?;
+        Ok(Self::assemble(shape, seed, *params, parts))
+    }
+}
+
+/// The parts of a scene of `params.family` with route `shape` (already validated) from
+/// `seed`.
+fn parts(params: &SceneParams, shape: RouteShape, seed: u64) -> Result<Parts, SimError> {
     let mut g = Gen::new(params, seed);
     match (params.family, shape) {
         (Family::Indoor, s) => g.indoor(s)?,
