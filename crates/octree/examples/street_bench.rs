@@ -19,7 +19,11 @@ const ORIGIN: [f32; 3] = [0.0, 0.0, 1.8];
 fn read_scan(path: &str) -> Result<Vec<[f32; 3]>, Box<dyn Error>> {
     let bytes = std::fs::read(path)?;
     if bytes.len() % 12 != 0 {
-        return Err(format!("{path}: {} bytes is not a whole number of f32 triples", bytes.len()).into());
+        return Err(format!(
+            "{path}: {} bytes is not a whole number of f32 triples",
+            bytes.len()
+        )
+        .into());
     }
     let f = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
     Ok(bytes

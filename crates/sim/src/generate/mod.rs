@@ -27,8 +27,7 @@ use crate::actors::Actor;
 use crate::error::SimError;
 use crate::geometry::{Shape, Wall};
 use crate::route::Route;
-use crate::scene::{ObstacleKind, Parts, RouteShape, Scene, SceneParams, StaticObstacle};
-use crate::Family;
+use crate::scene::{Family, ObstacleKind, Parts, RouteShape, Scene, SceneParams, StaticObstacle};
 
 mod indoor;
 mod movers;
