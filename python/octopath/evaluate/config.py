@@ -71,7 +71,9 @@ def _at(where: str, cls: type | None = None) -> Iterator[None]:
         if message.startswith(where):
             raise ValueError(message) from None
         if cls is not None and message.startswith(f"{cls.__name__}."):
-            raise ValueError(where + message[len(cls.__name__) :]) from None
+            rest = message[len(cls.__name__) :]  # ".splits[0] must ..."
+            if rest[1:].split(" ")[0].split("[")[0].rstrip(":") in {f.name for f in fields(cls)}:
+                raise ValueError(where + rest) from None
         if cls is not None and message.startswith(f"{cls.__name__}: "):
             message = message[len(cls.__name__) + 2 :]
         raise ValueError(f"{where}: {message}") from None
