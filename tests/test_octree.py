@@ -111,8 +111,9 @@ def test_projection_2d_marks_obstacles_not_ground(street_tree: op.Octree):
     assert grid.dtype == np.int8 and set(np.unique(grid)) <= {-1, 0, 1}
     iy, ix = np.nonzero(grid == 1)
     centres = np.column_stack([x0 + (ix + 0.5) * 0.1, y0 + (iy + 0.5) * 0.1])
-    # Obstacles in the band are the parked cars near the kerbs and the building fronts.
-    assert np.all(np.abs(centres[:, 1]) > 3.0)
+    # Obstacles in the band are the parked cars near the kerbs, the building fronts and the
+    # ring wall 40 m away (octopath.scans), never the street itself.
+    assert np.all((np.abs(centres[:, 1]) > 3.0) | (np.hypot(*centres.T) > 39.0))
     ground, _ = street_tree.projection_2d(-0.1, 0.1)
     assert (ground == 1).sum() > 10 * (grid == 1).sum() / 10
 
