@@ -30,8 +30,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
 from octopath.data.dataset import DatasetConfig, build_dataset, load_split
 from octopath.nn import export as onnx_export
 from octopath.nn.export import export

@@ -17,15 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-import octopath as op  # noqa: E402
-from octopath.data.convert import folder_bytes  # noqa: E402
-from octopath.data.dataset import DatasetConfig, samples_from_recording  # noqa: E402
-from octopath.data.recording import LidarModel, Recording, RecordingWriter, Scan  # noqa: E402
-from octopath.sim import default_calibration, record_episode  # noqa: E402
-from octopath.testing.recordings_v1 import write_v1  # noqa: E402
+import octopath as op
+from octopath.data.convert import folder_bytes
+from octopath.data.dataset import DatasetConfig, samples_from_recording
+from octopath.data.recording import LidarModel, Recording, RecordingWriter, Scan
+from octopath.sim import default_calibration, record_episode
+from octopath.testing.recordings_v1 import write_v1
 
 DURATION = 5.0
 REPEATS = 2
