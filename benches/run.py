@@ -14,6 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+from octopath.atomic import write_atomic
+
 HERE = Path(__file__).parent
 
 
@@ -46,9 +48,7 @@ def main() -> int:
         stamp = time.strftime("%Y-%m-%d %H:%M")
         report = f"# {path.stem}\n\n{stamp} on {machine()}\n\n{table}\n"
         print(report)
-        tmp = out_dir / f"{path.stem}.md.tmp"
-        tmp.write_text(report)
-        tmp.replace(out_dir / f"{path.stem}.md")
+        write_atomic(out_dir / f"{path.stem}.md", report)
     return 0
 
 
