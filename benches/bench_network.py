@@ -30,15 +30,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
 from octopath.data.dataset import DatasetConfig, build_dataset, load_split
 from octopath.nn import export as onnx_export
 from octopath.nn.export import export
 from octopath.nn.model import ModelConfig, OctoPathNet, beam_search
 from octopath.nn.train import TrainConfig, load_model, train
 from octopath.serve import Predictor
-from tests.drives import write_drive
+from octopath.testing.drives import write_drive
 
 
 def best_ms(fn, repeats: int = 30) -> float:

@@ -101,7 +101,7 @@ def test_a_recording_exports_with_its_scans(tmp_path):
     from octopath.cli import main
     from octopath.data.recording import Recording
 
-    from .drives import write_drive
+    from octopath.testing.drives import write_drive
 
     rec_path = tmp_path / "rec"
     write_drive(rec_path, 0, duration=3.0)
