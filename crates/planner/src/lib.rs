@@ -9,6 +9,7 @@
 //!   precomputed length tables for the heuristic.
 //! * [`HybridAStar`] — the search; [`ObstacleHeuristic`] — its 2-D Dijkstra term.
 //! * [`smooth`] — gradient-based smoothing that keeps the path collision-free.
+//! * [`directions`] — driving directions read off a path's poses.
 //! * [`timing`] — time parameterisation under velocity and acceleration limits and sampling.
 //! * [`local`] — plan in an ego-centred window towards a goal on a reference route.
 //! * [`rrt`] — RRT and RRT* with uniform or heat-map sampling.
@@ -24,6 +25,7 @@
 mod collision;
 pub mod control;
 pub mod curves;
+pub mod directions;
 mod error;
 pub mod grid;
 pub mod grid_search;

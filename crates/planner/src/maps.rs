@@ -176,3 +176,37 @@ pub fn local_window(count: usize, seed: u64) -> BenchMap {
         goal,
     }
 }
+
+/// 100 × 100 m with random 2–6 m boxes (0.5 m steps) covering `fraction` of the area, the
+/// 8 × 8 m squares around start (8, 8, 0) and goal (92, 92, 0) kept free: obstacles scaled for
+/// a 4.3 × 2 m car (the planning peers' setting), which [`random_obstacles`]' 0.5–2.5 m
+/// squares leave no way through at 20 %.
+pub fn random_boxes(fraction: f64, seed: u64) -> BenchMap {
+    let mut grid = empty(200, 200, 0.5);
+    let mut rng = Rng::new(seed);
+    let start = [8.0, 8.0, 0.0];
+    let goal = [92.0, 92.0, 0.0];
+    let target = (fraction.clamp(0.0, 0.6) * 40000.0) as usize;
+    let mut occupied = 0usize;
+    let mut guard = 0;
+    while occupied < target && guard < 100_000 {
+        guard += 1;
+        let side = 0.5 * (rng.range(2.0, 6.0) / 0.5).round();
+        let x = 0.5 * rng.below(200) as f64;
+        let y = 0.5 * rng.below(200) as f64;
+        let (cx, cy) = (x + 0.5 * side, y + 0.5 * side);
+        let near = |p: [f64; 3]| {
+            (cx - p[0]).abs() < 4.0 + 0.5 * side && (cy - p[1]).abs() < 4.0 + 0.5 * side
+        };
+        if near(start) || near(goal) {
+            continue;
+        }
+        occupied += fill_rect(&mut grid, x, y, x + side, y + side);
+    }
+    BenchMap {
+        name: format!("boxes{}", (fraction * 100.0).round() as u32),
+        grid,
+        start,
+        goal,
+    }
+}
