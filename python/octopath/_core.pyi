@@ -15,17 +15,23 @@ __all__ = [
     "Dubins",
     "Episode",
     "FormatError",
+    "GoalOccupied",
+    "GoalOutsideMap",
     "HybridAStar",
     "IcrFit",
     "Octree",
     "OdometryEKF",
     "PandarDecoder",
+    "PlanResult",
     "RRTStar",
     "RangeCodec",
     "ReedsShepp",
     "Simulator",
     "SkidSteer",
+    "StartOccupied",
+    "StartOutsideMap",
     "__version__",
+    "bench_map",
     "grid_astar",
     "smooth_path",
     "time_parameterise",
@@ -38,14 +44,6 @@ _Path = str | os.PathLike[str]
 
 @final
 class SkidSteer:
-    """A skid-steer robot with the ICR kinematic model of the paper (§3.3).
-
-    Give the symmetric model's ``y_icr0`` (m), or the expansion factor ``chi``
-    (``y_icr0 = chi * track / 2``), or the general ICR geometry ``x_icr``, ``y_icr_l``,
-    ``y_icr_r``; with none of them the robot is an ideal differential drive (``chi = 1``).
-    Limits are in m/s, rad/s, m/s² and rad/s²; infinite means unlimited.
-    """
-
     def __new__(
         cls,
         wheel_radius: float,
@@ -64,8 +62,7 @@ class SkidSteer:
         alpha_max: float = ...,
     ) -> SkidSteer: ...
     @staticmethod
-    def scout2() -> SkidSteer:
-        """The paper's robot class, an AgileX Scout 2.0 (track 0.583 m, wheel radius 0.165 m)."""
+    def scout2() -> SkidSteer: ...
     @property
     def wheel_radius(self) -> float: ...
     @property
@@ -92,34 +89,26 @@ class SkidSteer:
     def accel_max(self) -> float: ...
     @property
     def alpha_max(self) -> float: ...
-    def body_velocity(self, omega_l: _ArrayLike, omega_r: _ArrayLike) -> _FloatArray:
-        """Body velocities ``(v_x, v_y, omega_z)`` from wheel angular speeds; shape ``(..., 3)``."""
-    def wheel_speeds(self, v_x: _ArrayLike, omega_z: _ArrayLike) -> _FloatArray:
-        """Wheel angular speeds ``(omega_l, omega_r)`` for controls; shape ``(..., 2)``."""
-    def saturate(self, v_x: _ArrayLike, omega_z: _ArrayLike) -> _FloatArray:
-        """Controls scaled into the velocity and wheel limits, curvature kept; ``(..., 2)``."""
+    def body_velocity(self, omega_l: _ArrayLike, omega_r: _ArrayLike) -> _FloatArray: ...
+    def wheel_speeds(self, v_x: _ArrayLike, omega_z: _ArrayLike) -> _FloatArray: ...
+    def saturate(self, v_x: _ArrayLike, omega_z: _ArrayLike) -> _FloatArray: ...
     def saturate_sequence(
         self, controls: _FloatArray, dt: float, initial: _ArrayLike | None = None
-    ) -> _FloatArray:
-        """A ``(T, 2)`` control sequence saturated step by step, accelerations included."""
+    ) -> _FloatArray: ...
     def rollout(
         self, state0: _ArrayLike, controls: _FloatArray, dt: float, saturate: bool = False
-    ) -> _FloatArray:
-        """Exact integration of ``(T, 2)`` controls from ``(x, y, theta)``; ``(T + 1, 3)`` poses."""
+    ) -> _FloatArray: ...
     def fit_icr(
         self,
         omega_l: _ArrayLike,
         omega_r: _ArrayLike,
         yaw_rate: _ArrayLike,
         v_x: _ArrayLike | None = None,
-    ) -> IcrFit:
-        """Least-squares fit of ``y_icr0`` (and the wheel radius when ``v_x`` is given)."""
+    ) -> IcrFit: ...
     def __eq__(self, other: object, /) -> bool: ...
 
 @final
 class IcrFit:
-    """The result of :meth:`SkidSteer.fit_icr`."""
-
     @property
     def y_icr0(self) -> float: ...
     @property
@@ -133,8 +122,6 @@ class IcrFit:
 
 @final
 class OdometryEKF:
-    """EKF over ``(x, y, theta, v, omega)`` fusing wheel odometry with a gyro's yaw rate."""
-
     def __new__(
         cls,
         robot: SkidSteer,
@@ -147,21 +134,21 @@ class OdometryEKF:
         start: _ArrayLike | None = None,
     ) -> OdometryEKF: ...
     @property
-    def state(self) -> _FloatArray:
-        """``[x, y, theta, v, omega]``."""
+    def state(self) -> _FloatArray: ...
     @property
-    def covariance(self) -> _FloatArray:
-        """The 5 × 5 state covariance."""
+    def covariance(self) -> _FloatArray: ...
     def predict(self, dt: float) -> None: ...
     def update_wheels(self, omega_l: float, omega_r: float) -> None: ...
     def update_gyro(self, yaw_rate: float) -> None: ...
     def run(
         self, wheel_speeds: _FloatArray, yaw_rates: _ArrayLike | None, dt: float
-    ) -> _FloatArray:
-        """Predict and update over a whole log; the ``(T, 5)`` states after each sample."""
+    ) -> _FloatArray: ...
 
-class FormatError(ValueError):
-    """A file is truncated, corrupt, or not of the format it claims to be."""
+class FormatError(ValueError): ...
+class StartOccupied(ValueError): ...  # noqa: N818 (Nav2's names)
+class GoalOccupied(ValueError): ...  # noqa: N818 (Nav2's names)
+class StartOutsideMap(ValueError): ...  # noqa: N818 (Nav2's names)
+class GoalOutsideMap(ValueError): ...  # noqa: N818 (Nav2's names)
 
 class _InsertStats(TypedDict):
     points: int
@@ -179,16 +166,6 @@ class _SensorModel(TypedDict):
 
 @final
 class Octree:
-    """A sparse probabilistic octree with OctoMap 1.10's semantics (world frame, metres).
-
-    Keys, sensor model (log-odds with clamping), ray casting, pruning and the ``.bt`` /
-    ``.ot`` files are OctoMap's, so maps are interchangeable with OctoMap and its tools.
-    ``threads`` defaults to every CPU; results never depend on it. The sensor model needs
-    ``clamp_min <= occupancy_threshold <= clamp_max``. A tree may be shared between threads
-    (a mapping thread inserting, planning threads querying): a readers-writer lock, taken with
-    the GIL released, serialises inserts against queries.
-    """
-
     def __new__(
         cls,
         resolution: float = 0.1,
@@ -213,33 +190,35 @@ class Octree:
         points: _F32,
         origin: _ArrayLike,
         max_range: float = -1.0,
+        *,
+        lazy_eval: bool = False,
         discretize: bool = False,
-        lazy: bool = False,
-    ) -> _InsertStats:
-        """Inserts a scan (float32 ``(N, 3)``, world frame) cast from ``origin``."""
+    ) -> _InsertStats: ...
     def insert_ray(
-        self, origin: _ArrayLike, end: _ArrayLike, max_range: float = -1.0, lazy: bool = False
+        self,
+        origin: _ArrayLike,
+        end: _ArrayLike,
+        max_range: float = -1.0,
+        *,
+        lazy_eval: bool = False,
     ) -> None: ...
     def update_inner_occupancy(self) -> None: ...
     def prune(self) -> None: ...
     def expand(self) -> None: ...
     def clear(self) -> None: ...
-    def clear_outside(self, bbx_min: _ArrayLike, bbx_max: _ArrayLike) -> int:
-        """Forget every cell outside the box (world, metres); returns the leaves removed."""
-    def occupancy(self, points: _F32, depth: int = 16) -> _F32:
-        """Occupancy probability per point, NaN where unknown; ``depth < 16`` is coarser."""
+    def clear_outside(self, bbx_min: _ArrayLike, bbx_max: _ArrayLike) -> int: ...
+    def occupancy(self, points: _F32, depth: int = 16) -> _F32: ...
     def log_odds(self, points: _F32) -> _F32: ...
-    def classify(self, points: _F32) -> npt.NDArray[np.int8]:
-        """1 occupied, 0 free, -1 unknown per point (OctoMap's ``getLabels``)."""
+    def classify(self, points: _F32) -> npt.NDArray[np.int8]: ...
     def cast_ray(
         self,
         origin: _ArrayLike,
         direction: _ArrayLike,
-        max_range: float = -1.0,
+        *,
         ignore_unknown: bool = False,
+        max_range: float = -1.0,
     ) -> _F32 | None: ...
-    def leaves_in_bbox(self, min: _ArrayLike, max: _ArrayLike) -> tuple[_F32, _F32, _F32]:
-        """Centres ``(N, 3)``, edge lengths ``(N,)`` and log-odds ``(N,)`` of leaves in a box."""
+    def leaves_in_bbox(self, min: _ArrayLike, max: _ArrayLike) -> tuple[_F32, _F32, _F32]: ...
     def dense_window(
         self,
         center_xy: _ArrayLike,
@@ -247,15 +226,10 @@ class Octree:
         shape: Sequence[int],
         cell: float,
         z_range: tuple[float, float],
-    ) -> _F32:
-        """Ego-centred window rotated by ``yaw``; values in [-1, 1], unknown exactly 0.
-
-        Raises ``ValueError`` past 2**27 point look-ups (cells x sub-samples x heights).
-        """
+    ) -> _F32: ...
     def projection_2d(
         self, z_min: float, z_max: float
-    ) -> tuple[npt.NDArray[np.int8], tuple[float, float]]:
-        """``(grid[iy, ix], (x0, y0))``: 1 occupied, 0 free, -1 unknown in a height band."""
+    ) -> tuple[npt.NDArray[np.int8], tuple[float, float]]: ...
     def decay_occupied(self, amount: float) -> None: ...
     def set_decay_per_insert(self, amount: float | None) -> None: ...
     def num_nodes(self) -> int: ...
@@ -282,13 +256,6 @@ class _Revolution(_Cloud):
 
 @final
 class PandarDecoder:
-    """Hesai Pandar40 / Pandar40P decoder: UDP payloads in, whole revolutions out.
-
-    ``calibration`` is the vendor's CSV (laser id, elevation, azimuth offset in degrees).
-    Points are in Hesai's sensor frame (y towards azimuth 0, x towards azimuth 90°, z up).
-    Calls from several threads are serialised by a lock taken with the GIL released.
-    """
-
     def __new__(
         cls,
         calibration: _Path,
@@ -298,10 +265,8 @@ class PandarDecoder:
         cut_azimuth: float = 0.0,
         emit_partial: bool = False,
     ) -> PandarDecoder: ...
-    def decode_packet(self, payload: bytes) -> _Cloud:
-        """One packet on its own; ``ValueError`` says why a packet is rejected."""
-    def push(self, payloads: Sequence[bytes]) -> int:
-        """Feeds packets in order; returns the number of revolutions ready."""
+    def decode_packet(self, payload: bytes) -> _Cloud: ...
+    def push(self, payloads: Sequence[bytes]) -> int: ...
     def pop(self) -> _Revolution | None: ...
     def finish(self) -> int: ...
     def reset(self) -> None: ...
@@ -314,10 +279,6 @@ class PandarDecoder:
 
 @final
 class RangeCodec:
-    """Lossless range images of one sensor: 40 rings × C columns of ranges in 4 mm units
-    (0 = no return). With ``azimuth_step`` the columns are the simulator's grid; without, each
-    column is one decoded firing with its raw azimuth (0.01°)."""
-
     def __new__(
         cls,
         elevation_deg: Sequence[float],
@@ -326,19 +287,16 @@ class RangeCodec:
         azimuth_step: float | None = None,
     ) -> RangeCodec: ...
     @property
-    def columns(self) -> int | None:
-        """Columns of a grid codec; None for firings."""
+    def columns(self) -> int | None: ...
     def encode(
         self,
         points: _F32,
         ring: npt.NDArray[np.uint16],
         column: npt.NDArray[np.uint16] | None = None,
-    ) -> tuple[npt.NDArray[np.uint16], npt.NDArray[np.uint16]] | None:
-        """``(range (40, C), azimuth (C,))`` or None when not exact to the bit."""
+    ) -> tuple[npt.NDArray[np.uint16], npt.NDArray[np.uint16]] | None: ...
     def decode(
         self, range: npt.NDArray[np.uint16], azimuth: npt.NDArray[np.uint16] | None = None
-    ) -> tuple[_F32, npt.NDArray[np.uint16]]:
-        """Points ``(N, 3)`` and rings, column by column, rings ascending."""
+    ) -> tuple[_F32, npt.NDArray[np.uint16]]: ...
 
 # ---- planner ---------------------------------------------------------------------------------
 # Grids: 2-D arrays ``grid[row, col]``, rows along y, ``origin`` the world (x, y) of the outer
@@ -378,20 +336,66 @@ class _LocalDetail(_PlanDetail):
     points: _FloatArray
 
 @final
+class PlanResult:
+    def __bool__(self) -> bool: ...
+    @property
+    def found(self) -> bool: ...
+    @property
+    def poses(self) -> _FloatArray | None: ...
+    @property
+    def reason(self) -> str | None: ...
+    @property
+    def message(self) -> str | None: ...
+    @property
+    def directions(self) -> npt.NDArray[np.int8] | None: ...
+    @property
+    def length(self) -> float: ...
+    @property
+    def cost(self) -> float: ...
+    @property
+    def expansions(self) -> int: ...
+    @property
+    def nodes(self) -> int: ...
+    @property
+    def analytic_attempts(self) -> int: ...
+    @property
+    def analytic_success(self) -> bool: ...
+    @property
+    def elapsed(self) -> float: ...
+    @property
+    def setup(self) -> float: ...
+    @property
+    def refinements(self) -> int: ...
+    @property
+    def goal(self) -> tuple[float, float, float] | None: ...
+    @property
+    def points(self) -> _FloatArray | None: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    def __array__(self, dtype: Any = None, copy: bool | None = None) -> _FloatArray: ...
+    def __len__(self) -> int: ...
+    def __getitem__(self, key: Any, /) -> Any: ...
+    @property
+    def shape(self) -> tuple[int, ...]: ...
+
+class _BenchMap(TypedDict):
+    name: str
+    grid: npt.NDArray[np.uint8]
+    origin: tuple[float, float]
+    resolution: float
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+
+def bench_map(
+    kind: str,
+    *,
+    fraction: float = 0.2,
+    seed: int = 0,
+    width: float = 4.0,
+    count: int = 25,
+) -> _BenchMap: ...
+
+@final
 class HybridAStar:
-    """Hybrid A* (Dolgov et al. 2008) on a 2-D occupancy grid.
-
-    Skid-steer mode (``robot`` given): arcs up to ``max_curvature`` (1/m) plus turns on the spot;
-    reverse allowed when the robot's ``v_min < 0``. Car-like mode: ``car_min_turning_radius``
-    (m), reverse allowed by default. ``footprint = (length, width)`` (m, default the Scout 2.0's
-    0.930 x 0.699) with its centre ``center_offset`` (m along x, or (x, y)) from the rotation
-    centre, grown by ``safety_margin`` (m). Costs are in metres; ``time_budget`` in seconds;
-    ``turn_in_place_step`` (default 15 deg) and ``goal_tolerance_theta`` (5 deg) in radians.
-    ``min_reverse_length`` (m, default the footprint length) is the shortest reversing run a
-    path holds unless none keeps it; after an exhausted search the bins are refined up to
-    ``refinements`` times before "search_exhausted" is reported.
-    """
-
     def __new__(
         cls,
         robot: SkidSteer | None = None,
@@ -432,8 +436,7 @@ class HybridAStar:
         resolution: float,
         start: _ArrayLike,
         goal: _ArrayLike,
-    ) -> _FloatArray | None:
-        """``(M, 3)`` poses ``(x, y, theta)`` from start to goal, or None (see ``last_result``)."""
+    ) -> PlanResult: ...
     def plan_ex(
         self,
         grid: _Grid,
@@ -441,8 +444,7 @@ class HybridAStar:
         resolution: float,
         start: _ArrayLike,
         goal: _ArrayLike,
-    ) -> _PlanDetail:
-        """Like ``plan``, with directions, length, cost, counters and the no-path reason."""
+    ) -> _PlanDetail: ...
     def plan_local(
         self,
         grid: _Grid,
@@ -454,8 +456,7 @@ class HybridAStar:
         speed: float | None = None,
         *,
         goal_search_radius: float = 2.0,
-    ) -> _FloatArray:
-        """Ego-frame local plan towards the route goal: ``(horizon, 3)`` poses at ``k * dt``."""
+    ) -> PlanResult: ...
     def plan_local_ex(
         self,
         grid: _Grid,
@@ -467,10 +468,8 @@ class HybridAStar:
         speed: float | None = None,
         *,
         goal_search_radius: float = 2.0,
-    ) -> _LocalDetail:
-        """``plan_local`` as a dict: ``plan_ex``'s keys (``poses``: the whole plan) + ``points``."""
-    def checker(self, grid: _Grid, origin: _Origin, resolution: float) -> CollisionChecker:
-        """A checker with this planner's footprint, margin and unknown/outside settings."""
+    ) -> _LocalDetail: ...
+    def checker(self, grid: _Grid, origin: _Origin, resolution: float) -> CollisionChecker: ...
     def clear_cache(self) -> None: ...
     @property
     def last_result(self) -> _PlanSummary | None: ...
@@ -489,11 +488,6 @@ class HybridAStar:
 
 @final
 class RRTStar:
-    """RRT* (``star=False``: RRT) with Reeds-Shepp steering; uniform or heat-map sampling.
-
-    ``robot_or_radius``: a turning radius (m), or a SkidSteer (1 m, the hybrid A* default).
-    """
-
     def __new__(
         cls,
         robot_or_radius: SkidSteer | float | None = None,
@@ -524,8 +518,7 @@ class RRTStar:
         start: _ArrayLike,
         goal: _ArrayLike,
         heatmap: npt.NDArray[np.float32] | npt.NDArray[np.float64] | None = None,
-    ) -> _FloatArray | None:
-        """``(M, 3)`` poses or None; ``heatmap`` (grid-shaped weights) mixed with uniform."""
+    ) -> PlanResult: ...
     @property
     def last_result(self) -> _PlanSummary | None: ...
     @property
@@ -533,39 +526,23 @@ class RRTStar:
 
 @final
 class ControlCommand:
-    """One controller cycle: the command, the rollout of its sequence and what it cost."""
-
     @property
-    def v(self) -> float:
-        """Forward speed (m/s), within the limits and one period's acceleration."""
+    def v(self) -> float: ...
     @property
-    def omega(self) -> float:
-        """Yaw rate (rad/s), within the same limits."""
+    def omega(self) -> float: ...
     @property
-    def rollout(self) -> _FloatArray:
-        """``(horizon + 1, 3)`` poses ``(x, y, yaw)`` of the chosen sequence, grid frame."""
+    def rollout(self) -> _FloatArray: ...
     @property
-    def cost(self) -> float:
-        """Cost of the rollout; inf when DWA found no admissible command and brakes."""
+    def cost(self) -> float: ...
     @property
-    def costs(self) -> list[float]:
-        """MPPI: the nominal sequence's cost before and after each iteration; DWA: ``[cost]``."""
+    def costs(self) -> list[float]: ...
     @property
-    def elapsed(self) -> float:
-        """Wall time of the call (s)."""
+    def elapsed(self) -> float: ...
     @property
-    def collision_free(self) -> bool:
-        """Whether the rollout is free over the whole horizon."""
+    def collision_free(self) -> bool: ...
 
 @final
 class DWA:
-    """The Dynamic Window Approach (Fox, Burgard & Thrun 1997; Nav2's DWB).
-
-    Samples ``v_samples x omega_samples`` commands in the window reachable within ``dt``, holds
-    each over ``horizon`` steps through the ICR model and commands the best admissible one.
-    Accelerations: the robot's when finite, else ``accel_max`` / ``alpha_max``.
-    """
-
     def __new__(
         cls,
         robot: SkidSteer,
@@ -598,10 +575,8 @@ class DWA:
         pose: _ArrayLike,
         velocity: _ArrayLike,
         route: npt.ArrayLike,
-    ) -> ControlCommand:
-        """One cycle from ``pose`` at ``velocity`` (v, omega) along ``route`` ((M, 2))."""
-    def reset(self) -> None:
-        """Nothing to forget; for symmetry with ``MPPI``."""
+    ) -> ControlCommand: ...
+    def reset(self) -> None: ...
     @property
     def dt(self) -> float: ...
     @property
@@ -613,12 +588,6 @@ class DWA:
 
 @final
 class MPPI:
-    """Model Predictive Path Integral control (Williams et al. 2017; Nav2's MPPI controller).
-
-    Defaults after Nav2's MPPI documentation: 2000 samples, 56 steps of 0.05 s, temperature
-    0.3, noise 0.2 m/s and 0.4 rad/s. Warm-started: call once per ``dt``; ``reset`` forgets.
-    """
-
     def __new__(
         cls,
         robot: SkidSteer,
@@ -657,10 +626,8 @@ class MPPI:
         pose: _ArrayLike,
         velocity: _ArrayLike,
         route: npt.ArrayLike,
-    ) -> ControlCommand:
-        """One cycle: optimise the warm-started sequence and return its first control."""
-    def reset(self) -> None:
-        """Drops the warm start and reseeds the noise."""
+    ) -> ControlCommand: ...
+    def reset(self) -> None: ...
     @property
     def dt(self) -> float: ...
     @property
@@ -680,8 +647,6 @@ class MPPI:
 
 @final
 class CollisionChecker:
-    """The shared checker: footprint rectangle + margin against the grid's blocked cells."""
-
     def __new__(
         cls,
         grid: _Grid,
@@ -695,13 +660,12 @@ class CollisionChecker:
         outside_is_occupied: bool = True,
         occupied_threshold: float = 0.5,
     ) -> CollisionChecker: ...
-    def check(self, poses: npt.ArrayLike) -> npt.NDArray[np.bool_]:
-        """True where a pose ``(x, y, theta)`` is collision-free; ``(N,)`` for ``(N, 3)``."""
-    def check_path(self, poses: npt.ArrayLike, step: float | None = None) -> bool:
-        """True when every pose and the interpolation between neighbours is free."""
+    def is_free(self, poses: npt.ArrayLike) -> npt.NDArray[np.bool_]: ...
+    def collides(self, poses: npt.ArrayLike) -> npt.NDArray[np.bool_]: ...
+    def check(self, poses: npt.ArrayLike) -> npt.NDArray[np.bool_]: ...
+    def check_path(self, poses: npt.ArrayLike, step: float | None = None) -> bool: ...
     def first_collision(self, poses: npt.ArrayLike, step: float | None = None) -> int | None: ...
-    def clearance(self, points: npt.ArrayLike) -> _FloatArray:
-        """Distance (m) from each point's cell to the nearest blocked cell centre."""
+    def clearance(self, points: npt.ArrayLike) -> _FloatArray: ...
     def nearest_free_pose(self, pose: _ArrayLike, max_distance: float) -> _FloatArray | None: ...
     @property
     def distance_field(self) -> _F32: ...
@@ -720,22 +684,16 @@ class CollisionChecker:
 
 @final
 class ReedsShepp:
-    """Exact shortest Reeds-Shepp paths (forward and reverse) for turning radius ``radius`` (m)."""
-
     def __new__(cls, radius: float) -> ReedsShepp: ...
     @property
     def radius(self) -> float: ...
     def distance(self, q0: _ArrayLike, q1: _ArrayLike) -> float: ...
-    def distances(self, q0: npt.ArrayLike, q1: npt.ArrayLike) -> _FloatArray:
-        """Lengths for ``(N, 3)`` pose arrays (either may be one pose)."""
-    def path(self, q0: _ArrayLike, q1: _ArrayLike) -> tuple[str, _FloatArray]:
-        """``(word, signed segment lengths)``, e.g. ``("L+S+R-", [...])``."""
+    def distances(self, q0: npt.ArrayLike, q1: npt.ArrayLike) -> _FloatArray: ...
+    def path(self, q0: _ArrayLike, q1: _ArrayLike) -> tuple[str, _FloatArray]: ...
     def sample(self, q0: _ArrayLike, q1: _ArrayLike, step: float) -> _FloatArray: ...
 
 @final
 class Dubins:
-    """Exact shortest forward-only Dubins paths for turning radius ``radius`` (m)."""
-
     def __new__(cls, radius: float) -> Dubins: ...
     @property
     def radius(self) -> float: ...
@@ -758,9 +716,7 @@ def smooth_path(
     d_max: float = 1.0,
     voronoi_alpha: float = 1.0,
     kappa_max: float | None = None,
-) -> _FloatArray:
-    """Gradient smoothing that keeps the path collision-free; ``(N, 3)`` poses."""
-
+) -> _FloatArray: ...
 def time_parameterise(
     poses: npt.ArrayLike,
     robot: SkidSteer | None,
@@ -772,9 +728,7 @@ def time_parameterise(
     omega_max: float | None = None,
     accel_max: float | None = None,
     alpha_max: float | None = None,
-) -> _FloatArray:
-    """The path's poses at ``times`` (s) under the robot's limits: ``(len(times), 3)``."""
-
+) -> _FloatArray: ...
 def grid_astar(
     grid: _Grid,
     start_cell: tuple[int, int],
@@ -782,9 +736,7 @@ def grid_astar(
     clearance: int = 4,
     unknown_is_occupied: bool = False,
     occupied_threshold: float = 0.5,
-) -> tuple[npt.NDArray[np.int64], int] | None:
-    """8-connected A* over cells ``(row, col)`` keeping ``clearance`` cells from obstacles
-    (retrying with less, down to 0): ``((M, 2) int64 cells, clearance_used)`` or None."""
+) -> tuple[npt.NDArray[np.int64], int] | None: ...
 
 # ---- simulator -------------------------------------------------------------------------------
 # World REP-103 (x, y on the ground, z up); scan points in the LiDAR's REP-103 sensor frame.
@@ -810,11 +762,6 @@ class _ReplayScan(TypedDict):
 
 @final
 class Simulator:
-    """A validated simulator configuration; bad parameters raise ``ValueError`` here.
-
-    ``calibration``: the Pandar40P's vendor CSV, or None for no scans (fast expert-only runs).
-    """
-
     def __new__(
         cls,
         family: str = "indoor",
@@ -838,10 +785,8 @@ class Simulator:
         perturb_duration: tuple[float, float] = ...,
         perturb_yaw_rate: float = 0.5,
     ) -> Simulator: ...
-    def episode(self, seed: int, mode: str = "record") -> Episode:
-        """Starts episode ``seed``: ``"record"`` (the expert drives) or ``"drive"``."""
-    def scene(self, seed: int) -> dict[str, Any]:
-        """The scene of episode ``seed`` (see ``Episode.scene``)."""
+    def episode(self, seed: int, mode: str = "record") -> Episode: ...
+    def scene(self, seed: int) -> dict[str, Any]: ...
     @property
     def params(self) -> dict[str, Any]: ...
     @property
@@ -857,12 +802,8 @@ class Simulator:
 
 @final
 class Episode:
-    """An episode in progress: ``next_frame`` (record mode) or ``step_with`` (drive mode)."""
-
-    def next_frame(self) -> _Frame | None:
-        """The expert drives to the next LiDAR frame; None once the episode is over."""
-    def step_with(self, v: float, omega: float) -> _Frame | None:
-        """Drive mode: one physics step under ``(v, omega)``; the frame it completes, if any."""
+    def next_frame(self) -> _Frame | None: ...
+    def step_with(self, v: float, omega: float) -> _Frame | None: ...
     @property
     def done(self) -> bool: ...
     @property
@@ -873,14 +814,11 @@ class Episode:
     def pose(self) -> _FloatArray: ...
     @property
     def estimate(self) -> _FloatArray: ...
-    def log(self) -> dict[str, npt.NDArray[Any]]:
-        """Takes out the 100 Hz state log since the last call, ``(T,)`` arrays by name."""
+    def log(self) -> dict[str, npt.NDArray[Any]]: ...
     def stats(self) -> dict[str, Any]: ...
-    def clearance(self) -> tuple[float, float]:
-        """Clearance (m) of the footprint now: ``(static, actors)``, negative in contact."""
+    def clearance(self) -> tuple[float, float]: ...
     def scene(self) -> dict[str, Any]: ...
-    def actor_tracks(self, times: Sequence[float]) -> _FloatArray:
-        """``(A, T, 3)`` actor poses (world x, y, yaw) at ``times``."""
+    def actor_tracks(self, times: Sequence[float]) -> _FloatArray: ...
     def ground_truth_grid(
         self,
         times: Sequence[float],
@@ -888,7 +826,5 @@ class Episode:
         shape: tuple[int, int],
         resolution: float,
         z_band: tuple[float, float] = ...,
-    ) -> npt.NDArray[np.bool_]:
-        """``(T, ny, nx)``: true where the scene (actors at each time) overlaps a cell."""
-    def scan_at(self, pose: _ArrayLike, t: float, frame: int) -> _ReplayScan:
-        """Replay: frame ``frame``'s scan from ``pose`` at ``t`` (world frozen)."""
+    ) -> npt.NDArray[np.bool_]: ...
+    def scan_at(self, pose: _ArrayLike, t: float, frame: int) -> _ReplayScan: ...

@@ -14,7 +14,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::arrays::{check_finite, check_shape, f64_array, into_numpy, vector};
-use crate::errors::value_error;
+use crate::errors::CoreError;
 use crate::kinematics::PySkidSteer;
 use crate::planner::read_grid;
 
@@ -25,21 +25,26 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// A `ValueError` for a configuration error, naming the Python keyword.
+/// A configuration error, its field renamed to the Python keyword, mapped like every planner
+/// error.
 fn config_error(e: PlannerError) -> PyErr {
-    match e {
-        PlannerError::InvalidParameter { name, reason } => {
-            let name = match name {
+    let e = match e {
+        PlannerError::InvalidParameter { name, reason } => PlannerError::InvalidParameter {
+            name: match name {
                 "footprint.length" | "footprint.width" => "footprint",
                 other => other,
-            };
-            PyValueError::new_err(format!("invalid parameter `{name}`: {reason}"))
+            },
+            reason,
+        },
+        PlannerError::NonFinite { name, index } if name.starts_with("footprint") => {
+            PlannerError::NonFinite {
+                name: "center_offset",
+                index,
+            }
         }
-        PlannerError::NonFinite { name, .. } if name.starts_with("footprint") => {
-            PyValueError::new_err("`center_offset` must be finite")
-        }
-        e => value_error(e),
-    }
+        e => e,
+    };
+    CoreError::from(e).into()
 }
 
 fn collision(
@@ -106,18 +111,25 @@ impl Cycle {
 /// One controller cycle's result.
 #[pyclass(name = "ControlCommand", module = "octopath", frozen)]
 pub struct PyControlCommand {
+    /// Forward speed (m/s), within the limits and one period's acceleration.
     #[pyo3(get)]
     v: f64,
+    /// Yaw rate (rad/s), within the same limits.
     #[pyo3(get)]
     omega: f64,
+    /// `(horizon + 1, 3)` poses `(x, y, yaw)` of the chosen sequence, grid frame.
     #[pyo3(get)]
     rollout: Py<PyArrayDyn<f64>>,
+    /// Cost of the rollout; inf when DWA found no admissible command and brakes.
     #[pyo3(get)]
     cost: f64,
+    /// MPPI: the nominal sequence's cost before and after each iteration; DWA: `[cost]`.
     #[pyo3(get)]
     costs: Vec<f64>,
+    /// Wall time of the call (s).
     #[pyo3(get)]
     elapsed: f64,
+    /// Whether the rollout is free over the whole horizon.
     #[pyo3(get)]
     collision_free: bool,
 }
@@ -244,25 +256,29 @@ impl PyDwa {
         let inner = &mut self.inner;
         let cmd = py
             .detach(move || inner.command(c.grid, c.pose, c.velocity, &c.route))
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         PyControlCommand::new(py, cmd, t0.elapsed().as_secs_f64())
     }
 
     /// Nothing to forget (DWA keeps no state between cycles); for symmetry with `MPPI`.
     fn reset(&mut self) {}
 
+    /// Control period (s).
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.config().dt
     }
+    /// Steps of each rollout.
     #[getter]
     fn horizon(&self) -> usize {
         self.inner.config().horizon
     }
+    /// Largest acceleration used (m/s²).
     #[getter]
     fn accel_max(&self) -> f64 {
         self.inner.model().robot().limits().accel_max
     }
+    /// Largest angular acceleration used (rad/s²).
     #[getter]
     fn alpha_max(&self) -> f64 {
         self.inner.model().robot().limits().alpha_max
@@ -369,7 +385,7 @@ impl PyMppi {
         let inner = &mut self.inner;
         let cmd = py
             .detach(move || inner.command(c.grid, c.pose, c.velocity, &c.route))
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         PyControlCommand::new(py, cmd, t0.elapsed().as_secs_f64())
     }
 
@@ -378,34 +394,42 @@ impl PyMppi {
         self.inner.reset();
     }
 
+    /// Control period (s).
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.config().dt
     }
+    /// Steps of each rollout.
     #[getter]
     fn horizon(&self) -> usize {
         self.inner.config().horizon
     }
+    /// Sampled control sequences per iteration.
     #[getter]
     fn samples(&self) -> usize {
         self.inner.config().samples
     }
+    /// Seed of the sampling noise.
     #[getter]
     fn seed(&self) -> u64 {
         self.inner.config().seed
     }
+    /// Optimisation iterations per cycle.
     #[getter]
     fn iterations(&self) -> usize {
         self.inner.config().iterations
     }
+    /// Worker threads for the rollouts.
     #[getter]
     fn threads(&self) -> usize {
         self.inner.config().threads
     }
+    /// Largest acceleration used (m/s²).
     #[getter]
     fn accel_max(&self) -> f64 {
         self.inner.model().robot().limits().accel_max
     }
+    /// Largest angular acceleration used (rad/s²).
     #[getter]
     fn alpha_max(&self) -> f64 {
         self.inner.model().robot().limits().alpha_max

@@ -8,20 +8,16 @@
 //! reader converts them.
 
 use numpy::PyArrayDyn;
-use octopath_planner::{grid_astar, GridSearchConfig, GridSearchError};
-use pyo3::exceptions::PyValueError;
+use octopath_planner::{grid_astar, GridSearchConfig};
 use pyo3::prelude::*;
 
 use crate::arrays::into_numpy;
+use crate::errors::CoreError;
 use crate::planner::read_grid;
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_grid_astar, m)?)?;
     Ok(())
-}
-
-fn search_error(e: GridSearchError) -> PyErr {
-    PyValueError::new_err(e.to_string())
 }
 
 /// Shortest 8-connected grid path from `start_cell` to `goal_cell` (`(row, col)` = `(iy, ix)`)
@@ -55,7 +51,7 @@ fn py_grid_astar<'py>(
     };
     let found = py
         .detach(|| grid_astar(&g, start_cell, goal_cell, &cfg))
-        .map_err(search_error)?;
+        .map_err(CoreError::from)?;
     found
         .map(|p| {
             let m = p.cells.len();

@@ -6,7 +6,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::arrays::{broadcast_shape, check_finite, check_shape, f64_array, into_numpy};
-use crate::errors::value_error;
+use crate::errors::CoreError;
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySkidSteer>()?;
@@ -124,7 +124,7 @@ impl PySkidSteer {
                 ))
             }
         }
-        .map_err(value_error)?;
+        .map_err(CoreError::from)?;
         if x_icr != 0.0 && y_icr_l.is_none() {
             return Err(PyValueError::new_err(
                 "`x_icr` needs `y_icr_l` and `y_icr_r`",
@@ -138,7 +138,7 @@ impl PySkidSteer {
             accel_max,
             alpha_max,
         };
-        let inner = SkidSteer::new(wheel_radius, track, icr, limits).map_err(value_error)?;
+        let inner = SkidSteer::new(wheel_radius, track, icr, limits).map_err(CoreError::from)?;
         Ok(Self { inner })
     }
 
@@ -150,54 +150,67 @@ impl PySkidSteer {
         }
     }
 
+    /// Wheel radius (m).
     #[getter]
     fn wheel_radius(&self) -> f64 {
         self.inner.wheel_radius()
     }
+    /// Distance between the left and right wheels (m).
     #[getter]
     fn track(&self) -> f64 {
         self.inner.track()
     }
+    /// Lateral ICR offset of the symmetric model (m).
     #[getter]
     fn y_icr0(&self) -> f64 {
         self.inner.y_icr0()
     }
+    /// Longitudinal ICR offset (m).
     #[getter]
     fn x_icr(&self) -> f64 {
         self.inner.icr().x
     }
+    /// Lateral position of the left wheels' ICR (m).
     #[getter]
     fn y_icr_l(&self) -> f64 {
         self.inner.icr().y_left
     }
+    /// Lateral position of the right wheels' ICR (m).
     #[getter]
     fn y_icr_r(&self) -> f64 {
         self.inner.icr().y_right
     }
+    /// ICR expansion factor `(y_icr_l − y_icr_r) / track` (≥ 1).
     #[getter]
     fn chi(&self) -> f64 {
         self.inner.expansion_factor()
     }
+    /// Lowest forward speed (m/s; negative allows reverse).
     #[getter]
     fn v_min(&self) -> f64 {
         self.inner.limits().v_min
     }
+    /// Highest forward speed (m/s).
     #[getter]
     fn v_max(&self) -> f64 {
         self.inner.limits().v_max
     }
+    /// Highest yaw rate (rad/s).
     #[getter]
     fn omega_max(&self) -> f64 {
         self.inner.limits().omega_max
     }
+    /// Highest wheel angular speed (rad/s).
     #[getter]
     fn wheel_omega_max(&self) -> f64 {
         self.inner.limits().wheel_omega_max
     }
+    /// Largest acceleration (m/s²).
     #[getter]
     fn accel_max(&self) -> f64 {
         self.inner.limits().accel_max
     }
+    /// Largest angular acceleration (rad/s²).
     #[getter]
     fn alpha_max(&self) -> f64 {
         self.inner.limits().alpha_max
@@ -259,7 +272,7 @@ impl PySkidSteer {
         let robot = self.inner;
         let out = py
             .detach(|| robot.saturate_sequence(controls, initial, dt))
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         let n = out.len();
         into_numpy(py, out.into_flattened(), vec![n, 2])
     }
@@ -290,7 +303,7 @@ impl PySkidSteer {
                 }
                 robot.rollout(start, controls, dt)
             })
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         let n = out.len();
         into_numpy(py, out.into_flattened(), vec![n, 3])
     }
@@ -319,7 +332,7 @@ impl PySkidSteer {
             &w,
             v.as_deref(),
         )
-        .map_err(value_error)?;
+        .map_err(CoreError::from)?;
         Ok(PyIcrFit { inner: fit })
     }
 
@@ -343,22 +356,27 @@ pub struct PyIcrFit {
 
 #[pymethods]
 impl PyIcrFit {
+    /// The fitted lateral ICR offset (m).
     #[getter]
     fn y_icr0(&self) -> f64 {
         self.inner.y_icr0
     }
+    /// The fitted expansion factor.
     #[getter]
     fn chi(&self) -> f64 {
         self.inner.chi
     }
+    /// The fitted (or given) wheel radius (m).
     #[getter]
     fn wheel_radius(&self) -> f64 {
         self.inner.wheel_radius
     }
+    /// RMS yaw-rate residual of the fit (rad/s).
     #[getter]
     fn rms_yaw_rate(&self) -> f64 {
         self.inner.rms_yaw_rate
     }
+    /// Samples used.
     #[getter]
     fn samples(&self) -> usize {
         self.inner.samples
@@ -403,7 +421,7 @@ impl PyOdometryEkf {
             sigma_accel,
             sigma_alpha,
         };
-        let inner = OdometryEkf::new(robot.inner, config, start).map_err(value_error)?;
+        let inner = OdometryEkf::new(robot.inner, config, start).map_err(CoreError::from)?;
         Ok(Self { inner })
     }
 
@@ -425,19 +443,20 @@ impl PyOdometryEkf {
 
     /// Propagates the state by `dt` seconds.
     fn predict(&mut self, dt: f64) -> PyResult<()> {
-        self.inner.predict(dt).map_err(value_error)
+        Ok(self.inner.predict(dt).map_err(CoreError::from)?)
     }
 
     /// Fuses a wheel-encoder reading (rad/s).
     fn update_wheels(&mut self, omega_l: f64, omega_r: f64) -> PyResult<()> {
-        self.inner
+        Ok(self
+            .inner
             .update_wheels(omega_l, omega_r)
-            .map_err(value_error)
+            .map_err(CoreError::from)?)
     }
 
     /// Fuses a gyro reading (rad/s).
     fn update_gyro(&mut self, yaw_rate: f64) -> PyResult<()> {
-        self.inner.update_gyro(yaw_rate).map_err(value_error)
+        Ok(self.inner.update_gyro(yaw_rate).map_err(CoreError::from)?)
     }
 
     /// Runs predict / wheel update / gyro update over a whole log; returns the `(T, 5)` states.
@@ -458,7 +477,7 @@ impl PyOdometryEkf {
         let ekf = &mut self.inner;
         let out = py
             .detach(|| ekf.run(&wheels, gyro.as_deref(), dt))
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         let n = out.len();
         into_numpy(py, out.into_flattened(), vec![n, 5])
     }

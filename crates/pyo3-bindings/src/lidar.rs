@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use crate::arrays::{as_points, into_numpy, points_f32};
-use crate::errors::value_error;
+use crate::errors::{value_error, CoreError};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPandarDecoder>()?;
@@ -104,8 +104,8 @@ impl PyPandarDecoder {
         let text = std::fs::read_to_string(&calibration).map_err(|e| {
             pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", calibration.display()))
         })?;
-        let cal = Calibration::from_csv(&text)
-            .map_err(|e| value_error(format!("{}: {e}", calibration.display())))?;
+        let cal =
+            Calibration::from_csv(&text).map_err(|e| CoreError::from(e).in_file(&calibration))?;
         let decoder = Decoder::new(
             cal,
             DecoderConfig {
@@ -113,13 +113,13 @@ impl PyPandarDecoder {
                 max_range_m: max_range,
             },
         )
-        .map_err(value_error)?;
+        .map_err(CoreError::from)?;
         let config = AssemblerConfig {
             cut_azimuth_deg: cut_azimuth,
             emit_partial,
             ..AssemblerConfig::default()
         };
-        let assembler = ScanAssembler::new(decoder, config).map_err(value_error)?;
+        let assembler = ScanAssembler::new(decoder, config).map_err(CoreError::from)?;
         Ok(Self {
             assembler: Mutex::new(assembler),
         })
@@ -138,7 +138,7 @@ impl PyPandarDecoder {
                 let mut cloud = PointCloud::new();
                 a.decoder().decode_bytes(bytes, &mut cloud).map(|_| cloud)
             })
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         cloud_dict(py, cloud)
     }
 
@@ -243,10 +243,10 @@ impl PyRangeCodec {
         azimuth_offset_deg: Vec<f64>,
         azimuth_step: Option<f64>,
     ) -> PyResult<Self> {
-        let cal =
-            Calibration::from_angles(&elevation_deg, &azimuth_offset_deg).map_err(value_error)?;
+        let cal = Calibration::from_angles(&elevation_deg, &azimuth_offset_deg)
+            .map_err(CoreError::from)?;
         let codec = match azimuth_step {
-            Some(step) => RangeCodec::grid(cal, step).map_err(value_error)?,
+            Some(step) => RangeCodec::grid(cal, step).map_err(CoreError::from)?,
             None => RangeCodec::firing(cal),
         };
         Ok(Self { codec })
@@ -322,7 +322,7 @@ impl PyRangeCodec {
                     .decode_slices(c, range, azimuth, &mut xyz, &mut ring)
                     .map(|()| (xyz, ring))
             })
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         let n = xyz.len();
         Ok((
             into_numpy(py, xyz.into_flattened(), vec![n, 3])?,

@@ -5,22 +5,55 @@ use std::sync::{RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 use numpy::PyArrayDyn;
 use octopath_octree::{Octree, SensorModel};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use crate::arrays::{as_points, into_numpy, points_f32, vector};
-use crate::errors::{octree_error, FormatError};
+use crate::errors::{deprecated, CoreError};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyOctree>()?;
-    m.add("FormatError", m.py().get_type::<FormatError>())?;
     Ok(())
 }
 
 fn point3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f32; 3]> {
     let v = vector::<3>(obj, name)?;
     Ok([v[0] as f32, v[1] as f32, v[2] as f32])
+}
+
+/// Flags a caller still passes positionally (at most `max`), after a `DeprecationWarning`:
+/// the octree methods take them keyword-only, in OctoMap's order.
+fn positional_flags(
+    legacy: &Bound<'_, PyTuple>,
+    max: usize,
+    warning: &std::ffi::CStr,
+) -> PyResult<Vec<bool>> {
+    if legacy.is_empty() {
+        return Ok(Vec::new());
+    }
+    if legacy.len() > max {
+        return Err(PyTypeError::new_err(format!(
+            "takes at most {max} flags after `max_range`, got {}; give them by keyword",
+            legacy.len()
+        )));
+    }
+    deprecated(legacy.py(), warning)?;
+    legacy.iter().map(|f| f.extract::<bool>()).collect()
+}
+
+/// `lazy_eval`, or the deprecated keyword `lazy` when given (with a `DeprecationWarning`).
+fn renamed_lazy(py: Python<'_>, lazy: Option<bool>, lazy_eval: bool) -> PyResult<bool> {
+    match lazy {
+        None => Ok(lazy_eval),
+        Some(v) => {
+            deprecated(
+                py,
+                c"the keyword `lazy` is deprecated: it is `lazy_eval` (OctoMap's name)",
+            )?;
+            Ok(v)
+        }
+    }
 }
 
 type Leaves<'py> = (
@@ -85,7 +118,7 @@ impl PyOctree {
         occupancy_threshold: f64,
         threads: Option<usize>,
     ) -> PyResult<Self> {
-        let mut inner = Octree::new(resolution).map_err(octree_error)?;
+        let mut inner = Octree::new(resolution).map_err(CoreError::from)?;
         let model = SensorModel::from_probabilities(
             prob_hit,
             prob_miss,
@@ -93,14 +126,14 @@ impl PyOctree {
             clamp_max,
             occupancy_threshold,
         )
-        .map_err(octree_error)?;
+        .map_err(CoreError::from)?;
         inner.set_sensor_model(model);
         let threads =
             threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
         if threads == 0 {
             return Err(PyValueError::new_err("`threads` must be at least 1"));
         }
-        inner.set_threads(threads).map_err(octree_error)?;
+        inner.set_threads(threads).map_err(CoreError::from)?;
         Ok(Self::wrap(inner))
     }
 
@@ -121,8 +154,9 @@ impl PyOctree {
         if threads == 0 {
             return Err(PyValueError::new_err("`threads` must be at least 1"));
         }
-        self.write(py, |t| t.set_threads(threads))
-            .map_err(octree_error)
+        Ok(self
+            .write(py, |t| t.set_threads(threads))
+            .map_err(CoreError::from)?)
     }
 
     /// The sensor model as probabilities: hit, miss, clamp_min, clamp_max, threshold.
@@ -140,20 +174,37 @@ impl PyOctree {
     }
 
     /// Inserts a scan: free cells along every ray from `origin`, the end points occupied,
-    /// each cell updated at most once (OctoMap's `insertPointCloud`). `points` is a
-    /// C-contiguous float32 `(N, 3)` array in the world frame; `max_range < 0` means none.
-    /// Returns counts of what was updated. The tree is unchanged if any input is invalid.
-    #[pyo3(signature = (points, origin, max_range = -1.0, discretize = false, lazy = false),
-        text_signature = "(self, /, points, origin, max_range=-1.0, discretize=False, lazy=False)")]
+    /// each cell updated at most once — OctoMap's `insertPointCloud(scan, origin, maxrange,
+    /// lazy_eval, discretize)`, its flags keyword-only here. `points` is a C-contiguous
+    /// float32 `(N, 3)` array in the world frame; `max_range < 0` means none; `lazy_eval`
+    /// leaves the inner nodes to `update_inner_occupancy`; `discretize` casts one ray per end
+    /// cell, to its centre. Returns counts of what was updated. The tree is unchanged if any
+    /// input is invalid. Deprecated for one release: the flags given positionally (in this
+    /// binding's old order `discretize, lazy`) and the keyword `lazy`.
+    #[pyo3(signature = (points, origin, max_range = -1.0, *legacy, lazy_eval = false,
+        discretize = false, lazy = None),
+        text_signature = "(self, /, points, origin, max_range=-1.0, *, lazy_eval=False, discretize=False)")]
+    #[allow(clippy::too_many_arguments)]
     fn insert_point_cloud<'py>(
         &self,
         py: Python<'py>,
         points: &Bound<'py, PyAny>,
         origin: &Bound<'py, PyAny>,
         max_range: f64,
+        legacy: &Bound<'py, PyTuple>,
+        lazy_eval: bool,
         discretize: bool,
-        lazy: bool,
+        lazy: Option<bool>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let old = positional_flags(
+            legacy,
+            2,
+            c"insert_point_cloud's flags are keyword-only in OctoMap's order: pass \
+              lazy_eval=... and discretize=... by keyword",
+        )?;
+        let discretize = old.first().copied().unwrap_or(discretize);
+        let lazy_eval = old.get(1).copied().unwrap_or(lazy_eval);
+        let lazy_eval = renamed_lazy(py, lazy, lazy_eval)?;
         let array = points_f32(points, "points")?;
         let pts = as_points(&array)?;
         if pts.is_empty() {
@@ -167,9 +218,9 @@ impl PyOctree {
         }
         let stats = self
             .write(py, |t| {
-                t.insert_point_cloud(pts, origin, max_range, discretize, lazy)
+                t.insert_point_cloud(pts, origin, max_range, discretize, lazy_eval)
             })
-            .map_err(octree_error)?;
+            .map_err(CoreError::from)?;
         let d = PyDict::new(py);
         d.set_item("points", stats.points)?;
         d.set_item("rays", stats.rays)?;
@@ -179,23 +230,35 @@ impl PyOctree {
         Ok(d)
     }
 
-    /// Inserts one ray (free cells, end occupied unless cut at `max_range`).
-    #[pyo3(signature = (origin, end, max_range = -1.0, lazy = false),
-        text_signature = "(self, /, origin, end, max_range=-1.0, lazy=False)")]
+    /// Inserts one ray (free cells, end occupied unless cut at `max_range`): OctoMap's
+    /// `insertRay(origin, end, maxrange, lazy_eval)`, `lazy_eval` keyword-only (given
+    /// positionally, or as `lazy`, it is deprecated for one release).
+    #[pyo3(signature = (origin, end, max_range = -1.0, *legacy, lazy_eval = false, lazy = None),
+        text_signature = "(self, /, origin, end, max_range=-1.0, *, lazy_eval=False)")]
+    #[allow(clippy::too_many_arguments)]
     fn insert_ray(
         &self,
         py: Python<'_>,
         origin: &Bound<'_, PyAny>,
         end: &Bound<'_, PyAny>,
         max_range: f64,
-        lazy: bool,
+        legacy: &Bound<'_, PyTuple>,
+        lazy_eval: bool,
+        lazy: Option<bool>,
     ) -> PyResult<()> {
+        let old = positional_flags(
+            legacy,
+            1,
+            c"insert_ray's `lazy_eval` is keyword-only: pass lazy_eval=... by keyword",
+        )?;
+        let lazy_eval = renamed_lazy(py, lazy, old.first().copied().unwrap_or(lazy_eval))?;
         let (o, e) = (point3(origin, "origin")?, point3(end, "end")?);
-        self.write(py, |t| t.insert_ray(o, e, max_range, lazy))
-            .map_err(octree_error)
+        self.write(py, |t| t.insert_ray(o, e, max_range, lazy_eval))
+            .map_err(CoreError::from)?;
+        Ok(())
     }
 
-    /// Recomputes inner nodes after `lazy` inserts.
+    /// Recomputes inner nodes after `lazy_eval` inserts.
     fn update_inner_occupancy(&self, py: Python<'_>) {
         self.write(py, |t| t.update_inner_occupancy());
     }
@@ -207,7 +270,7 @@ impl PyOctree {
 
     /// Undoes all pruning (every leaf at the finest depth).
     fn expand(&self, py: Python<'_>) -> PyResult<()> {
-        self.write(py, |t| t.expand()).map_err(octree_error)
+        Ok(self.write(py, |t| t.expand()).map_err(CoreError::from)?)
     }
 
     /// Removes every node.
@@ -231,8 +294,9 @@ impl PyOctree {
                 "`bbx_min` must not exceed `bbx_max` on any axis",
             ));
         }
-        self.write(py, |t| t.clear_outside(lo, hi))
-            .map_err(octree_error)
+        Ok(self
+            .write(py, |t| t.clear_outside(lo, hi))
+            .map_err(CoreError::from)?)
     }
 
     /// Occupancy probability at each point, NaN where unknown; `depth < 16` reads the coarser
@@ -248,7 +312,7 @@ impl PyOctree {
         let pts = as_points(&array)?;
         let out = self
             .read(py, |t| t.occupancy_batch(pts, depth))
-            .map_err(octree_error)?;
+            .map_err(CoreError::from)?;
         into_numpy(py, out, vec![pts.len()])
     }
 
@@ -287,21 +351,46 @@ impl PyOctree {
     }
 
     /// Centre of the first occupied cell along a ray, or None (free space up to
-    /// `max_range`, unknown space unless `ignore_unknown`, or the map's edge).
-    #[pyo3(signature = (origin, direction, max_range = -1.0, ignore_unknown = false),
-        text_signature = "(self, /, origin, direction, max_range=-1.0, ignore_unknown=False)")]
+    /// `max_range`, unknown space unless `ignore_unknown`, or the map's edge): OctoMap's
+    /// `castRay(origin, direction, end, ignoreUnknownCells, maxRange)`, both keyword-only
+    /// here. Deprecated for one release: `max_range, ignore_unknown` given positionally.
+    #[pyo3(signature = (origin, direction, *legacy, ignore_unknown = false, max_range = -1.0),
+        text_signature = "(self, /, origin, direction, *, ignore_unknown=False, max_range=-1.0)")]
     fn cast_ray<'py>(
         &self,
         py: Python<'py>,
         origin: &Bound<'py, PyAny>,
         direction: &Bound<'py, PyAny>,
-        max_range: f64,
+        legacy: &Bound<'py, PyTuple>,
         ignore_unknown: bool,
+        max_range: f64,
     ) -> PyResult<Option<Bound<'py, PyArrayDyn<f32>>>> {
+        let (max_range, ignore_unknown) = match legacy.len() {
+            0 => (max_range, ignore_unknown),
+            1 | 2 => {
+                deprecated(
+                    py,
+                    c"cast_ray's `ignore_unknown` and `max_range` are keyword-only (OctoMap \
+                      orders them the other way): pass them by keyword",
+                )?;
+                let m = legacy.get_item(0)?.extract::<f64>()?;
+                let u = match legacy.len() {
+                    2 => legacy.get_item(1)?.extract::<bool>()?,
+                    _ => ignore_unknown,
+                };
+                (m, u)
+            }
+            n => {
+                return Err(PyTypeError::new_err(format!(
+                    "cast_ray() takes 2 positional arguments but {} were given",
+                    n + 2
+                )))
+            }
+        };
         let (o, d) = (point3(origin, "origin")?, point3(direction, "direction")?);
         let hit = self
             .read(py, |t| t.cast_ray(o, d, max_range, ignore_unknown))
-            .map_err(octree_error)?;
+            .map_err(CoreError::from)?;
         hit.map(|p| into_numpy(py, p.to_vec(), vec![3])).transpose()
     }
 
@@ -316,7 +405,7 @@ impl PyOctree {
         let (lo, hi) = (point3(min, "min")?, point3(max, "max")?);
         let leaves = self
             .read(py, |t| t.leaves_in_bbx(lo, hi))
-            .map_err(octree_error)?;
+            .map_err(CoreError::from)?;
         let n = leaves.sizes.len();
         Ok((
             into_numpy(py, leaves.centers.into_flattened(), vec![n, 3])?,
@@ -364,7 +453,7 @@ impl PyOctree {
                     (z_range.0 as f32, z_range.1 as f32),
                 )
             })
-            .map_err(octree_error)?;
+            .map_err(CoreError::from)?;
         into_numpy(py, out, shape)
     }
 
@@ -379,7 +468,7 @@ impl PyOctree {
     ) -> PyResult<Projection<'py>> {
         let p = self
             .read(py, |t| t.projection_2d(z_min as f32, z_max as f32))
-            .map_err(octree_error)?;
+            .map_err(CoreError::from)?;
         let grid = into_numpy(py, p.cells, vec![p.height, p.width])?;
         Ok((grid, (p.x0, p.y0)))
     }
@@ -387,15 +476,17 @@ impl PyOctree {
     /// Lowers every occupied leaf by `amount` log-odds (never below "just free"): faster
     /// clearing of moving obstacles. Not in OctoMap; off unless called.
     fn decay_occupied(&self, py: Python<'_>, amount: f64) -> PyResult<()> {
-        self.write(py, |t| t.decay_occupied(amount as f32))
-            .map_err(octree_error)
+        Ok(self
+            .write(py, |t| t.decay_occupied(amount as f32))
+            .map_err(CoreError::from)?)
     }
 
     /// Decay applied automatically before every insert (None: off, the default).
     #[pyo3(signature = (amount))]
     fn set_decay_per_insert(&self, py: Python<'_>, amount: Option<f64>) -> PyResult<()> {
-        self.write(py, |t| t.set_decay_per_insert(amount.map(|a| a as f32)))
-            .map_err(octree_error)
+        Ok(self
+            .write(py, |t| t.set_decay_per_insert(amount.map(|a| a as f32)))
+            .map_err(CoreError::from)?)
     }
 
     /// Number of nodes, the root included (OctoMap's `size()`).
@@ -416,14 +507,16 @@ impl PyOctree {
     /// Writes OctoMap's compact `.bt` (max-likelihood, pruned), atomically; the tree itself
     /// is not changed.
     fn write_bt(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        self.read(py, |t| t.write_bt_path(&path))
-            .map_err(octree_error)
+        Ok(self
+            .read(py, |t| t.write_bt_path(&path))
+            .map_err(CoreError::from)?)
     }
 
     /// Writes OctoMap's full `.ot` (every node with its log-odds), atomically.
     fn write_ot(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        self.read(py, |t| t.write_ot_path(&path))
-            .map_err(octree_error)
+        Ok(self
+            .read(py, |t| t.write_ot_path(&path))
+            .map_err(CoreError::from)?)
     }
 
     /// Reads an OctoMap `.bt` file.
@@ -431,7 +524,7 @@ impl PyOctree {
     fn read_bt(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let inner = py
             .detach(|| Octree::read_bt_path(&path))
-            .map_err(octree_error)?;
+            .map_err(CoreError::from)?;
         Ok(Self::wrap(inner))
     }
 
@@ -440,7 +533,7 @@ impl PyOctree {
     fn read_ot(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let inner = py
             .detach(|| Octree::read_ot_path(&path))
-            .map_err(octree_error)?;
+            .map_err(CoreError::from)?;
         Ok(Self::wrap(inner))
     }
 

@@ -20,7 +20,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::arrays::{into_numpy, vector};
-use crate::errors::value_error;
+use crate::errors::{value_error, CoreError};
 
 /// Most cells (times × rows × cols) one `Episode.ground_truth_grid` call returns: 2³⁰ bools,
 /// 1 GiB.
@@ -115,10 +115,10 @@ impl PySimulator {
         perturb_duration: (f64, f64),
         perturb_yaw_rate: f64,
     ) -> PyResult<Self> {
-        let fam = Family::from_str(family).map_err(value_error)?;
+        let fam = Family::from_str(family).map_err(CoreError::from)?;
         let shape = match route_shape {
             None => RouteShape::Default,
-            Some(s) => RouteShape::from_str(s).map_err(value_error)?,
+            Some(s) => RouteShape::from_str(s).map_err(CoreError::from)?,
         };
         positive("duration", duration)?;
         let max_actors = octopath_sim::scene::MAX_ACTORS;
@@ -139,7 +139,7 @@ impl PySimulator {
         scene.actor_count = actor_count as usize;
         scene.actor_speed_scale = actor_speed_scale;
         scene.size = size;
-        let resolved = scene.validate().map_err(value_error)?;
+        let resolved = scene.validate().map_err(CoreError::from)?;
         let lidar = match &calibration {
             None => None,
             Some(path) => {
@@ -169,7 +169,7 @@ impl PySimulator {
             yaw_rate: perturb_yaw_rate,
             ..Perturbation::default()
         };
-        let inner = Simulator::new(config).map_err(value_error)?;
+        let inner = Simulator::new(config).map_err(CoreError::from)?;
         Ok(Self {
             inner,
             family: fam,
@@ -194,7 +194,9 @@ impl PySimulator {
             }
         };
         let sim = &self.inner;
-        let ep = py.detach(|| sim.episode(seed, mode)).map_err(value_error)?;
+        let ep = py
+            .detach(|| sim.episode(seed, mode))
+            .map_err(CoreError::from)?;
         Ok(PyEpisode {
             inner: ep,
             sim: self.inner.clone(),
@@ -209,7 +211,7 @@ impl PySimulator {
     ) -> PyResult<Bound<'py, PyDict>> {
         let seed = seed_of(seed)?;
         let sim = &self.inner;
-        let scene = py.detach(|| sim.scene(seed)).map_err(value_error)?;
+        let scene = py.detach(|| sim.scene(seed)).map_err(CoreError::from)?;
         scene_dict(py, &scene)
     }
 
@@ -457,7 +459,7 @@ impl PyEpisode {
     /// `gyro` (rad/s), `scan_seed`. Poses and readings are those at `t`.
     fn next_frame<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let ep = &mut self.inner;
-        let f = py.detach(|| ep.next_frame()).map_err(value_error)?;
+        let f = py.detach(|| ep.next_frame()).map_err(CoreError::from)?;
         frame_opt(py, f)
     }
 
@@ -470,7 +472,9 @@ impl PyEpisode {
         omega: f64,
     ) -> PyResult<Option<Bound<'py, PyDict>>> {
         let ep = &mut self.inner;
-        let f = py.detach(|| ep.step_with(v, omega)).map_err(value_error)?;
+        let f = py
+            .detach(|| ep.step_with(v, omega))
+            .map_err(CoreError::from)?;
         frame_opt(py, f)
     }
 
@@ -675,7 +679,7 @@ impl PyEpisode {
                 }
                 Ok::<_, octopath_sim::SimError>(out)
             })
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         into_numpy(py, grids, vec![times.len(), shape.0, shape.1])
     }
 
