@@ -83,7 +83,8 @@ class Ours:
 
     def plan(self, m: BenchMap, budget: float) -> np.ndarray | None:
         self.planner.clear_cache()
-        return self.planner.plan(*m.args())
+        self.last = self.planner.plan(*m.args())
+        return self.last.poses
 
 
 class PathPlanning:
@@ -171,16 +172,16 @@ def run(contender, maps: list[BenchMap], repeats: int, budget: float, expect_pat
             times.append(time.perf_counter() - t)
             n += 1
             if isinstance(contender, Ours):
-                lr = contender.planner.last_result
-                expansions.append(lr["expansions"])
-                search_s.append(lr["elapsed"] - lr["setup"])
+                lr = contender.last
+                expansions.append(lr.expansions)
+                search_s.append(lr.elapsed - lr.setup)
             if not expect_path:
                 ok += path is None
                 continue
             if path is None:
                 why = "no path"
                 if isinstance(contender, Ours):
-                    why = contender.planner.last_result["reason"]
+                    why = contender.last.reason
             elif math.hypot(path[-1, 0] - m.goal[0], path[-1, 1] - m.goal[1]) > tol + 1e-6:
                 why = "misses the goal"
             elif not checker.check_path(path, step=0.05):
@@ -225,7 +226,7 @@ def nav2_maps(frac: float, seed: int = 0) -> list[BenchMap]:
     pairs: list[BenchMap] = []
     while len(pairs) < 100:
         q = rng.uniform([0.2, 0.2, -math.pi], [4.8, 4.8, math.pi], size=(2, 3))
-        if ch.check(q).all() and math.hypot(*(q[1, :2] - q[0, :2])) > 2.0:
+        if ch.is_free(q).all() and math.hypot(*(q[1, :2] - q[0, :2])) > 2.0:
             pairs.append(BenchMap(f"nav2_{frac:.0%}", grid, (0.0, 0.0), 0.05, tuple(q[0]),
                                   tuple(q[1])))  # fmt: skip
     return pairs[:NAV2_QUERIES]
@@ -278,19 +279,18 @@ def setup_rows() -> list[str]:
     p = op.HybridAStar(**BAY_CAR, time_budget=BUDGET)
     for label in ("parking lot, new planner, first plan", "same map, replan (cached)"):
         t = time.perf_counter()
-        r = p.plan_ex(*m.args())
+        r = p.plan(*m.args())
         ms = (time.perf_counter() - t) * 1e3
-        rows.append(f"| {label} | {ms:.1f} | {r['setup'] * 1e3:.1f} | "
-                    f"{r['reason'] or 'found'} |")  # fmt: skip
+        rows.append(f"| {label} | {ms:.1f} | {r.setup * 1e3:.1f} | {r.reason or 'found'} |")
     grid = np.zeros((6000, 6000), np.uint8)
     for budget in (0.0, 0.1):
         q = op.HybridAStar(car_min_turning_radius=CAR["radius"], footprint=(CAR["length"],
                            CAR["width"]), safety_margin=0.0, time_budget=budget)  # fmt: skip
         t = time.perf_counter()
-        r = q.plan_ex(grid, (0.0, 0.0), 0.05, (10.0, 10.0, 0.0), (290.0, 290.0, 0.0))
+        r = q.plan(grid, (0.0, 0.0), 0.05, (10.0, 10.0, 0.0), (290.0, 290.0, 0.0))
         ms = (time.perf_counter() - t) * 1e3
         rows.append(f"| 6000 x 6000 grid, time_budget={budget:g} s | {ms:.1f} | "
-                    f"{r['setup'] * 1e3:.1f} | {r['reason'] or 'found'} |")  # fmt: skip
+                    f"{r.setup * 1e3:.1f} | {r.reason or 'found'} |")  # fmt: skip
     return rows
 
 

@@ -23,6 +23,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from octopath.errors import StartOccupied, StartOutsideMap
 from octopath.evaluate.baselines import constant_motion, follow_route, path_to_points
 from octopath.grid import GridSpec
 
@@ -147,16 +148,16 @@ class HybridAStarMethod:
         speed = max(inp.speed, 0.1)
         try:
             route = np.asarray(inp.ahead, np.float64)
-            res = self.planner.plan_local_ex(
+            res = self.planner.plan_local(
                 g, origin, inp.grid.cell, route, inp.tau_out, inp.dt, speed
             )
-        except ValueError as e:  # the robot's own cells read occupied, or the goal is off
+        except (StartOccupied, StartOutsideMap) as e:  # the robot's own cells: no plan
             self.last_goal = None
             return _stay(inp, f"invalid: {e}")
-        self.last_goal = None if res.get("goal") is None else np.asarray(res["goal"])
-        if res.get("poses") is None:
-            return _stay(inp, str(res.get("reason", "no_path")))
-        return MethodResult(path_to_points(res["poses"], inp.speed, inp.tau_out, inp.dt))
+        self.last_goal = None if res.goal is None else np.asarray(res.goal)
+        if not res:
+            return _stay(inp, str(res.reason))
+        return MethodResult(path_to_points(res.poses, inp.speed, inp.tau_out, inp.dt))
 
 
 class RegressionMethod:

@@ -193,11 +193,11 @@ def hybrid_astar_real_capture(ctx: Context) -> object:
     grid, origin = tree.projection_2d(-0.9, 0.5)  # the sensor's height band of obstacles
     planner = op.HybridAStar(op.SkidSteer.scout2(), footprint=(0.6, 0.5), safety_margin=0.0,
                              unknown_is_occupied=False)  # fmt: skip
-    result = planner.plan_ex(grid, origin, 0.1, (2.0, -1.0, 0.0), (-14.0, 6.0, 0.0))
+    result = planner.plan(grid, origin, 0.1, (2.0, -1.0, 0.0), (-14.0, 6.0, 0.0))
     return {
-        "found": int(result["found"]),
-        "poses": result["poses"] if result["found"] else np.zeros((0, 3)),
-        "length": result["length"],
+        "found": int(result.found),
+        "poses": result.poses if result else np.zeros((0, 3)),
+        "length": result.length,
     }
 
 
@@ -208,14 +208,14 @@ def hybrid_astar(ctx: Context) -> dict[str, object]:
     for x, y in zip(xs.astype(int), ys.astype(int)):
         grid[y : y + 4, x : x + 4] = 1.0
     planner = op.HybridAStar(op.SkidSteer.scout2(), footprint=(0.93, 0.7))
-    result = planner.plan_ex(grid, (0.0, 0.0), 0.5, (2.0, 2.0, 0.0), (76.0, 70.0, 1.5))
+    result = planner.plan(grid, (0.0, 0.0), 0.5, (2.0, 2.0, 0.0), (76.0, 70.0, 1.5))
     rs = op.ReedsShepp(2.0)
     q0 = np.stack([ctx.uniform(33, 50, -5, 5), ctx.uniform(34, 50, -5, 5),
                    ctx.uniform(35, 50, -3, 3)], axis=1)  # fmt: skip
     return {
-        "found": int(result["found"]),
-        "poses": result["poses"] if result["found"] else np.zeros((0, 3)),
-        "length": result["length"],
+        "found": int(result.found),
+        "poses": result.poses if result else np.zeros((0, 3)),
+        "length": result.length,
         "reeds_shepp": rs.distances(q0, np.zeros(3)),
     }
 

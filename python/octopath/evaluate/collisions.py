@@ -93,5 +93,5 @@ class GroundTruth:
                 outside_is_occupied=False,
             )
             poses = np.array([[w[k, 0], w[k, 1], pose[2] + y[k]] for w, y in zip(world, yaws)])
-            out[:, k] = ~checker.check(poses)
+            out[:, k] = checker.collides(poses)
         return out

@@ -121,16 +121,16 @@ def hybrid_astar(
         speed = max(float(motion[i, 0]), 0.1)
         t0 = time.perf_counter()
         try:
-            res = astar.plan_local_ex(g, origin, grid.cell, route[i], tau_out, dt, speed)
-        except ValueError:  # the robot's own cell reads occupied: no plan
-            res = {"poses": None, "goal": None}
+            res = astar.plan_local(g, origin, grid.cell, route[i], tau_out, dt, speed)
+        except (op.StartOccupied, op.StartOutsideMap):  # the robot's own cell: no plan
+            res = None
         secs[i] = time.perf_counter() - t0
-        if res["goal"] is not None:
-            goals[i] = res["goal"]
-        if res["poses"] is None:
+        if res is not None and res.goal is not None:
+            goals[i] = res.goal
+        if not res:
             failed[i] = True
         else:
-            pts[i] = path_to_points(res["poses"], motion[i, 0], tau_out, dt)
+            pts[i] = path_to_points(res.poses, motion[i, 0], tau_out, dt)
         if progress is not None:
             progress()
     return MethodOutput(pts, secs, failed, extra={"goals": goals})

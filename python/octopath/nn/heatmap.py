@@ -41,6 +41,7 @@ import torch
 from torch import nn
 
 import octopath
+from octopath.errors import GoalOccupied, GoalOutsideMap, StartOccupied, StartOutsideMap
 from octopath.grid import GridSpec
 from octopath.nn.train import BestWeights, TrainConfig, _save_atomic, prepare
 from octopath.progress import progress as progress_bar
@@ -495,12 +496,11 @@ class NeuralRRTStar:
         if goal.shape != (3,):
             raise ValueError(f"goal must be an ego (x, y, yaw), got shape {goal.shape}")
         try:
-            path = planner.plan(grid_i8, origin, self.grid.cell, np.zeros(3), goal, heatmap=weights)
-        except ValueError as e:
+            result = planner.plan(grid_i8, origin, self.grid.cell, np.zeros(3), goal,
+                                  heatmap=weights)  # fmt: skip
+        except (StartOccupied, GoalOccupied, StartOutsideMap, GoalOutsideMap) as e:
             # A start or goal in collision or off the window is a failed plan, not a bug.
             msg = str(e)
-            if "in collision" not in msg and "outside the grid" not in msg:
-                raise
             self.last_result = {
                 "found": False,
                 "reason": "invalid_start_or_goal",
@@ -510,8 +510,8 @@ class NeuralRRTStar:
                 "length": math.nan,
             }
             return None
-        self.last_result = dict(planner.last_result or {})
-        return path
+        self.last_result = result.to_dict()
+        return result.poses
 
     def plan(
         self, window: np.ndarray, route: np.ndarray, goal: np.ndarray, seed: int | None = None
