@@ -122,7 +122,7 @@ def test_nearest_free_pose_1e9_finishes_with_the_nearest_pose():
     grid[15:25, 15:25] = 1
     checker = op.CollisionChecker(grid, (0, 0), 0.1, (0.3, 0.3), safety_margin=0.0)
     p = checker.nearest_free_pose((2.0, 2.0, 0.0), 1e9)
-    assert p is not None and bool(np.all(checker.check(p)))
+    assert p is not None and bool(np.all(checker.is_free(p)))
     # the block spans [1.5, 2.5]; the 0.3 m square clears it 0.65 m from the centre, on the
     # lattice of 0.1 m steps through (2, 2): 0.7 m along an axis
     assert math.hypot(p[0] - 2.0, p[1] - 2.0) == pytest.approx(0.7)
@@ -136,11 +136,10 @@ def test_nearest_free_pose_1e9_finishes_with_the_nearest_pose():
 
 def test_rrt_star_time_budget_zero_returns_time_limit():
     planner = op.RRTStar(1.0, time_budget=0.0, footprint=(0.3, 0.3))
-    path = planner.plan(free_grid(100), (0, 0), 0.1, (1.0, 1.0, 0.0), (9.0, 9.0, 0.0))
-    assert path is None
-    summary = planner.last_result
-    assert summary["reason"] == "time_limit"
-    assert summary["expansions"] == 0
+    r = planner.plan(free_grid(100), (0, 0), 0.1, (1.0, 1.0, 0.0), (9.0, 9.0, 0.0))
+    assert not r
+    assert r.reason == "time_limit"
+    assert r.expansions == 0
 
 
 def test_rrt_star_tiny_turning_radius_is_refused():

@@ -74,7 +74,7 @@ def test_dwa_drives_a_straight_corridor_at_the_speed_limit(robot):
     assert np.all(cmds[-20:, 0] >= 0.99 * robot.v_max)
     assert np.all(np.abs(poses[:, 1]) < 0.2)
     checker = op.CollisionChecker(corridor(), ORIGIN, RES, outside_is_occupied=False)
-    assert checker.check(poses).all()
+    assert checker.is_free(poses).all()
 
 
 def test_dwa_stops_or_turns_before_a_wall(robot):

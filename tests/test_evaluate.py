@@ -80,13 +80,14 @@ def test_hybrid_astar_method_uses_the_local_entry_and_the_shared_conversion():
     out = hybrid_astar(window[None, None], route[None], np.array([[1.0, 0.0]]), g, 10, 0.5)
     planner = op.HybridAStar(op.SkidSteer.scout2(), unknown_is_occupied=False)
     grid, origin = g.planner_grid(window)
-    res = planner.plan_local_ex(grid, origin, g.cell, route, 10, 0.5, 1.0)
-    assert res["found"] and not out.failed[0]
-    assert np.allclose(res["points"], planner.plan_local(grid, origin, g.cell, route, 10, 0.5, 1.0))
-    assert np.allclose(res["poses"][0], 0.0, atol=1e-9)
-    assert np.allclose(out.points[0], path_to_points(res["poses"], 1.0, 10, 0.5))
+    res = planner.plan_local(grid, origin, g.cell, route, 10, 0.5, 1.0)
+    assert res and not out.failed[0]
+    again = planner.plan_local(grid, origin, g.cell, route, 10, 0.5, 1.0)
+    assert np.allclose(res.points, again.points)
+    assert np.allclose(res.poses[0], 0.0, atol=1e-9)
+    assert np.allclose(out.points[0], path_to_points(res.poses, 1.0, 10, 0.5))
     assert np.abs(out.points[0][:, 1]).max() > 0.5, "the plan leaves the route around the box"
-    assert np.allclose(out.extra["goals"][0], res["goal"])
+    assert np.allclose(out.extra["goals"][0], res.goal)
 
 
 def test_headings_follow_the_trajectory():

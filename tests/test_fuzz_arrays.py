@@ -127,14 +127,14 @@ def test_collision_checker_answers_or_refuses(grid, resolution, footprint, poses
         return
     finite = bool(np.all(np.isfinite(poses)))
     try:
-        free = checker.check(poses)
+        free = checker.is_free(poses)
     except ERRORS:
         assert not finite  # only a non-finite pose is refused
         return
     assert free.shape == (len(poses),) and free.dtype == np.bool_
     p = checker.nearest_free_pose(poses[0], 3.0)
     if p is not None:
-        assert bool(np.all(checker.check(p)))
+        assert bool(np.all(checker.is_free(p)))
         assert math.hypot(p[0] - poses[0][0], p[1] - poses[0][1]) <= 3.0 + 1e-9
 
 

@@ -99,7 +99,7 @@ def validate(planner: op.HybridAStar, m: BenchMap, path: np.ndarray) -> None:
     assert abs(dth_goal) <= math.radians(5) + 1e-9
     checker = planner.checker(m.grid, m.origin, m.resolution)
     assert checker.check_path(path, step=0.02)
-    assert checker.check(path).all()
+    assert checker.is_free(path).all()
     fp, off, margin = planner.footprint, planner.center_offset, planner.safety_margin
     dense = densify(path, 0.05)
     hits = brute_collides(m, dense, *fp, off, margin)
@@ -124,11 +124,11 @@ def test_checker_equals_brute_force_footprint():
                             ((4.3, 2.0), 0.0, 0.0)):  # fmt: skip
         ch = op.CollisionChecker(m.grid, m.origin, m.resolution, fp, center_offset=off,
                                  safety_margin=margin)  # fmt: skip
-        free = ch.check(poses)
+        free = ch.is_free(poses)
         assert free.dtype == np.bool_ and free.shape == (3000,)
         np.testing.assert_array_equal(~free, brute_collides(m, poses, *fp, off, margin))
         assert 0.05 < free.mean() < 0.95
-    assert ch.check(poses[0]).shape == ()
+    assert ch.is_free(poses[0]).shape == ()
 
 
 def test_checker_clearance_and_grid_dtypes():
@@ -143,25 +143,25 @@ def test_checker_clearance_and_grid_dtypes():
     assert c[2] == 0.0  # off the grid
     assert ch.distance_field.shape == (40, 60) and ch.distance_field.dtype == np.float32
     unknown = (-3.0 + 0.55, -2.0 + 0.55, 0.0)
-    assert not ch.check(unknown)
+    assert not ch.is_free(unknown)
     lenient = op.CollisionChecker(grid, (-3.0, -2.0), 0.1, (0.3, 0.2), safety_margin=0.0,
                                   unknown_is_occupied=False)  # fmt: skip
-    assert lenient.check(unknown)
+    assert lenient.is_free(unknown)
     # every accepted dtype gives the same checker
     occ = np.zeros((40, 60), bool)
     occ[20, 30] = True
     probe = np.column_stack([np.linspace(-3, 3, 400), np.linspace(-2, 2, 400), np.zeros(400)])
-    ref = op.CollisionChecker(occ, (-3.0, -2.0), 0.1, (0.3, 0.2)).check(probe)
+    ref = op.CollisionChecker(occ, (-3.0, -2.0), 0.1, (0.3, 0.2)).is_free(probe)
     for g in (occ.astype(np.uint8), occ.astype(np.int8), occ.astype(np.float32),
               occ.astype(np.float64) * 0.7, np.asfortranarray(occ.astype(np.float32)),
               np.ascontiguousarray(occ.T).T):  # fmt: skip
         np.testing.assert_array_equal(op.CollisionChecker(g, (-3.0, -2.0), 0.1, (0.3, 0.2))
-                                      .check(probe), ref)  # fmt: skip
+                                      .is_free(probe), ref)  # fmt: skip
     through = np.array([[-1.0, 0.05, 0.0], [-0.5, 0.05, 0.0], [0.5, 0.05, 0.0], [1.0, 0.0, 0.0]])
-    assert ch.check(through).all() and ch.first_collision(through) == 2
+    assert ch.is_free(through).all() and ch.first_collision(through) == 2
     assert not ch.check_path(through) and ch.check_path(through[:2])
     nearest = ch.nearest_free_pose((0.05, 0.05, 0.0), 1.0)
-    assert nearest is not None and ch.check(nearest)
+    assert nearest is not None and ch.is_free(nearest)
 
 
 # ---- hybrid A* on the seeded maps ------------------------------------------------------------
@@ -174,14 +174,13 @@ RANDOM = [(f, s) for f in (0.10, 0.15, 0.20) for s in range(3)]
 def test_random_maps(make, fraction, seed):
     planner = make()
     m = random_obstacles(fraction, seed)
-    r = planner.plan_ex(*m.args())
-    assert r["found"], r["message"]
-    validate(planner, m, r["poses"])
-    assert r["directions"].shape == (len(r["poses"]),)
-    assert set(np.unique(r["directions"])) <= {-1, 0, 1}
+    r = planner.plan(*m.args())
+    assert r.found, r.message
+    validate(planner, m, r.poses)
+    assert r.directions.shape == (len(r.poses),)
+    assert set(np.unique(r.directions)) <= {-1, 0, 1}
     straight = math.hypot(m.goal[0] - m.start[0], m.goal[1] - m.start[1])
-    assert straight <= r["length"] < 1.5 * straight
-    assert planner.last_result is not None and planner.last_result["found"]
+    assert straight <= r.length < 1.5 * straight
 
 
 @pytest.mark.parametrize("make", [small_car, scout], ids=["car", "scout"])
@@ -189,8 +188,9 @@ def test_random_maps(make, fraction, seed):
                          ids=["corridor2", "corridor4", "s_wall"])  # fmt: skip
 def test_structured_maps(make, m):
     planner = make()
-    path = planner.plan(*m.args())
-    assert path is not None, planner.last_result
+    r = planner.plan(*m.args())
+    assert r, r.message
+    path = r.poses
     validate(planner, m, path)
     if m.name == "s_wall":  # the S: it must pass both gaps, at x > 94 and then at x < 6
         y = path[:, 1]
@@ -201,51 +201,50 @@ def test_structured_maps(make, m):
 def test_no_path_where_none_exists():
     m = dead_end_box()
     for planner in (small_car(), scout()):
-        assert planner.plan(*m.args()) is None
-        r = planner.last_result
-        assert r is not None and not r["found"] and r["reason"] == "disconnected"
-        assert r["expansions"] == 0 and "not connected" in r["message"]
+        r = planner.plan(*m.args())
+        assert not r and not r.found and r.reason == "disconnected"
+        assert r.expansions == 0 and "not connected" in r.message
     # 2-D connected, but a forward-only car cannot turn round in the dead-end corridor
     m = dead_end_corridor()
-    r = small_car(allow_reverse=False).plan_ex(*m.args())
-    assert not r["found"] and r["reason"] == "search_exhausted" and r["poses"] is None
+    r = small_car(allow_reverse=False).plan(*m.args())
+    assert not r.found and r.reason == "search_exhausted" and r.poses is None
     # ...and one that may reverse backs out
     planner = small_car()
-    r = planner.plan_ex(*m.args())
-    assert r["found"] and (r["directions"] == -1).any()
-    validate(planner, m, r["poses"])
+    r = planner.plan(*m.args())
+    assert r.found and (r.directions == -1).any()
+    validate(planner, m, r.poses)
 
 
 def test_limits_end_every_search():
     m = random_obstacles(0.2, 1)
-    r = small_car(max_expansions=5).plan_ex(*m.args())
-    assert r["reason"] == "expansion_limit" and r["expansions"] == 5
-    r = op.HybridAStar(**SMALL_CAR, time_budget=0.0, heuristic_weight=1.0).plan_ex(*m.args())
-    assert r["reason"] == "time_limit"
+    r = small_car(max_expansions=5).plan(*m.args())
+    assert r.reason == "expansion_limit" and r.expansions == 5
+    r = op.HybridAStar(**SMALL_CAR, time_budget=0.0, heuristic_weight=1.0).plan(*m.args())
+    assert r.reason == "time_limit"
 
 
 def test_deterministic_and_cached():
     m = random_obstacles(0.15, 1)
     planner = small_car()
-    a = planner.plan(*m.args())
-    b = planner.plan(*m.args())
+    a = planner.plan(*m.args()).poses
+    b = planner.plan(*m.args()).poses
     planner.clear_cache()
-    c = small_car().plan(*m.args())
+    c = small_car().plan(*m.args()).poses
     assert a is not None and np.array_equal(a, b) and np.array_equal(a, c)
 
 
 def test_trajectory_respects_speed_limits():
     m = s_wall()
     planner = scout()
-    r = planner.plan_ex(*m.args())
+    r = planner.plan(*m.args())
     robot = op.SkidSteer(0.165, 0.583, chi=1.5, v_min=-1.0, v_max=1.5, omega_max=0.785,
                          accel_max=1.0, alpha_max=2.0)  # fmt: skip
     dt = 0.02
     times = np.arange(0.0, 400.0, dt)
-    traj = op.time_parameterise(r["poses"], robot, times, directions=r["directions"])
+    traj = op.time_parameterise(r.poses, robot, times, directions=r.directions)
     assert traj.shape == (len(times), 3)
     np.testing.assert_allclose(traj[0], m.start)
-    np.testing.assert_allclose(traj[-1], r["poses"][-1])  # held at the end
+    np.testing.assert_allclose(traj[-1], r.poses[-1])  # held at the end
     v = np.hypot(*np.diff(traj[:, :2], axis=0).T) / dt
     w = np.abs((np.diff(traj[:, 2]) + math.pi) % (2 * math.pi) - math.pi) / dt
     assert v.max() <= 1.5 * (1 + 1e-6)
@@ -256,7 +255,7 @@ def test_trajectory_respects_speed_limits():
     assert np.abs(np.diff(v1)).max() <= 1.0 * 1.5
     # a longer time than the geometric lower bound
     moving = np.flatnonzero(v > 1e-9)
-    assert (moving[-1] + 1) * dt >= r["length"] / 1.5
+    assert (moving[-1] + 1) * dt >= r.length / 1.5
 
 
 def test_time_parameterisation_matches_the_trapezoid():
@@ -278,20 +277,20 @@ def test_time_parameterisation_matches_the_trapezoid():
 def test_smoothing_keeps_paths_free_and_ends_fixed():
     m = random_obstacles(0.15, 2)
     planner = scout()
-    r = planner.plan_ex(*m.args())
+    r = planner.plan(*m.args())
     checker = planner.checker(m.grid, m.origin, m.resolution)
     for w_voronoi in (0.0, 0.2):
-        s = op.smooth_path(checker, r["poses"], r["directions"], w_voronoi=w_voronoi)
-        assert s.shape == r["poses"].shape
-        np.testing.assert_array_equal(s[0], r["poses"][0])
-        np.testing.assert_array_equal(s[-1], r["poses"][-1])
+        s = op.smooth_path(checker, r.poses, r.directions, w_voronoi=w_voronoi)
+        assert s.shape == r.poses.shape
+        np.testing.assert_array_equal(s[0], r.poses[0])
+        np.testing.assert_array_equal(s[-1], r.poses[-1])
         assert checker.check_path(s, step=0.02)
         assert not brute_collides(m, densify(s, 0.05), *planner.footprint, 0.0, 0.05).any()
 
         def turning(p):
             return np.abs(np.diff(p[:, 2])).sum()
 
-        assert turning(s) <= turning(r["poses"]) + 1e-9
+        assert turning(s) <= turning(r.poses) + 1e-9
 
 
 def test_gil_is_released_while_planning():
@@ -343,7 +342,7 @@ def ompl_rrtstar_length(m: BenchMap, radius: float, checker: op.CollisionChecker
     bounds.setHigh(1, m.origin[1] + rows * m.resolution)
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    ss.setStateValidityChecker(lambda s: bool(checker.check((s.getX(), s.getY(), s.getYaw()))))
+    ss.setStateValidityChecker(lambda s: bool(checker.is_free((s.getX(), s.getY(), s.getYaw()))))
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(0.25 * m.resolution / space.getMaximumExtent())
     start, goal = space.allocState(), space.allocState()
@@ -366,12 +365,12 @@ def ompl_rrtstar_length(m: BenchMap, radius: float, checker: op.CollisionChecker
 @pytest.mark.parametrize("m", [s_wall(), random_obstacles(0.10, 0)], ids=["s_wall", "random10"])
 def test_not_longer_than_ompl_rrtstar(m):
     planner = small_car()
-    r = planner.plan_ex(*m.args())
-    assert r["found"]
+    r = planner.plan(*m.args())
+    assert r.found
     checker = planner.checker(m.grid, m.origin, m.resolution)
     ref = ompl_rrtstar_length(m, 2.0, checker, 3.0)
-    ours = float(np.hypot(*np.diff(r["poses"][:, :2], axis=0).T).sum())
-    assert ours == pytest.approx(r["length"], rel=1e-3)
+    ours = float(np.hypot(*np.diff(r.poses[:, :2], axis=0).T).sum())
+    assert ours == pytest.approx(r.length, rel=1e-3)
     assert ours <= 1.2 * ref, f"ours {ours:.1f} m vs OMPL RRT* {ref:.1f} m"
 
 
@@ -383,10 +382,10 @@ def test_rrtstar_plans_free_paths_reproducibly():
     kw = {"footprint": (1.2, 0.8), "center_offset": 0.3, "safety_margin": 0.1, "time_budget": 60.0,
           "max_iterations": 3000, "seed": 3, "step_size": 4.0, "connect_radius": 10.0}  # fmt: skip
     rrt = op.RRTStar(2.0, **kw)
-    a = rrt.plan(*m.args())
-    assert a is not None, rrt.last_result
-    assert rrt.last_result is not None and rrt.last_result["found"]
-    b = op.RRTStar(2.0, **kw).plan(*m.args())
+    first = rrt.plan(*m.args())
+    assert first, first.message
+    a = first.poses
+    b = op.RRTStar(2.0, **kw).plan(*m.args()).poses
     assert b is not None and np.array_equal(a, b)
     np.testing.assert_allclose(a[0], m.start)
     assert math.hypot(a[-1, 0] - m.goal[0], a[-1, 1] - m.goal[1]) < 1e-6
@@ -398,12 +397,13 @@ def test_rrtstar_plans_free_paths_reproducibly():
     r, c = np.mgrid[0:200, 0:200]
     heat = ((np.abs(r - c) < 10) & (m.grid == 0)).astype(np.float32)
     hr = op.RRTStar(2.0, **kw, uniform_ratio=0.3)
-    h = hr.plan(*m.args(), heatmap=heat)
-    assert h is not None and not np.array_equal(h, a)
-    assert hr.last_result["length"] < rrt.last_result["length"]
+    second = hr.plan(*m.args(), heatmap=heat)
+    h = second.poses
+    assert second and not np.array_equal(h, a)
+    assert second.length < first.length
     assert not brute_collides(m, densify(h, 0.05), 1.2, 0.8, 0.3, 0.1).any()
     # RRT stops at its first solution
-    assert op.RRTStar(2.0, **kw, star=False).plan(*m.args()) is not None
+    assert op.RRTStar(2.0, **kw, star=False).plan(*m.args())
     with pytest.raises(ValueError, match="heatmap"):
         rrt.plan(*m.args(), heatmap=heat[:10])
     with pytest.raises(ValueError, match="heatmap"):
@@ -423,29 +423,29 @@ def test_plan_local_follows_the_route():
     route = np.array([[-2.0, 0.0], [2.0, 0.0], [6.0, 2.0], [12.0, 2.0]])
     for seed in range(5):
         m = local_window(25, seed)
-        out = planner.plan_local(m.grid, m.origin, m.resolution, route, horizon=10, dt=0.5)
-        r = planner.last_result
+        r = planner.plan_local(m.grid, m.origin, m.resolution, route, horizon=10, dt=0.5)
+        out = r.points
         assert out.shape == (10, 3)
-        assert r is not None and r["found"], r
+        assert r, r.message
         # the goal: 1.5 m/s x 10 x 0.5 s = 7.5 m along the route from the robot's projection
         # (0, 0): 2 m to (2, 0), sqrt(20) m to (6, 2), the rest towards (12, 2); moved at most
         # goal_search_radius (2 m) when that pose is occupied
         on_route = (6.0 + 7.5 - 2.0 - math.sqrt(20.0), 2.0)
-        gx, gy, _ = r["goal"]
+        gx, gy, _ = r.goal
         assert math.hypot(gx - on_route[0], gy - on_route[1]) <= 2.0 + 1e-9
         checker = planner.checker(m.grid, m.origin, m.resolution)
-        assert checker.check(r["goal"])
-        assert checker.check(out).all()
+        assert checker.is_free(r.goal)
+        assert checker.is_free(out).all()
         v = np.hypot(*np.diff(np.vstack([[0.0, 0.0, 0.0], out])[:, :2], axis=0).T) / 0.5
         assert v.max() <= 1.5 + 1e-9
     # a window whose route leaves it entirely
     m = local_window(0, 0)
-    out = planner.plan_local(m.grid, m.origin, m.resolution, [[50.0, 50.0], [60.0, 50.0]])
-    assert (out == 0).all() and planner.last_result["reason"] == "route_outside_window"
+    r = planner.plan_local(m.grid, m.origin, m.resolution, [[50.0, 50.0], [60.0, 50.0]])
+    assert (r.points == 0).all() and r.reason == "route_outside_window"
     car = op.HybridAStar(car_min_turning_radius=2.0, footprint=(1.2, 0.8))
     with pytest.raises(ValueError, match="speed"):
         car.plan_local(m.grid, m.origin, m.resolution, route)
-    assert car.plan_local(m.grid, m.origin, m.resolution, route, speed=2.0).shape == (10, 3)
+    assert car.plan_local(m.grid, m.origin, m.resolution, route, speed=2.0).points.shape == (10, 3)
 
 
 # ---- octree projection -> plan ---------------------------------------------------------------
@@ -480,8 +480,9 @@ def test_octree_projection_to_plan():
     assert grid.dtype == np.int8 and set(np.unique(grid)) <= {-1, 0, 1}
     planner = op.HybridAStar(SCOUT, time_budget=60.0)
     start, goal = (0.0, 0.0, 0.0), (8.0, 0.0, 0.0)
-    path = planner.plan(grid, origin, tree.resolution, start, goal)
-    assert path is not None, planner.last_result
+    r = planner.plan(grid, origin, tree.resolution, start, goal)
+    assert r, r.message
+    path = r.poses
     checker = planner.checker(grid, origin, tree.resolution)
     assert checker.check_path(path, step=0.02)
     assert not checker.check_path(np.array([start, goal]), step=0.02)  # the box is in the way
@@ -541,7 +542,7 @@ def test_bad_grids_and_poses():
     with pytest.raises(ValueError, match="dt"):
         planner.plan_local(m.grid, (-50, -50), m.resolution, [[1.0, 0.0]], dt=0.0, speed=1.0)
     with pytest.raises(ValueError, match="poses"):
-        planner.checker(m.grid, m.origin, m.resolution).check(np.zeros((4, 2)))
+        planner.checker(m.grid, m.origin, m.resolution).is_free(np.zeros((4, 2)))
 
 
 @pytest.mark.parametrize(

@@ -89,9 +89,9 @@ def test_tight_start_between_parked_cars(res, step):
     for goal in (m.goal, (80.0, 40.5, 0.0)):  # the aisle in front, then down the aisle
         m.goal = goal
         planner = op.HybridAStar(**CAR, step_length=step, **SLOW_OK)
-        r = planner.plan_ex(*m.args())
-        assert r["found"], (r["reason"], r["expansions"])
-        validate(planner, m, r["poses"])
+        r = planner.plan(*m.args())
+        assert r.found, (r.reason, r.expansions)
+        validate(planner, m, r.poses)
 
 
 @pytest.mark.parametrize("res", [0.1, 0.05])
@@ -105,10 +105,10 @@ def test_robot_backs_out_of_a_dead_end_corridor(res, step):
     assert brute_collides(m, turned, 0.93, 0.699, 0.0, 0.05).any()
     robot = op.SkidSteer.scout2()
     planner = op.HybridAStar(robot, allow_reverse=True, step_length=step, **SLOW_OK)
-    r = planner.plan_ex(*m.args())
-    assert r["found"], (r["reason"], r["expansions"])
-    validate(planner, m, r["poses"])
-    assert (r["directions"] == -1).any()
+    r = planner.plan(*m.args())
+    assert r.found, (r.reason, r.expansions)
+    validate(planner, m, r.poses)
+    assert (r.directions == -1).any()
 
 
 def test_exhausted_only_after_every_refinement():
@@ -119,8 +119,8 @@ def test_exhausted_only_after_every_refinement():
     m = dead_end_corridor()
     p = op.HybridAStar(car_min_turning_radius=2.0, footprint=(1.2, 0.8), center_offset=0.3,
                        safety_margin=0.1, allow_reverse=False, **SLOW_OK)  # fmt: skip
-    r = p.plan_ex(*m.args())
-    assert r["reason"] == "search_exhausted" and r["refinements"] == 2
+    r = p.plan(*m.args())
+    assert r.reason == "search_exhausted" and r.refinements == 2
 
 
 # ---- the budget covers the set-up ------------------------------------------------------------
@@ -129,8 +129,8 @@ def test_exhausted_only_after_every_refinement():
 def test_zero_budget_stops_before_the_set_up():
     grid = np.zeros((3000, 3000), np.uint8)
     planner = op.HybridAStar(**CAR, time_budget=0.0)
-    r = planner.plan_ex(grid, (0.0, 0.0), 0.05, (10.0, 10.0, 0.0), (140.0, 140.0, 0.0))
-    assert r["reason"] == "time_limit" and r["expansions"] == 0 and not r["found"]
+    r = planner.plan(grid, (0.0, 0.0), 0.05, (10.0, 10.0, 0.0), (140.0, 140.0, 0.0))
+    assert r.reason == "time_limit" and r.expansions == 0 and not r.found
     # a bad pose is still an error, not a time limit
     with pytest.raises(ValueError, match="start"):
         planner.plan(grid, (0.0, 0.0), 0.05, (-10.0, 10.0, 0.0), (140.0, 140.0, 0.0))
@@ -139,13 +139,13 @@ def test_zero_budget_stops_before_the_set_up():
 def test_replanning_on_the_same_map_reuses_its_set_up():
     m = parking_lot(0.5)
     planner = op.HybridAStar(**CAR, **SLOW_OK)
-    a = planner.plan_ex(*m.args())
-    b = planner.plan_ex(*m.args())
-    assert a["found"] and b["found"]
-    np.testing.assert_array_equal(a["poses"], b["poses"])
+    a = planner.plan(*m.args())
+    b = planner.plan(*m.args())
+    assert a.found and b.found
+    np.testing.assert_array_equal(a.poses, b.poses)
     planner.clear_cache()
-    c = planner.plan_ex(*m.args())
-    np.testing.assert_array_equal(a["poses"], c["poses"])
+    c = planner.plan(*m.args())
+    np.testing.assert_array_equal(a.poses, c.poses)
 
 
 # ---- analytic expansion with the search's costs, no tiny reversing runs ------------------------
@@ -162,12 +162,12 @@ def test_analytic_shot_pays_for_reversing():
     assert forward > 2 * shortest
     base = {"car_min_turning_radius": 2.0, "footprint": (1.2, 0.8), "center_offset": 0.3,
             "min_reverse_length": 0.0}  # fmt: skip
-    cheap = op.HybridAStar(**base).plan_ex(*m.args())
-    assert cheap["found"] and cheap["analytic_success"] and (cheap["directions"] == -1).any()
-    assert cheap["length"] == pytest.approx(shortest, rel=1e-6)
-    dear = op.HybridAStar(**base, reverse_cost=10.0).plan_ex(*m.args())
-    assert dear["found"] and dear["analytic_success"] and (dear["directions"] >= 0).all()
-    assert dear["length"] >= forward - 1e-6 and dear["cost"] < 10.0 * shortest
+    cheap = op.HybridAStar(**base).plan(*m.args())
+    assert cheap.found and cheap.analytic_success and (cheap.directions == -1).any()
+    assert cheap.length == pytest.approx(shortest, rel=1e-6)
+    dear = op.HybridAStar(**base, reverse_cost=10.0).plan(*m.args())
+    assert dear.found and dear.analytic_success and (dear.directions >= 0).all()
+    assert dear.length >= forward - 1e-6 and dear.cost < 10.0 * shortest
 
 
 def test_no_reversing_run_shorter_than_the_footprint():
@@ -180,12 +180,12 @@ def test_no_reversing_run_shorter_than_the_footprint():
     fill_rect(m, 0.0, 11.75, 40.0, 20.0)
     car = {"car_min_turning_radius": 2.0, "footprint": (1.2, 0.8), "center_offset": 0.3,
            "safety_margin": 0.1, **SLOW_OK}  # fmt: skip
-    free = op.HybridAStar(**car, min_reverse_length=0.0).plan_ex(*m.args())
-    ruled = op.HybridAStar(**car).plan_ex(*m.args())
-    assert free["found"] and ruled["found"]
-    runs = reverse_runs(ruled["poses"], ruled["directions"])
+    free = op.HybridAStar(**car, min_reverse_length=0.0).plan(*m.args())
+    ruled = op.HybridAStar(**car).plan(*m.args())
+    assert free.found and ruled.found
+    runs = reverse_runs(ruled.poses, ruled.directions)
     assert runs and all(r >= 1.2 - 0.02 for r in runs), runs
-    assert min(reverse_runs(free["poses"], free["directions"]), default=9.0) < 1.2
+    assert min(reverse_runs(free.poses, free.directions), default=9.0) < 1.2
 
 
 # ---- smoothing never returns a colliding path ----------------------------------------------------
@@ -194,13 +194,13 @@ def test_no_reversing_run_shorter_than_the_footprint():
 @pytest.mark.parametrize("m", [narrow_corridor(2.0), s_wall()], ids=["corridor2", "s_wall"])
 def test_smoothing_never_collides(m):
     planner = op.HybridAStar(op.SkidSteer.scout2(), **SLOW_OK)
-    r = planner.plan_ex(*m.args())
-    assert r["found"]
+    r = planner.plan(*m.args())
+    assert r.found
     checker = planner.checker(m.grid, m.origin, m.resolution)
     # aggressive settings that pull pieces into the walls: they must fall back, not collide
     for kw in ({}, {"w_smooth": 4.0, "w_obstacle": 0.0, "iterations": 400},
                {"w_voronoi": 1.0, "w_obstacle": 2.0}):  # fmt: skip
-        s = op.smooth_path(checker, r["poses"], r["directions"], **kw)
+        s = op.smooth_path(checker, r.poses, r.directions, **kw)
         hits = brute_collides(m, densify(s, 0.05), *planner.footprint, 0.0, 0.05)
         assert not hits.any(), kw
 
@@ -224,6 +224,6 @@ def test_finds_a_path_wherever_ompl_rrtstar_does(seed):
         ompl_rrtstar_length(m, 2.0, checker, 2.0)
     except AssertionError:
         pytest.skip("OMPL's RRT* found no path: nothing to compare")
-    r = planner.plan_ex(*m.args())
-    assert r["found"], (r["reason"], r["expansions"])
-    validate(planner, m, r["poses"])
+    r = planner.plan(*m.args())
+    assert r.found, (r.reason, r.expansions)
+    validate(planner, m, r.poses)
