@@ -109,6 +109,8 @@ impl Cycle {
 }
 
 /// One controller cycle's result.
+///
+/// The command, the rollout of its sequence and what it cost.
 #[pyclass(name = "ControlCommand", module = "octopath", frozen)]
 pub struct PyControlCommand {
     /// Forward speed (m/s), within the limits and one period's acceleration.
@@ -178,6 +180,10 @@ fn weights(w: [f64; 8]) -> CostWeights {
 }
 
 /// The Dynamic Window Approach (Fox, Burgard & Thrun 1997; Nav2's DWB).
+///
+/// Samples `v_samples × omega_samples` commands in the window reachable within `dt`, holds
+/// each over `horizon` steps through the ICR model and commands the best admissible one.
+/// Accelerations: the robot's when finite, else `accel_max` / `alpha_max`.
 #[pyclass(name = "DWA", module = "octopath")]
 pub struct PyDwa {
     inner: Dwa,
@@ -294,6 +300,9 @@ impl PyDwa {
 }
 
 /// Model Predictive Path Integral control (Williams et al. 2017; Nav2's MPPI controller).
+///
+/// Defaults after Nav2's MPPI documentation: 2000 samples, 56 steps of 0.05 s, temperature
+/// 0.3, noise 0.2 m/s and 0.4 rad/s. Warm-started: call once per `dt`; `reset` forgets.
 #[pyclass(name = "MPPI", module = "octopath")]
 pub struct PyMppi {
     inner: Mppi,

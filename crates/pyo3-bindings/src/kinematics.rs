@@ -78,6 +78,11 @@ fn flat(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
 }
 
 /// A skid-steer robot with the ICR kinematic model of the paper (§3.3).
+///
+/// Give the symmetric model's `y_icr0` (m), or the expansion factor `chi`
+/// (`y_icr0 = chi * track / 2`), or the general ICR geometry `x_icr`, `y_icr_l`, `y_icr_r`;
+/// with none of them the robot is an ideal differential drive (`chi = 1`). Limits are in m/s,
+/// rad/s, m/s² and rad/s²; infinite means unlimited.
 #[pyclass(
     name = "SkidSteer",
     module = "octopath",
@@ -142,7 +147,8 @@ impl PySkidSteer {
         Ok(Self { inner })
     }
 
-    /// The paper's robot: an AgileX Scout 2.0 with the default expansion factor.
+    /// The paper's robot: an AgileX Scout 2.0 (track 0.583 m, wheel radius 0.165 m) with the
+    /// default expansion factor.
     #[staticmethod]
     fn scout2() -> Self {
         Self {

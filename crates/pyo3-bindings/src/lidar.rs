@@ -66,6 +66,9 @@ fn stats_dict<'py>(py: Python<'py>, s: &DecodeStats) -> PyResult<Bound<'py, PyDi
 
 /// Hesai Pandar40 / Pandar40P decoder: UDP payloads in, whole revolutions of points out.
 ///
+/// `calibration` is the vendor's CSV (laser id, elevation, azimuth offset in degrees); one that
+/// does not parse raises `octopath.FormatError` naming the file and line.
+///
 /// Points are in the sensor's frame as Hesai's drivers give it: y towards azimuth 0, x towards
 /// azimuth 90°, z up (metres). Bad packets never raise from `push`: they are counted in
 /// `stats` by reason and skipped.

@@ -67,6 +67,11 @@ type Projection<'py> = (Bound<'py, PyArrayDyn<i8>>, (f64, f64));
 
 /// A sparse probabilistic octree with OctoMap 1.10's semantics (world frame, metres).
 ///
+/// Keys, sensor model (log-odds with clamping), ray casting, pruning and the `.bt` / `.ot`
+/// files are OctoMap's, so maps are interchangeable with OctoMap and its tools. `threads`
+/// defaults to every CPU; results never depend on it. The sensor model needs
+/// `clamp_min <= occupancy_threshold <= clamp_max`.
+///
 /// Thread-safe: one tree may be shared by a mapping thread that inserts and planning threads
 /// that query. Calls are serialised by a readers–writer lock (queries run side by side, an
 /// insert waits for them and they for it), which is taken with the GIL released.
@@ -422,6 +427,7 @@ impl PyOctree {
     /// around `center_xy` (world). Values are the clamped log-odds scaled into [−1, 1]
     /// (`l / clamp_max` above 0, `l / |clamp_min|` below) of the most occupied sample in the
     /// cell (a sub-grid at the tree resolution when the cell is wider); unknown is exactly 0.
+    /// Raises `ValueError` past 2²⁷ point look-ups (cells × sub-samples × heights).
     fn dense_window<'py>(
         &self,
         py: Python<'py>,

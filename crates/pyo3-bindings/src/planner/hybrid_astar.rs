@@ -40,6 +40,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// per metre of full steering, per full steering change and per radian turned on the spot.
 /// Every search ends: `max_expansions`, `time_budget` (s). Angles (`turn_in_place_step`,
 /// default 15°, `goal_tolerance_theta`, default 5°) are in radians.
+/// `min_reverse_length` (m, default the footprint length) is the shortest reversing run a
+/// path holds unless none keeps it; after an exhausted search the bins are refined up to
+/// `refinements` times before "search_exhausted" is reported.
 #[pyclass(name = "HybridAStar", module = "octopath", frozen)]
 pub struct PyHybridAStar {
     inner: HybridAStar,

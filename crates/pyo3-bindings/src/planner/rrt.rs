@@ -23,6 +23,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 }
 
 /// RRT* (or RRT with `star=False`) over Reeds-Shepp steering with uniform or heat-map sampling.
+///
+/// `robot_or_radius`: a turning radius (m), or a SkidSteer (1 m, the hybrid A* default).
 #[pyclass(name = "RRTStar", module = "octopath", frozen)]
 pub struct PyRrtStar {
     inner: Rrt,
