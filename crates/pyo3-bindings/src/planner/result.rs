@@ -89,7 +89,13 @@ impl PyPlanResult {
         let points = Some(poses_array(py, local.points)?.unbind());
         let mut out = match local.plan {
             Some(plan) => Self::from_search(py, Ok(plan), [0.0; 3])?,
-            None => Self::failed("", String::new(), SearchStats::default(), None, None),
+            None => Self::failed(
+                "no_path",
+                "no plan".to_string(),
+                SearchStats::default(),
+                None,
+                None,
+            ),
         };
         out.goal = local.goal;
         out.points = points;
@@ -294,11 +300,14 @@ impl PyPlanResult {
         dtype: Option<&Bound<'py, PyAny>>,
         copy: Option<bool>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let _ = copy;
         let a = self.legacy(py)?.into_any();
-        match dtype {
-            Some(d) => a.call_method1("astype", (d,)),
-            None => Ok(a),
+        let a = match dtype {
+            Some(d) => a.call_method1("astype", (d,))?,
+            None => a,
+        };
+        match copy {
+            Some(true) => a.call_method0("copy"),
+            _ => Ok(a),
         }
     }
 
