@@ -18,7 +18,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use crate::arrays::{as_points, into_numpy, points_f32};
-use crate::errors::value_error;
+use crate::errors::{value_error, CoreError};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPandarDecoder>()?;
@@ -80,8 +80,8 @@ fn assembler(
 ) -> PyResult<ScanAssembler> {
     let text = std::fs::read_to_string(calibration)
         .map_err(|e| PyOSError::new_err(format!("{}: {e}", calibration.display())))?;
-    let cal = Calibration::from_csv(&text)
-        .map_err(|e| value_error(format!("{}: {e}", calibration.display())))?;
+    let cal =
+        Calibration::from_csv(&text).map_err(|e| CoreError::from(e).in_file(calibration))?;
     let decoder = Decoder::new(
         cal,
         DecoderConfig {
@@ -89,16 +89,19 @@ fn assembler(
             max_range_m: max_range,
         },
     )
-    .map_err(value_error)?;
+    .map_err(CoreError::from)?;
     let config = AssemblerConfig {
         cut_azimuth_deg: cut_azimuth,
         emit_partial,
         ..AssemblerConfig::default()
     };
-    ScanAssembler::new(decoder, config).map_err(value_error)
+    Ok(ScanAssembler::new(decoder, config).map_err(CoreError::from)?)
 }
 
 /// Hesai Pandar40 / Pandar40P decoder: UDP payloads in, whole revolutions of points out.
+///
+/// `calibration` is the vendor's CSV (laser id, elevation, azimuth offset in degrees); one that
+/// does not parse raises `octopath.FormatError` naming the file and line.
 ///
 /// Points are in the sensor's frame as Hesai's drivers give it: y towards azimuth 0, x towards
 /// azimuth 90°, z up (metres). Bad packets never raise from `push`: they are counted in
@@ -160,7 +163,7 @@ impl PyPandarDecoder {
                 let mut cloud = PointCloud::new();
                 a.decoder().decode_bytes(bytes, &mut cloud).map(|_| cloud)
             })
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         cloud_dict(py, cloud)
     }
 
@@ -413,10 +416,10 @@ impl PyRangeCodec {
         azimuth_offset_deg: Vec<f64>,
         azimuth_step: Option<f64>,
     ) -> PyResult<Self> {
-        let cal =
-            Calibration::from_angles(&elevation_deg, &azimuth_offset_deg).map_err(value_error)?;
+        let cal = Calibration::from_angles(&elevation_deg, &azimuth_offset_deg)
+            .map_err(CoreError::from)?;
         let codec = match azimuth_step {
-            Some(step) => RangeCodec::grid(cal, step).map_err(value_error)?,
+            Some(step) => RangeCodec::grid(cal, step).map_err(CoreError::from)?,
             None => RangeCodec::firing(cal),
         };
         Ok(Self { codec })
@@ -492,7 +495,7 @@ impl PyRangeCodec {
                     .decode_slices(c, range, azimuth, &mut xyz, &mut ring)
                     .map(|()| (xyz, ring))
             })
-            .map_err(value_error)?;
+            .map_err(CoreError::from)?;
         let n = xyz.len();
         Ok((
             into_numpy(py, xyz.into_flattened(), vec![n, 3])?,
