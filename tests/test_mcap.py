@@ -100,7 +100,6 @@ def test_quaternion_rotates_like_the_mount_matrix():
 def test_a_recording_exports_with_its_scans(tmp_path):
     from octopath.cli import main
     from octopath.data.recording import Recording
-
     from octopath.testing.drives import write_drive
 
     rec_path = tmp_path / "rec"

@@ -80,8 +80,7 @@ fn assembler(
 ) -> PyResult<ScanAssembler> {
     let text = std::fs::read_to_string(calibration)
         .map_err(|e| PyOSError::new_err(format!("{}: {e}", calibration.display())))?;
-    let cal =
-        Calibration::from_csv(&text).map_err(|e| CoreError::from(e).in_file(calibration))?;
+    let cal = Calibration::from_csv(&text).map_err(|e| CoreError::from(e).in_file(calibration))?;
     let decoder = Decoder::new(
         cal,
         DecoderConfig {
