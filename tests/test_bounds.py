@@ -143,6 +143,26 @@ def test_rrt_star_time_budget_zero_returns_time_limit():
     assert summary["expansions"] == 0
 
 
+def test_rrt_star_time_budget_covers_the_checker_set_up():
+    """A 3000² grid's collision checker (its distance transform) takes far longer than the
+    10 ms budget: the budget stops the set-up itself, before any iteration, with the budget's
+    reason (it used to run the whole set-up first)."""
+    planner = op.RRTStar(1.0, time_budget=0.01, footprint=(0.3, 0.3))
+    grid = np.zeros((3000, 3000), np.int8)
+    path = planner.plan(grid, (0, 0), 0.1, (1.0, 1.0, 0.0), (290.0, 290.0, 0.0))
+    assert path is None
+    assert planner.last_result["reason"] == "time_limit"
+    assert planner.last_result["expansions"] == 0
+    # a start off the grid is still refused first, whatever the budget
+    with pytest.raises(ValueError, match="start"):
+        planner.plan(grid, (0, 0), 0.1, (-5.0, 1.0, 0.0), (290.0, 290.0, 0.0))
+    # hybrid A* builds the same checker inside its budget
+    astar = op.HybridAStar(SCOUT, time_budget=0.01)
+    assert astar.plan(grid, (0, 0), 0.1, (1.0, 1.0, 0.0), (290.0, 290.0, 0.0)) is None
+    assert astar.last_result["reason"] == "time_limit"
+    assert astar.last_result["expansions"] == 0
+
+
 def test_rrt_star_tiny_turning_radius_is_refused():
     planner = op.RRTStar(1e-12, footprint=(0.3, 0.3))
     with pytest.raises(ValueError, match="turning_radius"):

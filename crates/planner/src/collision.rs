@@ -20,13 +20,14 @@
 
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
+use std::time::Instant;
 
 use nalgebra::{Isometry2, Vector2};
 use parry2d::query;
 use parry2d::shape::Cuboid;
 
 use crate::error::{check_finite, check_non_negative, check_positive, PlannerError};
-use crate::grid::{distance_transform, CellState, GridGeometry, OccupancyGrid};
+use crate::grid::{distance_transform_until, CellState, GridGeometry, OccupancyGrid};
 
 /// The robot's footprint rectangle, in the body frame of the rotation centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -251,6 +252,32 @@ impl CollisionChecker {
         grid: OccupancyGrid,
         table: Arc<FootprintTable>,
     ) -> Result<Self, PlannerError> {
+        match Self::build(grid, table, &mut || true)? {
+            Some(checker) => Ok(checker),
+            // never reached: nothing interrupts this build
+            None => Err(PlannerError::InvalidParameter {
+                name: "grid",
+                reason: "the distance transform was interrupted".into(),
+            }),
+        }
+    }
+
+    /// [`Self::with_table`] that gives up once `deadline` has passed (checked between blocks
+    /// of the distance transform, the expensive part on a large grid): `Ok(None)` then. A
+    /// time-budgeted planner builds its checker inside its budget this way.
+    pub fn with_table_until(
+        grid: OccupancyGrid,
+        table: Arc<FootprintTable>,
+        deadline: Instant,
+    ) -> Result<Option<Self>, PlannerError> {
+        Self::build(grid, table, &mut || Instant::now() <= deadline)
+    }
+
+    fn build(
+        grid: OccupancyGrid,
+        table: Arc<FootprintTable>,
+        keep_going: &mut dyn FnMut() -> bool,
+    ) -> Result<Option<Self>, PlannerError> {
         let g = *grid.geometry();
         if (table.resolution - g.resolution).abs() > 1e-12 * g.resolution {
             return Err(PlannerError::InvalidParameter {
@@ -271,12 +298,18 @@ impl CollisionChecker {
                 CellState::Unknown => cfg.unknown_is_occupied,
             })
             .collect();
-        let dist = distance_transform(&blocked, g.rows, g.cols, cfg.outside_is_occupied)
-            .into_iter()
-            .map(|d| d * g.resolution as f32)
-            .collect();
+        let Some(dist) = distance_transform_until(
+            &blocked,
+            g.rows,
+            g.cols,
+            cfg.outside_is_occupied,
+            keep_going,
+        ) else {
+            return Ok(None);
+        };
+        let dist = dist.into_iter().map(|d| d * g.resolution as f32).collect();
         let half = cfg.half_extents();
-        Ok(Self {
+        Ok(Some(Self {
             grid: Arc::new(grid),
             table,
             blocked: Arc::new(blocked),
@@ -284,7 +317,7 @@ impl CollisionChecker {
             half,
             r_in: half[0].min(half[1]),
             r_circ: (half[0] * half[0] + half[1] * half[1]).sqrt(),
-        })
+        }))
     }
 
     /// The same grid with another footprint table (for example one with a larger margin),

@@ -323,6 +323,23 @@ pub(crate) fn distance_transform(
     cols: usize,
     pad_blocked: bool,
 ) -> Vec<f32> {
+    distance_transform_until(blocked, rows, cols, pad_blocked, &mut || true).unwrap_or_default()
+}
+
+/// Columns transformed together: their cells are read and written a short row segment at a
+/// time, which keeps the column pass cache-friendly on wide grids.
+const EDT_BLOCK: usize = 16;
+
+/// [`distance_transform`] that asks `keep_going` between blocks of columns and rows and gives
+/// up (`None`) when it answers `false`: the time-budgeted planners build their checker inside
+/// their budget this way.
+pub(crate) fn distance_transform_until(
+    blocked: &[bool],
+    rows: usize,
+    cols: usize,
+    pad_blocked: bool,
+    keep_going: &mut dyn FnMut() -> bool,
+) -> Option<Vec<f32>> {
     let p = usize::from(pad_blocked);
     let (pr, pc) = (rows + 2 * p, cols + 2 * p);
     let mut g = vec![EDT_BIG; pr * pc];
@@ -341,25 +358,41 @@ pub(crate) fn distance_transform(
     }
     let n = pr.max(pc);
     let (mut f, mut d, mut v, mut z) = (
-        vec![0f64; n],
+        vec![0f64; EDT_BLOCK * n],
         vec![0f64; n],
         vec![0usize; n],
         vec![0f64; n + 1],
     );
-    // columns
-    for c in 0..pc {
-        for r in 0..pr {
-            f[r] = g[r * pc + c];
+    // columns, EDT_BLOCK at a time through a transposed buffer
+    for c0 in (0..pc).step_by(EDT_BLOCK) {
+        if !keep_going() {
+            return None;
         }
-        edt_1d(&f[..pr], &mut d[..pr], &mut v, &mut z);
+        let w = EDT_BLOCK.min(pc - c0);
         for r in 0..pr {
-            g[r * pc + c] = d[r];
+            for (j, &x) in g[r * pc + c0..r * pc + c0 + w].iter().enumerate() {
+                f[j * pr + r] = x;
+            }
+        }
+        for j in 0..w {
+            let col = &mut f[j * pr..(j + 1) * pr];
+            edt_1d(col, &mut d[..pr], &mut v, &mut z);
+            col.copy_from_slice(&d[..pr]);
+        }
+        for r in 0..pr {
+            for (j, x) in g[r * pc + c0..r * pc + c0 + w].iter_mut().enumerate() {
+                *x = f[j * pr + r];
+            }
         }
     }
     // rows
     for r in 0..pr {
-        f[..pc].copy_from_slice(&g[r * pc..(r + 1) * pc]);
-        edt_1d(&f[..pc], &mut d[..pc], &mut v, &mut z);
+        if r % 64 == 0 && !keep_going() {
+            return None;
+        }
+        let row = &mut f[..pc];
+        row.copy_from_slice(&g[r * pc..(r + 1) * pc]);
+        edt_1d(row, &mut d[..pc], &mut v, &mut z);
         g[r * pc..(r + 1) * pc].copy_from_slice(&d[..pc]);
     }
     let mut out = Vec::with_capacity(rows * cols);
@@ -373,7 +406,7 @@ pub(crate) fn distance_transform(
             });
         }
     }
-    out
+    Some(out)
 }
 
 #[cfg(test)]
@@ -411,6 +444,18 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn edt_stops_when_asked() {
+        let blocked: Vec<bool> = (0..40 * 50).map(|i| i % 97 == 0).collect();
+        let mut calls = 0;
+        let mut twice = || {
+            calls += 1;
+            calls < 2
+        };
+        assert!(distance_transform_until(&blocked, 40, 50, true, &mut twice).is_none());
+        assert_eq!(calls, 2, "it stops at the first refusal");
     }
 
     #[test]

@@ -470,15 +470,26 @@ impl HybridAStar {
     /// grid is the same).
     pub fn checker(&self, grid: OccupancyGrid) -> Result<CollisionChecker, PlannerError> {
         let fp = grid.fingerprint();
-        self.checker_for(grid, fp)
+        let built = self.checker_for(grid, fp, None)?;
+        // without a deadline the build always finishes
+        built.ok_or_else(|| PlannerError::InvalidParameter {
+            name: "grid",
+            reason: "the checker's set-up was interrupted".into(),
+        })
     }
 
-    fn checker_for(&self, grid: OccupancyGrid, fp: u64) -> Result<CollisionChecker, PlannerError> {
+    /// The checker for `grid` (cached), or `None` when `deadline` passed while building it.
+    fn checker_for(
+        &self,
+        grid: OccupancyGrid,
+        fp: u64,
+        deadline: Option<Instant>,
+    ) -> Result<Option<CollisionChecker>, PlannerError> {
         let res = grid.geometry().resolution;
         if let Some((f, ch)) = &self.caches().checker {
             if *f == fp && ch.geometry() == grid.geometry() && *ch.config() == self.config.collision
             {
-                return Ok(ch.clone());
+                return Ok(Some(ch.clone()));
             }
         }
         let cached = self.caches().table.clone();
@@ -490,9 +501,15 @@ impl HybridAStar {
                 t
             }
         };
-        let ch = CollisionChecker::with_table(grid, table)?;
+        let ch = match deadline {
+            Some(d) => match CollisionChecker::with_table_until(grid, table, d)? {
+                Some(ch) => ch,
+                None => return Ok(None),
+            },
+            None => CollisionChecker::with_table(grid, table)?,
+        };
         self.caches().checker = Some((fp, ch.clone()));
-        Ok(ch)
+        Ok(Some(ch))
     }
 
     /// Plans from `start` to `goal` (`[x, y, θ]` of the rotation centre) on `grid`.
@@ -535,7 +552,10 @@ impl HybridAStar {
             return Ok(out_of_time(started, started.elapsed()));
         }
         let fp = grid.fingerprint();
-        let checker = self.checker_for(grid, fp)?;
+        let deadline = started.checked_add(self.config.time_budget);
+        let Some(checker) = self.checker_for(grid, fp, deadline)? else {
+            return Ok(out_of_time(started, started.elapsed()));
+        };
         self.plan_inner(&checker, fp, start, goal, started)
     }
 

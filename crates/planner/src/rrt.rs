@@ -17,12 +17,13 @@
 //! Heading is uniform in both. All randomness comes from one [`Rng`] seeded by
 //! [`RrtConfig::seed`].
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::collision::{angle_diff, CollisionChecker, FootprintTable};
 use crate::curves::{CurvePath, ReedsShepp};
 use crate::error::{check_non_negative, check_positive, PlannerError};
-use crate::grid::GridGeometry;
+use crate::grid::{GridGeometry, OccupancyGrid};
 use crate::hybrid_astar::{NoPath, NoPathReason, Plan, PlanResult, SearchStats};
 use crate::rng::Rng;
 
@@ -237,6 +238,22 @@ fn check_edge_sizes(cfg: &RrtConfig, check_step: f64, resolution: f64) -> Result
     Ok(())
 }
 
+/// Refuses a non-finite start or goal, or one off the grid.
+fn check_poses(g: &GridGeometry, start: [f64; 3], goal: [f64; 3]) -> Result<(), PlannerError> {
+    crate::error::check_finite("start", &start)?;
+    crate::error::check_finite("goal", &goal)?;
+    for (name, p) in [("start", start), ("goal", goal)] {
+        if !g.contains(p[0], p[1]) {
+            return Err(PlannerError::OutsideGrid {
+                name,
+                x: p[0],
+                y: p[1],
+            });
+        }
+    }
+    Ok(())
+}
+
 struct TreeNode {
     pose: [f64; 3],
     parent: usize,
@@ -277,6 +294,47 @@ impl Rrt {
         self.plan_since(checker, start, goal, sampler, Instant::now())
     }
 
+    /// Plans on `grid` with the footprint `table` (its collision settings and resolution), the
+    /// time budget counted from `t0` and covering the whole call: building the collision
+    /// checker (its distance transform is the slow part on a large grid) stops at the budget
+    /// too, returning [`NoPathReason::TimeLimit`]. Bad poses are refused first (non-finite, off
+    /// the grid), a start or goal in collision once the checker stands.
+    #[allow(clippy::too_many_arguments)]
+    pub fn plan_grid_since(
+        &self,
+        grid: OccupancyGrid,
+        table: Arc<FootprintTable>,
+        start: [f64; 3],
+        goal: [f64; 3],
+        sampler: &mut dyn Sampler,
+        t0: Instant,
+    ) -> Result<PlanResult, PlannerError> {
+        check_poses(grid.geometry(), start, goal)?;
+        let out_of_time = || {
+            Ok(Err(NoPath {
+                reason: NoPathReason::TimeLimit,
+                stats: SearchStats {
+                    elapsed: t0.elapsed(),
+                    setup: t0.elapsed(),
+                    ..SearchStats::default()
+                },
+            }))
+        };
+        // an unrepresentable deadline is no deadline
+        let deadline = t0.checked_add(self.config.time_budget);
+        if deadline.is_some_and(|d| Instant::now() > d) {
+            return out_of_time();
+        }
+        let checker = match deadline {
+            Some(d) => match CollisionChecker::with_table_until(grid, table, d)? {
+                Some(c) => c,
+                None => return out_of_time(),
+            },
+            None => CollisionChecker::with_table(grid, table)?,
+        };
+        self.plan_since(&checker, start, goal, sampler, t0)
+    }
+
     /// [`Self::plan`] with the time budget counted from `t0`, so that a caller's own set-up
     /// (converting the grid, building the checker) is spent from the same budget: the budget
     /// then covers the whole call, and an exhausted one returns [`NoPathReason::TimeLimit`]
@@ -290,17 +348,9 @@ impl Rrt {
         t0: Instant,
     ) -> Result<PlanResult, PlannerError> {
         let cfg = &self.config;
-        crate::error::check_finite("start", &start)?;
-        crate::error::check_finite("goal", &goal)?;
         let g = *checker.geometry();
+        check_poses(&g, start, goal)?;
         for (name, p) in [("start", start), ("goal", goal)] {
-            if !g.contains(p[0], p[1]) {
-                return Err(PlannerError::OutsideGrid {
-                    name,
-                    x: p[0],
-                    y: p[1],
-                });
-            }
             if checker.collides(p[0], p[1], p[2]) {
                 return Err(PlannerError::InCollision {
                     name,

@@ -1165,13 +1165,13 @@ impl PyRrtStar {
         let result = py
             .detach(|| -> Result<PlanResult, String> {
                 let g = view.grid(geometry, threshold)?;
-                let checker = CollisionChecker::with_table(g, table).map_err(|e| e.to_string())?;
+                // the budget covers the checker's set-up too
                 let r: Result<PlanResult, PlannerError> = match heat {
-                    None => planner.plan_since(&checker, start, goal, &mut UniformSampler, t0),
+                    None => planner.plan_grid_since(g, table, start, goal, &mut UniformSampler, t0),
                     Some(w) => {
                         let mut s = HeatmapSampler::new(&w, rows_n, cols_n, ratio)
                             .map_err(|e| e.to_string())?;
-                        planner.plan_since(&checker, start, goal, &mut s, t0)
+                        planner.plan_grid_since(g, table, start, goal, &mut s, t0)
                     }
                 };
                 r.map_err(|e| e.to_string())
