@@ -142,6 +142,25 @@ def test_mppi_is_deterministic_for_a_seed(robot):
     assert np.array_equal(again.rollout.ravel(), a[: again.rollout.size])
 
 
+def test_mppi_reset_holding_a_motion_starts_from_it(robot):
+    grid, route = np.zeros(SHAPE, np.int8), line_route()
+    ctl = op.MPPI(robot, seed=1, samples=300)
+    cold = ctl.command(grid, ORIGIN, RES, (0, 0, 0), (1.0, 0), route)
+    ctl.reset(hold=(1.0, 0.0))
+    warm = ctl.command(grid, ORIGIN, RES, (0, 0, 0), (1.0, 0), route)
+    # held at 1 m/s over 2.8 s the nominal sequence goes about 2.8 m; from rest it brakes
+    assert warm.rollout[-1, 0] > 2.5 and warm.rollout[-1, 0] > cold.rollout[-1, 0] + 0.5
+    with pytest.raises(ValueError, match="hold"):
+        ctl.reset(hold=(np.nan, 0.0))
+    # the refused call changed nothing: the next cycle is the warm-started one's successor
+    ref = op.MPPI(robot, seed=1, samples=300)
+    ref.reset(hold=(1.0, 0.0))
+    ref.command(grid, ORIGIN, RES, (0, 0, 0), (1.0, 0), route)
+    a = ctl.command(grid, ORIGIN, RES, (0, 0, 0), (1.0, 0), route)
+    b = ref.command(grid, ORIGIN, RES, (0, 0, 0), (1.0, 0), route)
+    assert np.array_equal(a.rollout, b.rollout)
+
+
 def test_mppi_cost_decreases_over_iterations(robot):
     xs, ys = centres()
     grid = np.zeros(SHAPE, np.int8)

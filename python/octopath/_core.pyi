@@ -659,8 +659,9 @@ class MPPI:
         route: npt.ArrayLike,
     ) -> ControlCommand:
         """One cycle: optimise the warm-started sequence and return its first control."""
-    def reset(self) -> None:
-        """Drops the warm start and reseeds the noise."""
+    def reset(self, hold: tuple[float, float] | None = None) -> None:
+        """Drops the warm start and reseeds the noise; with ``hold`` ``(v, omega)`` the next
+        cycle starts from that motion held over the horizon instead of from rest."""
     @property
     def dt(self) -> float: ...
     @property

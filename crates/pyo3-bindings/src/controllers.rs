@@ -373,9 +373,17 @@ impl PyMppi {
         PyControlCommand::new(py, cmd, t0.elapsed().as_secs_f64())
     }
 
-    /// Drops the warm start and reseeds the noise.
-    fn reset(&mut self) {
-        self.inner.reset();
+    /// Drops the warm start and reseeds the noise; with `hold` `(v, omega)`, the next cycle
+    /// starts from that motion held over the horizon instead of from rest.
+    #[pyo3(signature = (hold = None))]
+    fn reset(&mut self, hold: Option<(f64, f64)>) -> PyResult<()> {
+        match hold {
+            None => {
+                self.inner.reset();
+                Ok(())
+            }
+            Some((v, w)) => self.inner.reset_holding([v, w]).map_err(value_error),
+        }
     }
 
     #[getter]

@@ -14,9 +14,18 @@
 //! by one period (the warm start), so call it once per control period.
 //!
 //! Defaults after Nav2's MPPI documentation ("Model Predictive Path Integral Controller",
-//! docs.nav2.org): `batch_size` 2000 samples (the documentation's example configuration),
-//! `time_steps` 56 at `model_dt` 0.05 s (a 2.8 s horizon), `temperature` 0.3, `gamma` 0.015,
-//! `vx_std` 0.2, `wz_std` 0.4, one iteration per cycle.
+//! docs.nav2.org): `batch_size` 2000 samples (the documentation's example configuration; the
+//! parameter's own default is 1000), `time_steps` 56 at `model_dt` 0.05 s (a 2.8 s horizon),
+//! `temperature` 0.3, `vx_std` 0.2, `wz_std` 0.4, one iteration per cycle. The control-cost
+//! weight γ is 0.005 here (Nav2's `gamma` is 0.015 against its own critics' scale).
+//!
+//! Speed: the rollouts are split into fixed blocks with their own noise streams, shared by
+//! [`MppiConfig::threads`] scoped threads with the GIL released, so a seed gives the same
+//! result on any number of threads. On a loaded 2-core machine a rollout step costs about
+//! 125 ns of CPU, 60 % of it in the cost (route lattice, distance field, footprint test),
+//! the rest in the limits, the ICR step and the noise; caching the footprint verdicts per
+//! cell and heading bin, or rolling several samples side by side, did not change it
+//! measurably, so neither is done.
 
 use octopath_kinematics::SkidSteer;
 
@@ -25,7 +34,7 @@ use crate::control::cost::{CostWeights, Scene};
 use crate::control::dwa::{check_common, controller_model};
 use crate::control::rollout::{Model, State};
 use crate::control::{check_inputs, Command, Footprints};
-use crate::error::{check_non_negative, check_positive, PlannerError};
+use crate::error::{check_finite, check_non_negative, check_positive, PlannerError};
 use crate::grid::OccupancyGrid;
 use crate::rng::Rng;
 
@@ -327,6 +336,17 @@ impl Mppi {
         self.sequence.fill([0.0; 2]);
         self.warm = false;
         self.draws = 0;
+    }
+
+    /// [`Self::reset`], then `control` (`[v, ω]`) held over the whole nominal sequence: the next
+    /// cycle starts from the robot's current motion instead of from rest, as a controller that
+    /// joins a drive in motion would after a few cycles (the open-loop evaluation plans each
+    /// sample this way). A non-finite control is refused and changes nothing.
+    pub fn reset_holding(&mut self, control: [f64; 2]) -> Result<(), PlannerError> {
+        check_finite("hold", &control)?;
+        self.reset();
+        self.sequence.fill(control);
+        Ok(())
     }
 
     /// One cycle from `pose` at `velocity` towards `route`.
