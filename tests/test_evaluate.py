@@ -89,6 +89,33 @@ def test_hybrid_astar_method_uses_the_local_entry_and_the_shared_conversion():
     assert np.allclose(out.extra["goals"][0], res["goal"])
 
 
+def test_controllers_in_open_loop_predict_along_a_free_straight_route():
+    """On a free window with a straight route, DWA's prediction is one constant command held
+    over the whole τo horizon (an arc: equal chords at equal times, the speed within one
+    period's acceleration of the measured one), and MPPI, started from the measured motion,
+    stays on the route and keeps moving forward."""
+    from octopath.evaluate.methods import controller
+
+    g, tau, dt, v = GridSpec(), 10, 0.5, 1.0
+    windows = np.zeros((1, 2, g.rows, g.cols), np.float32)
+    route = np.column_stack([v * dt * np.arange(-1, tau + 1), np.zeros(tau + 2)])[None]
+    motion = np.array([[v, 0.0]])
+    dwa = controller("dwa", windows, route, motion, g, tau, dt)
+    pts = np.vstack([[0.0, 0.0], dwa.points[0]])
+    chords = np.hypot(*np.diff(pts, axis=0).T)
+    assert np.allclose(chords, chords[0], rtol=1e-9) and not dwa.failed.any()
+    assert v - 0.25 - 1e-9 <= chords[0] / dt <= v + 0.25 + 1e-9  # 2.5 m/s² over 0.1 s
+    assert np.all(np.abs(pts[:, 1]) < 0.5) and pts[-1, 0] > 0.9 * v * tau * dt
+    mppi = controller("mppi", windows, route, motion, g, tau, dt, seed=3)
+    pts = mppi.points[0]
+    # along the route towards its end, where the measured speed would take the robot (5 m)
+    assert np.all(np.abs(pts[:, 1]) < 0.15) and np.all(np.diff(pts[:, 0]) > 0.0)
+    assert 3.5 < pts[-1, 0] < 6.5
+    assert mppi.extra["collision_free"].all()
+    again = controller("mppi", windows, route, motion, g, tau, dt, seed=3)
+    assert np.array_equal(again.points, mppi.points)  # deterministic for a seed
+
+
 def test_headings_follow_the_trajectory():
     xy = np.array([[1.0, 0.0], [1.0, 1.0], [1.0, 1.0], [0.0, 1.0]])
     assert np.allclose(headings(0.0, xy), [0.0, math.pi / 2, math.pi / 2, math.pi])
@@ -164,8 +191,11 @@ def test_tiny_experiment_end_to_end(tmp_path, capsys):
     for png in ("error_vs_horizon", "learning_curves", "ablation", "trajectories_streets",
                 "trajectories_indoor"):  # fmt: skip
         assert (out / "report" / f"{png}.png").stat().st_size > 1000
+    assert {"DWA", "MPPI"} <= set(METHODS)  # the controllers have open-loop rows too
     for setting in ("streets", "indoor"):
         rows = results["per_setting"][setting]
+        for m in ("DWA", "MPPI"):
+            assert rows[m]["failure_rate"] == 0.0 and rows[m]["ade"] > 0.0
         for m in METHODS:
             assert rows[m]["rmse"] >= math.hypot(rows[m]["mean_abs_ex"], rows[m]["mean_abs_ey"])
             assert np.isfinite(rows[m]["collision_points"])

@@ -230,6 +230,8 @@ class ControllerMethod:
             self.ctl = cls(robot, seed=seed, **options)
         else:
             self.ctl = cls(robot, **options)
+        self.last: Any = None
+        """The last cycle's :class:`octopath.ControlCommand` (None before the first)."""
 
     def __call__(self, inp: PlanInput) -> MethodResult:
         g, origin = inp.grid.planner_grid(inp.windows[-1])
@@ -237,6 +239,7 @@ class ControllerMethod:
         route = np.ascontiguousarray(inp.ahead, np.float64)
         cmd = self.ctl.command(g, origin, inp.grid.cell, (0.0, 0.0, 0.0),
                                (v_now, inp.yaw_rate), route)  # fmt: skip
+        self.last = cmd
         roll = np.asarray(cmd.rollout, np.float64)
         ts = self.ctl.dt * np.arange(len(roll))
         at = inp.dt * np.arange(1, inp.tau_out + 1)

@@ -275,7 +275,7 @@ def evaluate_methods(
     regression = load_regression(root / "models" / "regression" / "regression.pt")
     heatmap = load_heatmap(root / "models" / "heatmap" / "heatmap.pt")
     out: dict[str, methods.MethodOutput] = {}
-    bar = progress_bar(5 * n, "evaluate", show, "plan")
+    bar = progress_bar(7 * n, "evaluate", show, "plan")
     out["OctoPath"] = methods.octopath_net(predictor, w, r, cfg.beam_width, bar.update)
     out["OctoPath greedy"] = methods.octopath_net(predictor, w, r, 1, bar.update)
     out["Hybrid A*"] = methods.hybrid_astar(w, r, mo, grid, tau, dt, bar.update, **cfg.hybrid_astar)
@@ -286,6 +286,8 @@ def evaluate_methods(
     )
     out["Follow route"] = methods.follow_route(r, mo, tau, dt)
     out["Constant motion"] = methods.constant_motion(mo, tau, dt)
+    out["DWA"] = methods.controller("dwa", w, r, mo, grid, tau, dt, bar.update)
+    out["MPPI"] = methods.controller("mppi", w, r, mo, grid, tau, dt, bar.update, seed=cfg.seed)
     bar.close()
     truth = test.future[idx].astype(np.float64)
     # collisions against the ground-truth scenes (the driven future as a sanity row)

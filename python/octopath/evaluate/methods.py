@@ -12,6 +12,7 @@ behaviour), which the errors and the failure rate both show.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -44,17 +45,17 @@ REGISTRY = (
     Entry("Neural RRT*", "tab:green", planner="neural-rrt"),
     Entry("Follow route", "tab:gray", planner="follow-route"),
     Entry("Constant motion", "tab:olive"),
-    Entry("DWA", "tab:cyan", open_loop=False, planner="dwa"),
-    Entry("MPPI", "tab:brown", open_loop=False, planner="mppi"),
+    Entry("DWA", "tab:cyan", planner="dwa"),
+    Entry("MPPI", "tab:brown", planner="mppi"),
 )
 """Every method of the evaluation, in report order: the one list the experiment, the
 closed-loop stage and the report read. "OctoPath masked" is beam search with the cells occupied
 in the latest window masked out; DWA and MPPI are the controllers a robot would run instead
-(Nav2's DWB and MPPI), closed loop only."""
+(Nav2's DWB and MPPI)."""
 
 METHODS = tuple(e.name for e in REGISTRY if e.open_loop)
 """The open-loop methods: OctoPath decoded with the configured beam (the paper's) and
-greedily, the paper's three baselines, and the two sanity baselines."""
+greedily, the paper's three baselines, the two sanity baselines and the two controllers."""
 
 CLOSED_LOOP = {e.name: e.planner for e in REGISTRY if e.planner is not None}
 """Closed-loop method (report name) → LocalPlanner method."""
@@ -193,6 +194,52 @@ def octopath_net(
     k = min(len(h) for h in hyps)
     alternatives = np.asarray([h[:k] for h in hyps], np.float64) if beam_width > 1 else None
     return MethodOutput(np.asarray(pts, np.float64), secs, np.zeros(n, bool), alternatives)
+
+
+def controller(
+    kind: str,
+    windows: np.ndarray,
+    route: np.ndarray,
+    motion: np.ndarray,
+    grid: GridSpec,
+    tau_out: int,
+    dt: float,
+    progress: Callable[[], None] | None = None,
+    seed: int = 0,
+    **options: Any,
+) -> MethodOutput:
+    """A controller (``"dwa"`` or ``"mppi"``: :class:`octopath.DWA`, :class:`octopath.MPPI`)
+    in open loop: from each sample's latest window, ego route and measured ``(v, ω)``, it plans
+    once from the ego origin, and its rollout, sampled at the τo times, is its prediction.
+
+    Two choices make one cycle a prediction of τo·dt seconds. The rollout spans the whole
+    horizon τo·dt in the controller's own period (the closed loop's: 0.1 s), where the closed
+    loop plans 1.7 s (DWA) or 2.8 s (MPPI) ahead, so no point lies past its end. MPPI has no
+    earlier cycle to warm-start from, so each sample starts from the measured motion held
+    (``MPPI.reset(hold=...)``), not from rest; it then runs its configured iterations (1, as
+    Nav2). ``extra["collision_free"]`` says whether each rollout stays free on the window.
+    ``options`` are the controller's keywords."""
+    from octopath.planners import ControllerMethod, PlanInput
+
+    step = float(options.get("dt", 0.1))
+    horizon = max(1, math.ceil(tau_out * dt / step - 1e-9))
+    method = ControllerMethod(kind, seed=seed, **{"dt": step, "horizon": horizon, **options})
+    n = len(windows)
+    pts, secs = np.zeros((n, tau_out, 2)), np.zeros(n)
+    free = np.zeros(n, bool)
+    for i in range(n):
+        v, w = (float(x) for x in motion[i, :2])
+        t0 = time.perf_counter()
+        if kind == "mppi":
+            method.ctl.reset(hold=(v, w))
+        inp = PlanInput(windows[i], route[i], v, w, grid, tau_out, dt)
+        res = method(inp)
+        secs[i] = time.perf_counter() - t0
+        pts[i] = res.points
+        free[i] = bool(method.last.collision_free) if method.last is not None else False
+        if progress is not None:
+            progress()
+    return MethodOutput(pts, secs, np.zeros(n, bool), extra={"collision_free": free})
 
 
 def regression(
