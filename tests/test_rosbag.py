@@ -82,7 +82,7 @@ def test_pointcloud2_odometry_imu_round_trip(tmp_path: Path, storage: str):
 def test_missing_and_corrupt_bags(tmp_path: Path, pandar_dir: Path):
     with pytest.raises(FormatError):
         rosbag.inspect_bag(tmp_path)
-    with pytest.raises(KeyError, match="/nope"):
+    with pytest.raises(ValueError, match=r"/nope.*the bag has \['/"):
         list(rosbag.iter_messages(pandar_dir / "bag", ["/nope"]))
     broken = tmp_path / "broken"
     broken.mkdir()

@@ -67,8 +67,9 @@ def _pick(info: rosbag.BagInfo, given: str | None, types: Sequence[str], what: s
           required: bool = True) -> tuple[str | None, str | None]:  # fmt: skip
     by_name = {t.name: t.msgtype for t in info.topics}
     if given is not None:
-        if given not in by_name:
-            raise KeyError(f"{info.path}: no topic {given!r}; it has {sorted(by_name)}")
+        if given not in by_name:  # a wrong argument: ValueError, as every bad argument
+            raise ValueError(f"{info.path}: no {what} topic {given!r}; the bag has "
+                             f"{sorted(by_name)}")  # fmt: skip
         if by_name[given] not in types:
             raise ValueError(f"topic {given!r} is {by_name[given]}, not one of {list(types)}")
         return given, by_name[given]
@@ -76,8 +77,9 @@ def _pick(info: rosbag.BagInfo, given: str | None, types: Sequence[str], what: s
         topic = info.topic_of_type(msgtype)
         if topic is not None:
             return topic, msgtype
-    if required:
-        raise KeyError(f"{info.path}: no {what} topic ({' or '.join(types)}); give its name")
+    if required:  # the bag lacks what a recording needs
+        raise FormatError(f"{info.path}: no {what} topic ({' or '.join(types)}); the bag has "
+                          f"{sorted(by_name)}")  # fmt: skip
     return None, None
 
 

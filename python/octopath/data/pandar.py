@@ -12,6 +12,7 @@ from typing import Any, Iterator
 
 from octopath import PandarDecoder
 from octopath.data import pcap, rosbag
+from octopath.errors import FormatError
 
 
 def bag_revolutions(
@@ -26,9 +27,11 @@ def bag_revolutions(
     host's clock, which stays right when the sensor's own clock is not synchronised.
     """
     if topic is None:
-        topic = rosbag.inspect_bag(bag).topic_of_type(rosbag.PANDAR_SCAN)
+        info = rosbag.inspect_bag(bag)
+        topic = info.topic_of_type(rosbag.PANDAR_SCAN)
         if topic is None:
-            raise KeyError(f"{bag}: no {rosbag.PANDAR_SCAN} topic")
+            have = sorted(t.name for t in info.topics)
+            raise FormatError(f"{bag}: no {rosbag.PANDAR_SCAN} topic; the bag has {have}")
     decoder = decoder or PandarDecoder(Path(calibration))
     for _, _, msg in rosbag.iter_messages(bag, [topic]):
         decoder.push(rosbag.pandar_packets(msg))

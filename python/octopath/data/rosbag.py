@@ -124,7 +124,8 @@ def iter_messages(
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         if wanted is not None and len({c.topic for c in conns}) != len(wanted):
             missing = wanted - {c.topic for c in conns}
-            raise KeyError(f"{path}: no topic(s) {sorted(missing)}")
+            have = sorted({c.topic for c in reader.connections})
+            raise ValueError(f"{path}: no topic(s) {sorted(missing)}; the bag has {have}")
         for conn, t_ns, raw in _storage_errors(reader.messages(connections=conns), path):
             try:
                 msg = store.deserialize_cdr(raw, conn.msgtype)
