@@ -6,7 +6,12 @@ research script would (same sample counts and horizons, unicycle arcs, component
 acceleration clamps, route offset from a distance field, a circle footprint against the
 obstacle distance transform), so the ratio says what the Rust core buys. Times are CPU time per
 cycle (process time, best of several rounds), which a loaded shared machine distorts less than
-wall time; wall time is given beside it.
+wall time; wall time is given beside it. "vs target" is the target over our CPU time (above 1:
+within it).
+
+Settings: the MPPI rows run Nav2's documented configuration (2000 samples, 56 steps of 0.05 s,
+temperature 0.3), the issue's target; the closed-loop row runs what `LocalPlanner` uses (the
+same 2000 samples and 2.8 s horizon in 28 steps of 0.1 s, since it plans once per 10 Hz scan).
 """
 
 from __future__ import annotations
@@ -70,30 +75,33 @@ class NumpyPeer:
         k = int(np.argmin(self.rollout_cost(v, w, 0.1)))
         return float(v[k, 0]), float(w[k, 0])
 
-    def mppi(self, u: np.ndarray, v0: float, w0: float) -> np.ndarray:
+    def mppi(self, u: np.ndarray, v0: float, w0: float, dt: float = 0.05) -> np.ndarray:
         k, t = 2000, u.shape[0]
         eps = self.rng.normal(size=(k, t, 2)) * np.array([0.2, 0.4])
         want = u[None] + eps
-        dv = np.clip(np.diff(want[..., 0], axis=1, prepend=v0), -0.125, 0.125)
-        dw = np.clip(np.diff(want[..., 1], axis=1, prepend=w0), -0.16, 0.16)
+        dv = np.clip(np.diff(want[..., 0], axis=1, prepend=v0), -2.5 * dt, 2.5 * dt)
+        dw = np.clip(np.diff(want[..., 1], axis=1, prepend=w0), -3.2 * dt, 3.2 * dt)
         v = np.clip(v0 + np.cumsum(dv, axis=1), 0.0, 1.5)
         w = np.clip(w0 + np.cumsum(dw, axis=1), -0.785, 0.785)
-        s = self.rollout_cost(v, w, 0.05)
+        s = self.rollout_cost(v, w, dt)
         wts = np.exp(-(s - s.min()) / 0.3)
         wts /= wts.sum()
         return np.stack([wts @ v, wts @ w], axis=-1)
 
 
-def best_of(fn, cycles: int, rounds: int = 3) -> tuple[float, float]:
-    """(CPU, wall) seconds per cycle, best of `rounds`."""
-    cpu, wall = [], []
+def best_of(fn, cycles: int, rounds: int = 3) -> tuple[float, float, float]:
+    """(CPU, wall, calling thread's CPU) seconds per cycle, best of `rounds`. With threads the
+    calling thread runs its share of the rollouts, so its CPU time is what a cycle takes on an
+    idle machine."""
+    cpu, wall, mine = [], [], []
     for _ in range(rounds):
-        c0, w0 = time.process_time(), time.perf_counter()
+        c0, w0, t0 = time.process_time(), time.perf_counter(), time.thread_time()
         for _ in range(cycles):
             fn()
         cpu.append((time.process_time() - c0) / cycles)
         wall.append((time.perf_counter() - w0) / cycles)
-    return min(cpu), min(wall)
+        mine.append((time.thread_time() - t0) / cycles)
+    return min(cpu), min(wall), min(mine)
 
 
 def main() -> str:
@@ -104,6 +112,7 @@ def main() -> str:
     dwa = op.DWA(robot)
     mppi1 = op.MPPI(robot, seed=0)
     mppi2 = op.MPPI(robot, seed=0, threads=2)
+    mppi_loop = op.MPPI(robot, seed=0, dt=0.1, horizon=28)
     u = np.tile([1.0, 0.0], (56, 1))
     rows = []
     ours = best_of(lambda: dwa.command(grid, ORIGIN, RES, pose, vel, route), 100)
@@ -114,19 +123,25 @@ def main() -> str:
     rows.append(("MPPI, 2000 samples x 56 steps, 1 thread", 10.0, ours, theirs))
     ours = best_of(lambda: mppi2.command(grid, ORIGIN, RES, pose, vel, route), 10)
     rows.append(("MPPI, 2000 samples x 56 steps, 2 threads", 10.0, ours, theirs))
+    ours = best_of(lambda: mppi_loop.command(grid, ORIGIN, RES, pose, vel, route), 10)
+    u = np.tile([1.0, 0.0], (28, 1))
+    theirs = best_of(lambda: peer.mppi(u, *vel, dt=0.1), 3)
+    rows.append(("MPPI, closed-loop setting: 2000 x 28 steps of 0.1 s", 10.0, ours, theirs))
     lines = [
-        "| controller | target (ms) | octopath CPU (ms) | octopath wall (ms) "
-        "| NumPy CPU (ms) | NumPy wall (ms) | speed-up (CPU) |",
-        "|---|---|---|---|---|---|---|",
+        "| controller | target (ms) | octopath CPU (ms) | calling thread CPU (ms) "
+        "| vs target | octopath wall (ms) | NumPy CPU (ms) | NumPy wall (ms) | speed-up (CPU) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for name, target, (c, w), (pc, pw) in rows:
+    for name, target, (c, w, t), (pc, pw, _) in rows:
         lines.append(
-            f"| {name} | {target:.0f} | {c * 1e3:.2f} | {w * 1e3:.2f} | {pc * 1e3:.1f} "
-            f"| {pw * 1e3:.1f} | {pc / c:.1f}x |"
+            f"| {name} | {target:.0f} | {c * 1e3:.2f} | {t * 1e3:.2f} "
+            f"| {target / (t * 1e3):.2f}x | {w * 1e3:.2f} | {pc * 1e3:.1f} | {pw * 1e3:.1f} "
+            f"| {pc / c:.1f}x |"
         )
     lines.append(
-        "\nCPU time of the 2-thread row sums both threads; its gain shows in wall time only on"
-        " an idle machine."
+        "\nCPU time of the 2-thread row sums both threads; the calling thread's CPU time is its"
+        " share, what a cycle takes on an idle 2-core machine (vs target uses it). Wall times"
+        " are those of a machine shared with other jobs."
     )
     return "\n".join(lines)
 
