@@ -114,7 +114,9 @@ def test_import_pointcloud2_drive_and_errors(tmp_path: Path):
         np.testing.assert_allclose(scan.pose, [0.2 * k + 0.05, 0.0, 0.0], atol=1e-12)
         np.testing.assert_array_equal(scan.intensity, 7.0)
     # a topic that is not there: ValueError naming it and listing the bag's topics
-    with pytest.raises(ValueError, match=r"odometry topic '/nope'; the bag has \['/odom', '/points'\]"):
+    with pytest.raises(
+        ValueError, match=r"odometry topic '/nope'; the bag has \['/odom', '/points'\]"
+    ):
         import_bag(tmp_path / "bag", tmp_path / "rec2", odom_topic="/nope", progress=False)
     with pytest.raises(ValueError, match="not one of"):
         import_bag(tmp_path / "bag", tmp_path / "rec3", lidar_topic="/odom", progress=False)
