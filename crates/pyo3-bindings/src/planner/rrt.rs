@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use numpy::{PyArrayDescrMethods, PyUntypedArray, PyUntypedArrayMethods};
 use octopath_planner::rrt::{HeatmapSampler, Rrt, RrtConfig, UniformSampler};
-use octopath_planner::{CollisionChecker, CollisionConfig, FootprintTable, PlanResult};
+use octopath_planner::{CollisionConfig, FootprintTable, PlanResult};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyInt};
@@ -169,13 +169,13 @@ impl PyRrtStar {
         let ratio = self.uniform_ratio;
         let result = py.detach(|| -> PyResult<PlanResult> {
             let g = view.grid(geometry, threshold)?;
-            let checker = CollisionChecker::with_table(g, table).map_err(CoreError::from)?;
+            // the budget covers the checker's set-up too
             let r = match heat {
-                None => planner.plan_since(&checker, start, goal, &mut UniformSampler, t0),
+                None => planner.plan_grid_since(g, table, start, goal, &mut UniformSampler, t0),
                 Some(w) => {
                     let mut s =
                         HeatmapSampler::new(&w, rows_n, cols_n, ratio).map_err(CoreError::from)?;
-                    planner.plan_since(&checker, start, goal, &mut s, t0)
+                    planner.plan_grid_since(g, table, start, goal, &mut s, t0)
                 }
             };
             Ok(r.map_err(CoreError::from)?)
