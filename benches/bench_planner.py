@@ -45,7 +45,7 @@ from pathplanning.planners.kinodynamic.hybrid_astar import plan_hybrid_astar
 from pathplanning.spaces.ackermann_grid import AckermannGridSpace
 
 import octopath as op
-from tests.test_planner_maps import (
+from octopath.testing.planner_maps import (
     BenchMap,
     dead_end_box,
     local_window,
@@ -270,8 +270,8 @@ def nav2_suite() -> list[str]:
 
 def setup_rows() -> list[str]:
     """The one-off work: a new map, a replan on it, and the budget on a 6000 x 6000 grid."""
-    from tests.test_planner_hybrid import CAR as BAY_CAR
-    from tests.test_planner_hybrid import parking_lot
+    from octopath.testing.planner_maps import CAR as BAY_CAR
+    from octopath.testing.planner_maps import parking_lot
 
     m = parking_lot(0.5)
     m.goal = (80.0, 40.5, 0.0)

@@ -93,7 +93,7 @@ def _pcd(tmp: Path) -> Path:
 
 
 def _recording(tmp: Path, version: int) -> Path:
-    from tests.recordings_v1 import write_v1
+    from octopath.testing.recordings_v1 import write_v1
     from tests.test_recording import _drive, _scans, _states
 
     path = tmp / f"v{version}"

@@ -13,33 +13,17 @@ import numpy as np
 import pytest
 
 import octopath as op
+from octopath.testing.planner_maps import (
+    CAR,
+    BenchMap,
+    fill_rect,
+    narrow_corridor,
+    parking_lot,
+    s_wall,
+)
 from tests.test_planner import brute_collides, densify, validate
-from tests.test_planner_maps import BenchMap, fill_rect, narrow_corridor, s_wall
 
-# the issue's car, 4 cm narrower so that the known path out of the tight bay below is free by
-# 2 cm a side rather than by rounding
-CAR = {"car_min_turning_radius": 4.39, "footprint": (4.3, 1.96), "center_offset": 1.15,
-       "safety_margin": 0.0}  # fmt: skip
 SLOW_OK = {"time_budget": 60.0}
-
-
-def parking_lot(res: float) -> BenchMap:
-    """The issue's lot: 100 x 100 m, rows of 2.5 x 5 m bays holding 4.3 x 2 m cars, 7 m
-    aisles. Bay (20, y=44) is empty; its left neighbour is parked 0.55 m off-centre towards
-    it, leaving 2 m at 0.5 m cells. The start is a car parked nose-in there (rear axle 1 m
-    from the back), 2 cm from the cells of both neighbours."""
-    n = round(100 / res)
-    m = BenchMap("parking", np.zeros((n, n), np.uint8), (0.0, 0.0), res, (0, 0, 0), (0, 0, 0))
-    shift = {19: 0.55}
-    for y0 in (10.0, 27.0, 44.0, 61.0, 78.0):
-        for k in range(4, 36):
-            for ys in (y0, y0 + 5.0):
-                if (k, ys) != (20, 44.0):
-                    dx = shift.get(k, 0.0) if ys == 44.0 else 0.0
-                    fill_rect(m, k * 2.5 + 0.25 + dx, ys + 0.35, k * 2.5 + 2.25 + dx, ys + 4.65)
-    m.start = (51.5, 48.65 - 1.0, -math.pi / 2)  # nose towards the aisle below
-    m.goal = (51.5, 40.5, -math.pi / 2)
-    return m
 
 
 def dead_end_corridor_robot(res: float) -> BenchMap:
