@@ -120,7 +120,15 @@ TINY = {
     "closed_loop": {"episodes": 0},
 }  # fmt: skip
 
-DETERMINISTIC = ("OctoPath", "OctoPath greedy", "Regression", "Follow route", "Constant motion")
+DETERMINISTIC = (
+    "OctoPath",
+    "OctoPath greedy",
+    "Regression",
+    "Follow route",
+    "Constant motion",
+    "DWA",
+    "MPPI",
+)
 """The methods whose results do not depend on time (the planners run under time budgets)."""
 
 

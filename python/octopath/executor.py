@@ -1,11 +1,12 @@
 """Where the embarrassingly parallel work runs: a local process pool or a Ray cluster.
 
-Simulation (one task per episode) and the dataset build (one task per recording) are
-independent per item, so an :class:`Executor` maps a top-level function over jobs and returns
-the results **in job order**, whatever order they finish in: a run is the same on one core, a
-pool or a cluster. Every task writes its output atomically under the run folder and returns
-only a small summary, so on several machines that folder must be on storage every node sees
-(NFS or similar); finished items are skipped on a rerun, on any executor.
+Simulation (one task per episode), the dataset build (one task per recording) and, on a
+cluster, the open-loop evaluation (one task per group of methods) are independent per item, so
+an :class:`Executor` maps a top-level function over jobs and returns the results **in job
+order**, whatever order they finish in: a run is the same on one core, a pool or a cluster.
+Every task writes its output atomically under the run folder, or returns it, so on several
+machines that folder must be on storage every node sees (NFS or similar); finished items are
+skipped on a rerun, on any executor.
 
 - :class:`LocalExecutor` is today's pool: spawned processes (polars' and rayon's thread pools
   do not survive a fork), or the calling process for one worker or one job.
@@ -14,8 +15,8 @@ only a small summary, so on several machines that folder must be on storage ever
   dies is retried (``max_retries``); an exception raised by the task itself is not, and is
   raised again here as itself.
 
-The closed-loop drives are not distributed: they measure planning time against the sensor's
-period, which sharing cores would change.
+The closed-loop drives are not distributed, and the open-loop evaluation only to a cluster:
+they measure planning time (against the sensor's period), which sharing cores would change.
 """
 
 from __future__ import annotations

@@ -240,17 +240,76 @@ def _subsample(idx: np.ndarray, cap: int) -> np.ndarray:
     return idx[np.round(np.linspace(0, len(idx) - 1, cap)).astype(int)]
 
 
-def evaluate_methods(
-    cfg: ExperimentConfig, drives: list[Drive], root: Path, show: bool
-) -> dict[str, Any]:
-    """Runs every method on the held-out samples, grouped by setting and group; returns the
-    per-sample arrays the report needs (predictions, truth, times, failures, collisions)."""
+OPEN_LOOP_TASKS = (
+    ("OctoPath",),
+    ("OctoPath greedy",),
+    ("Hybrid A*", "Neural RRT*"),  # Neural RRT* plans towards hybrid A*'s goals
+    ("Regression",),
+    ("Follow route", "Constant motion"),
+    ("DWA",),
+    ("MPPI",),
+)
+"""The open-loop methods in the groups that run as one task each (:func:`run_methods`)."""
+
+
+def run_methods(job: dict[str, Any], progress: Any = None) -> dict[str, Any]:
+    """Runs the open-loop methods ``job["methods"]`` (a group of :data:`OPEN_LOOP_TASKS`) on
+    the samples of ``job`` (``windows``, ``route``, ``motion``), with the models of run folder
+    ``job["root"]``; returns their :class:`~octopath.evaluate.methods.MethodOutput` by name.
+    ``progress()`` is called after every plan. The same job gives the same outputs in any
+    process (timings aside, and the planners' results where their time budgets bind)."""
     import octopath as op
-    from octopath.data.dataset import load_split
     from octopath.evaluate import methods
-    from octopath.evaluate.collisions import GroundTruth
     from octopath.nn.heatmap import load_heatmap
     from octopath.nn.regression import load_regression
+
+    names, models = job["methods"], Path(job["root"]) / "models"
+    w, r, mo = job["windows"], job["route"], job["motion"]
+    grid, tau, dt, seed = job["grid"], job["tau_out"], job["dt"], job["seed"]
+    out: dict[str, Any] = {}
+    for name in names:
+        if name in ("OctoPath", "OctoPath greedy"):
+            predictor = op.Predictor(models / "octopath" / "onnx")
+            beam = job["beam_width"] if name == "OctoPath" else 1
+            out[name] = methods.octopath_net(predictor, w, r, beam, progress)
+        elif name == "Hybrid A*":
+            out[name] = methods.hybrid_astar(w, r, mo, grid, tau, dt, progress,
+                                             **job["hybrid_astar"])  # fmt: skip
+        elif name == "Neural RRT*":
+            heatmap = load_heatmap(models / "heatmap" / "heatmap.pt")
+            goals = out["Hybrid A*"].extra["goals"]
+            out[name] = methods.neural_rrt(w, r, mo, goals, grid, tau, dt, heatmap, progress,
+                                           seed=seed, **job["rrt"])  # fmt: skip
+        elif name == "Regression":
+            regression = load_regression(models / "regression" / "regression.pt")
+            out[name] = methods.regression(regression, w, r, progress)
+        elif name == "Follow route":
+            out[name] = methods.follow_route(r, mo, tau, dt)
+        elif name == "Constant motion":
+            out[name] = methods.constant_motion(mo, tau, dt)
+        elif name in ("DWA", "MPPI"):
+            out[name] = methods.controller(name.lower(), w, r, mo, grid, tau, dt, progress,
+                                           seed=seed)  # fmt: skip
+        else:
+            raise ValueError(f"unknown open-loop method {name!r}")
+    return out
+
+
+def evaluate_methods(
+    cfg: ExperimentConfig,
+    drives: list[Drive],
+    root: Path,
+    show: bool,
+    executor: Executor | None = None,
+) -> dict[str, Any]:
+    """Runs every method on the held-out samples, grouped by setting and group; returns the
+    per-sample arrays the report needs (predictions, truth, times, failures, collisions).
+
+    By default the methods run here, one after the other, so their planning times are not
+    shared with other work; with an ``executor`` each group of :data:`OPEN_LOOP_TASKS` is one
+    task on it."""
+    from octopath.data.dataset import load_split
+    from octopath.evaluate.collisions import GroundTruth
 
     test = load_split(root / "dataset", "test")
     grid, dcfg = test.config.grid, test.config
@@ -276,26 +335,23 @@ def evaluate_methods(
     w, r, mo = test.windows[idx], test.route[idx].astype(np.float64), test.motion[idx]
     tau, dt = dcfg.tau_out, dcfg.dt
     n = len(idx)
-    predictor = op.Predictor(root / "models" / "octopath" / "onnx")
-    regression = load_regression(root / "models" / "regression" / "regression.pt")
-    heatmap = load_heatmap(root / "models" / "heatmap" / "heatmap.pt")
-    out: dict[str, methods.MethodOutput] = {}
-    bar = progress_bar(7 * n, "evaluate", show, "plan")
-    out["OctoPath"] = methods.octopath_net(predictor, w, r, cfg.beam_width, bar.update)
-    out["OctoPath greedy"] = methods.octopath_net(predictor, w, r, 1, bar.update)
-    out["Hybrid A*"] = methods.hybrid_astar(
-        w, r, mo, grid, tau, dt, bar.update, **cfg.hybrid_astar.kwargs()
-    )
-    out["Regression"] = methods.regression(regression, w, r, bar.update)
-    goals = out["Hybrid A*"].extra["goals"]
-    out["Neural RRT*"] = methods.neural_rrt(
-        w, r, mo, goals, grid, tau, dt, heatmap, bar.update, seed=cfg.seed, **cfg.rrt.kwargs()
-    )
-    out["Follow route"] = methods.follow_route(r, mo, tau, dt)
-    out["Constant motion"] = methods.constant_motion(mo, tau, dt)
-    out["DWA"] = methods.controller("dwa", w, r, mo, grid, tau, dt, bar.update)
-    out["MPPI"] = methods.controller("mppi", w, r, mo, grid, tau, dt, bar.update, seed=cfg.seed)
+    common = {"root": str(root), "windows": w, "route": r, "motion": mo, "grid": grid,
+              "tau_out": tau, "dt": dt, "seed": cfg.seed, "beam_width": cfg.beam_width,
+              "hybrid_astar": cfg.hybrid_astar.kwargs(), "rrt": cfg.rrt.kwargs()}  # fmt: skip
+    jobs = [{**common, "methods": group} for group in OPEN_LOOP_TASKS]
+    plans = sum(len(g) for g in OPEN_LOOP_TASKS if g != ("Follow route", "Constant motion"))
+    bar = progress_bar(plans * n, "evaluate", show, "plan")
+    if executor is None:
+        parts = [run_methods(job, bar.update) for job in jobs]
+    else:
+        done = [n * sum(m not in ("Follow route", "Constant motion") for m in g)
+                for g in OPEN_LOOP_TASKS]  # fmt: skip
+        parts = executor.map(run_methods, jobs, lambda i, _out: bar.update(done[i]))
     bar.close()
+    out: dict[str, Any] = {name: part[name] for part in parts for name in part}
+    missing = set(METHODS) - set(out)
+    if missing:
+        raise RuntimeError(f"open-loop methods without a task: {sorted(missing)}")
     truth = test.future[idx].astype(np.float64)
     # collisions against the ground-truth scenes (the driven future as a sanity row)
     gt = GroundTruth({d.name: root / "recordings" / d.name for d in drives})
@@ -388,7 +444,10 @@ def run(
         ),
     )
     trained = stage("train", lambda: train_models(cfg, root / "dataset", root / "models", show))
-    ev = stage("evaluate", lambda: evaluate_methods(cfg, drives, root, show))
+    # the open-loop methods go to a cluster when one is given; a local pool would share the cores
+    # their planning times are measured on
+    remote = executor if executor is not None and executor.kind == "ray" else None
+    ev = stage("evaluate", lambda: evaluate_methods(cfg, drives, root, show, remote))
     closed = None
     if cfg.closed_loop.episodes:
         closed = stage("closed loop", lambda: closed_loop.run(cfg, drives, root, show, calibration))
