@@ -148,18 +148,18 @@ def test_rrt_star_time_budget_covers_the_checker_set_up():
     reason (it used to run the whole set-up first)."""
     planner = op.RRTStar(1.0, time_budget=0.01, footprint=(0.3, 0.3))
     grid = np.zeros((3000, 3000), np.int8)
-    path = planner.plan(grid, (0, 0), 0.1, (1.0, 1.0, 0.0), (290.0, 290.0, 0.0))
-    assert path is None
-    assert planner.last_result["reason"] == "time_limit"
-    assert planner.last_result["expansions"] == 0
+    result = planner.plan(grid, (0, 0), 0.1, (1.0, 1.0, 0.0), (290.0, 290.0, 0.0))
+    assert not result
+    assert result.reason == "time_limit"
+    assert result.expansions == 0
     # a start off the grid is still refused first, whatever the budget
-    with pytest.raises(ValueError, match="start"):
+    with pytest.raises(op.StartOutsideMap, match="start"):
         planner.plan(grid, (0, 0), 0.1, (-5.0, 1.0, 0.0), (290.0, 290.0, 0.0))
     # hybrid A* builds the same checker inside its budget
     astar = op.HybridAStar(SCOUT, time_budget=0.01)
-    assert astar.plan(grid, (0, 0), 0.1, (1.0, 1.0, 0.0), (290.0, 290.0, 0.0)) is None
-    assert astar.last_result["reason"] == "time_limit"
-    assert astar.last_result["expansions"] == 0
+    result = astar.plan(grid, (0, 0), 0.1, (1.0, 1.0, 0.0), (290.0, 290.0, 0.0))
+    assert not result and result.reason == "time_limit"
+    assert result.expansions == 0
 
 
 def test_rrt_star_tiny_turning_radius_is_refused():
