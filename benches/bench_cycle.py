@@ -12,15 +12,12 @@ before: whole rays (no ``max_range``), the same insert threads, window and infer
 from __future__ import annotations
 
 import json
-import sys
 import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import octopath as op
 from octopath.data.dataset import DatasetConfig

@@ -28,14 +28,9 @@ the one-off set-up cost (a new map, a replan on it, the budget on a 6000 x 6000 
 from __future__ import annotations
 
 import math
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou

@@ -10,12 +10,9 @@ Target: >= 20x real time on the 2-core machine. Best of two runs each (the machi
 from __future__ import annotations
 
 import os
-import sys
 import tempfile
 import time
 from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import octopath as op
 from octopath.sim import default_calibration, record_episode
