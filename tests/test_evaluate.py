@@ -220,13 +220,22 @@ def test_tiny_experiment_end_to_end(tmp_path, capsys):
     print(results["stages_seconds"])
     # one drive from the command line, recorded, and its scans re-derived by replay
     rec = tmp_path / "drive-rec"
+    log = tmp_path / "drive.mcap"
     assert main(["drive", str(out), "--family", "indoor", "--seed", "5", "--method", "octopath",
-                 "--mask-occupied", "--out", str(rec), "--duration", "3"]) == 0  # fmt: skip
+                 "--mask-occupied", "--out", str(rec), "--duration", "3",
+                 "--mcap", str(log)]) == 0  # fmt: skip
     printed = capsys.readouterr().out
-    assert "progress" in printed and "top view" in printed
+    assert "progress" in printed and "top view" in printed and "MCAP log" in printed
     assert (tmp_path / "drive-rec-octopath.png").stat().st_size > 1000
     assert main(["replay", str(rec)]) == 0
     assert "30 scans re-derived, 30 identical" in capsys.readouterr().out
+    # the same drive's MCAP log (Foxglove): one scan per recorded frame, plans on /plan
+    from octopath.mcap_log import read_log
+
+    topics: dict[str, int] = {}
+    for topic, _t, _msg in read_log(log):
+        topics[topic] = topics.get(topic, 0) + 1
+    assert topics.get("/scan") == 30 and topics.get("/plan", 0) > 0, topics
     assert results["samples"]["corridor/recorded"] > 0  # no ground truth scene, so no collisions
     assert not np.isfinite(results["per_setting"]["corridor"]["OctoPath"]["collision_points"])
     assert json.loads((out / "config.json").read_text())["config"]["seed"] == 1
