@@ -185,17 +185,7 @@ impl Octree {
                 want |= 1 << c;
             }
         }
-        let new = self.ensure_children(
-            n,
-            want,
-            Node {
-                val: 0.0,
-                child: LEAF,
-            },
-        );
-        self.num_nodes += new.count_ones() as usize;
-        let g = self.nodes[n].child as usize;
-        let mask = self.nodes[g].child as u8;
+        let (g, mask, new) = self.open_children(n, want);
         let mut touched = false;
         for (c, sub) in kids.into_iter().enumerate() {
             let Some(sub) = sub else { continue };
