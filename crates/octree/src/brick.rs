@@ -136,6 +136,23 @@ impl BrickMap {
         idx
     }
 
+    /// Mark `key` as occupied (`hit`) or free without making its brick the
+    /// cached one (so the cache keeps a beam origin's brick).
+    #[inline]
+    pub(crate) fn set_uncached(&mut self, key: OcTreeKey, hit: bool) {
+        let k = key.0;
+        let code = spread3((k[0] >> 3) as u64)
+            | (spread3((k[1] >> 3) as u64) << 1)
+            | (spread3((k[2] >> 3) as u64) << 2);
+        let i = self.lookup(code);
+        let b = LUT3[(k[0] & 7) as usize]
+            | (LUT3[(k[1] & 7) as usize] << 1)
+            | (LUT3[(k[2] & 7) as usize] << 2);
+        let brick = &mut self.bricks[i];
+        let w = if hit { &mut brick.occ } else { &mut brick.free };
+        w[(b >> 6) as usize] |= 1 << (b & 63);
+    }
+
     /// Mark `key` as free (`hit == false`) or occupied.
     #[inline]
     pub(crate) fn set(&mut self, key: OcTreeKey, hit: bool) {

@@ -12,7 +12,7 @@
 //! once per touched node gives the same tree. Pruned leaves are expanded
 //! exactly when at least one effective update lies below them.
 //!
-//! Speed: each beam is traced with the fused walk `ray::mark_ray_free`
+//! Speed: each beam is traced with the fused walk `ray::mark_beam`
 //! (OctoMap's DDA with identical arithmetic, marking the current brick's
 //! bitmap directly and following neighbour links between bricks). The
 //! tree pass splits sorted brick slices down to depth 13; below that each
@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 use crate::brick::{finish_bricks, Brick, BrickMap};
 use crate::key::{KeyCoder, OcTreeKey};
-use crate::ray::{clipped_end, for_each_ray_key, mark_ray_free, norm_f32, sub};
+use crate::ray::{clipped_end, for_each_ray_key, mark_beam, norm_f32, sub};
 use crate::tree::Octree;
 use crate::OctreeError;
 
@@ -204,10 +204,7 @@ impl Octree {
         let run = |chunk: &[Beam]| -> Vec<Brick> {
             let mut map = BrickMap::new(1024.max(chunk.len() / 4));
             for b in chunk {
-                mark_ray_free(&mut map, &coder, origin, b.end, ko, b.key);
-                if b.hit {
-                    map.set(b.key, true);
-                }
+                mark_beam(&mut map, &coder, origin, b.end, ko, b.key, b.hit);
             }
             map.bricks
         };
@@ -243,10 +240,7 @@ impl Octree {
         let beam = beam_for(&coder, origin, end, mr)
             .map_err(|reason| OctreeError::InvalidPoint { index: 0, reason })?;
         let mut map = BrickMap::new(16);
-        mark_ray_free(&mut map, &coder, origin, beam.end, ko, beam.key);
-        if beam.hit {
-            map.set(beam.key, true);
-        }
+        mark_beam(&mut map, &coder, origin, beam.end, ko, beam.key, beam.hit);
         let bricks = finish_bricks(vec![map.bricks]);
         self.apply_bricks(&bricks, lazy)
     }

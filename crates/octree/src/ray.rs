@@ -132,7 +132,8 @@ fn unpack(k: u64) -> OcTreeKey {
     OcTreeKey([k as u16, (k >> 16) as u16, (k >> 32) as u16])
 }
 
-/// [`for_each_ray_key`] fused with marking the keys free in `map`.
+/// [`for_each_ray_key`] fused with marking the keys free in `map`, and the
+/// end cell `ke` occupied if `hit`.
 ///
 /// The traversal is the same (identical float/double arithmetic, choice of
 /// axis and exit tests); it is only reorganised: the `tMax` values live in
@@ -142,17 +143,40 @@ fn unpack(k: u64) -> OcTreeKey {
 /// looked up only when the ray crosses into the next one, through links
 /// between face neighbours. Rays whose `tMax`/`tDelta` are not all finite
 /// (only possible for absurd resolutions) take the plain traversal.
+///
+/// Per beam no brick is looked up by hash in the common case: the origin's
+/// brick stays the map's cached one (the end cell never replaces it), and
+/// a walk that stops on `ke` marks it in the brick it stepped into.
 #[inline]
-pub(crate) fn mark_ray_free(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn mark_beam(
     map: &mut BrickMap,
     coder: &KeyCoder,
     origin: [f32; 3],
     end: [f32; 3],
     ko: OcTreeKey,
     ke: OcTreeKey,
+    hit: bool,
 ) {
+    if !mark_ray_free(map, coder, origin, end, ko, ke, hit) && hit {
+        map.set_uncached(ke, true);
+    }
+}
+
+/// The walk of [`mark_beam`]; returns whether it marked `ke` (only when
+/// `hit` and the walk stopped on `ke`).
+#[inline]
+fn mark_ray_free(
+    map: &mut BrickMap,
+    coder: &KeyCoder,
+    origin: [f32; 3],
+    end: [f32; 3],
+    ko: OcTreeKey,
+    ke: OcTreeKey,
+    hit: bool,
+) -> bool {
     if ko == ke {
-        return;
+        return false;
     }
     let mut dir = sub(end, origin);
     let length = norm_f32(dir) as f32;
@@ -178,7 +202,7 @@ pub(crate) fn mark_ray_free(
     }
     if !t_max.iter().chain(t_delta.iter()).all(|t| t.is_finite()) {
         for_each_ray_key(coder, origin, end, ko, ke, |k| map.set(k, false));
-        return;
+        return false;
     }
     let length = length as f64;
     let [mut t0, mut t1, mut t2] = t_max;
@@ -217,16 +241,22 @@ pub(crate) fn mark_ray_free(
                     k = k.wrapping_add(1 << (16 * ($axis + 1)));
                 }
             }
+            bit = (bit & !(X_BITS << $axis)) | (LUT3_32[lane as usize] << $axis);
             if k == kend {
-                return;
+                if hit {
+                    if cross {
+                        brick = map.neighbour(brick, $slot, unpack(k));
+                    }
+                    map.bricks[brick].occ[(bit >> 6) as usize & 7] |= 1 << (bit & 63);
+                }
+                return hit;
             }
             // std::min(std::min(a, b), c)
             let m01 = if t1 < t0 { t1 } else { t0 };
             let dist = if t2 < m01 { t2 } else { m01 };
             if dist > length {
-                return;
+                return false;
             }
-            bit = (bit & !(X_BITS << $axis)) | (LUT3_32[lane as usize] << $axis);
             if cross {
                 brick = map.neighbour(brick, $slot, unpack(k));
                 free = &mut map.bricks[brick].free;
@@ -247,6 +277,7 @@ pub(crate) fn mark_ray_free(
             step_axis!(t2, d2, i2, e2, p2, 2)
         }
     }
+    false
 }
 
 #[cfg(test)]
@@ -257,17 +288,25 @@ mod tests {
 
     /// Bricks marked by the fused walk vs the plain traversal + `set`.
     fn both(coder: &KeyCoder, o: [f32; 3], e: [f32; 3], ko: OcTreeKey, ke: OcTreeKey) {
+        let hit = (ke.0[0] ^ ke.0[1]) & 1 == 0;
         let mut fused = BrickMap::new(8);
-        mark_ray_free(&mut fused, coder, o, e, ko, ke);
+        mark_beam(&mut fused, coder, o, e, ko, ke, hit);
         let mut plain = BrickMap::new(8);
         for_each_ray_key(coder, o, e, ko, ke, |k| plain.set(k, false));
+        if hit {
+            plain.set(ke, true);
+        }
         let (a, b) = (
             finish_bricks(vec![fused.bricks]),
             finish_bricks(vec![plain.bricks]),
         );
         assert_eq!(a.len(), b.len(), "{o:?} -> {e:?}");
         for (x, y) in a.iter().zip(&b) {
-            assert_eq!((x.code, x.free), (y.code, y.free), "{o:?} -> {e:?}");
+            assert_eq!(
+                (x.code, x.free, x.occ),
+                (y.code, y.free, y.occ),
+                "{o:?} -> {e:?}"
+            );
         }
     }
 
