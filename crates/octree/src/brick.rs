@@ -120,12 +120,23 @@ impl BrickMap {
     /// Index of the brick containing `key`, a face neighbour (direction
     /// `slot` = `2 * axis + (step > 0)`) of brick `from`; the link is
     /// remembered both ways.
-    #[inline]
+    ///
+    /// Only the remembered link is read inline: the look-up is a cold call,
+    /// so that a ray walk keeps its state in registers around it.
+    #[inline(always)]
     pub(crate) fn neighbour(&mut self, from: usize, slot: usize, key: OcTreeKey) -> usize {
         let l = self.links[from][slot];
         if l != 0 {
             return l as usize - 1;
         }
+        self.link(from, slot, key)
+    }
+
+    /// First crossing from brick `from` towards `slot`: look the brick up by
+    /// hash and remember the link both ways.
+    #[cold]
+    #[inline(never)]
+    fn link(&mut self, from: usize, slot: usize, key: OcTreeKey) -> usize {
         let k = key.0;
         let code = spread3((k[0] >> 3) as u64)
             | (spread3((k[1] >> 3) as u64) << 1)

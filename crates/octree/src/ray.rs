@@ -165,7 +165,7 @@ pub(crate) fn mark_beam(
 
 /// The walk of [`mark_beam`]; returns whether it marked `ke` (only when
 /// `hit` and the walk stopped on `ke`).
-#[inline]
+#[inline(never)]
 fn mark_ray_free(
     map: &mut BrickMap,
     coder: &KeyCoder,
