@@ -96,12 +96,18 @@ impl KeyCoder {
     }
 
     /// `coordToKeyChecked`: `floor(coord * factor) + 32768`, `None` outside 0..65536 or NaN.
+    ///
+    /// `floor(x)` lies in `[-32768, 32768)` exactly when `x` does (the bounds
+    /// are integers), and there it is the truncation minus one where that
+    /// rounded up: no call to `floor` (a library call on baseline x86-64).
     #[inline]
     pub fn coord_to_key_checked(&self, coord: f64) -> Option<u16> {
-        let s = (self.factor * coord).floor();
+        let x = self.factor * coord;
         // the comparison is false for NaN, rejecting it
-        if s >= -(TREE_MAX_VAL as f64) && s < TREE_MAX_VAL as f64 {
-            Some((s as i32 + TREE_MAX_VAL) as u16)
+        if x >= -(TREE_MAX_VAL as f64) && x < TREE_MAX_VAL as f64 {
+            let t = x as i32;
+            let s = t - i32::from(t as f64 > x);
+            Some((s + TREE_MAX_VAL) as u16)
         } else {
             None
         }
@@ -158,5 +164,44 @@ impl KeyCoder {
     #[inline]
     pub fn node_size(&self, depth: u32) -> f64 {
         self.resolution * (1u64 << (TREE_DEPTH - depth.min(TREE_DEPTH))) as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// OctoMap's `coordToKeyChecked` written with `floor`, as in its source.
+    fn reference(coder: &KeyCoder, coord: f64) -> Option<u16> {
+        let s = (coder.factor * coord).floor();
+        if s >= -(TREE_MAX_VAL as f64) && s < TREE_MAX_VAL as f64 {
+            Some((s as i32 + TREE_MAX_VAL) as u16)
+        } else {
+            None
+        }
+    }
+
+    #[test]
+    fn coord_to_key_equals_floor_formula() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        for res in [0.05, 0.1, 0.2, 0.37] {
+            let coder = KeyCoder::new(res);
+            let lim = 32768.0 * res;
+            let mut coords = vec![0.0, -0.0, f64::NAN, f64::INFINITY, -f64::INFINITY];
+            for i in -40..40 {
+                // cell borders, their neighbouring floats and the key range's ends
+                for c in [i as f64 * res, lim + i as f64 * res, -lim + i as f64 * res] {
+                    coords.extend([c, c.next_up(), c.next_down()]);
+                }
+            }
+            coords.extend((0..20000).map(|_| rng.random_range(-1.1 * lim..1.1 * lim)));
+            coords.extend((0..20000).map(|_| rng.random_range(-3.0..3.0)));
+            for c in coords {
+                assert_eq!(coder.coord_to_key_checked(c), reference(&coder, c), "{c:?}");
+                let f = c as f32 as f64;
+                assert_eq!(coder.coord_to_key_checked(f), reference(&coder, f), "{f:?}");
+            }
+        }
     }
 }
