@@ -174,37 +174,120 @@ impl BrickMap {
     }
 }
 
+/// One tracer's bricks with their `(code, index)` order sorted by code
+/// (codes are unique within a part); sorting is done where the part is made,
+/// so that parallel tracers sort in parallel.
+pub(crate) struct Part {
+    bricks: Vec<Brick>,
+    order: Vec<(u64, u32)>,
+}
+
+impl Part {
+    pub(crate) fn new(bricks: Vec<Brick>) -> Self {
+        let mut order: Vec<(u64, u32)> = bricks
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (b.code, i as u32))
+            .collect();
+        order.sort_unstable();
+        Part { bricks, order }
+    }
+}
+
 /// Merge brick lists (OR of equal codes), sort by code and remove occupied
 /// cells from the free masks. Deterministic for any split of the input.
-/// Only `(code, part, index)` triples are sorted; each brick moves once.
 pub(crate) fn finish_bricks(parts: Vec<Vec<Brick>>) -> Vec<Brick> {
-    let total: usize = parts.iter().map(|p| p.len()).sum();
-    let mut order: Vec<(u64, u32, u32)> = Vec::with_capacity(total);
-    for (pi, p) in parts.iter().enumerate() {
-        order.extend(
-            p.iter()
-                .enumerate()
-                .map(|(i, b)| (b.code, pi as u32, i as u32)),
-        );
-    }
-    order.sort_unstable();
+    merge_parts(parts.into_iter().map(Part::new).collect())
+}
+
+/// [`finish_bricks`] for parts already sorted: a merge of the sorted orders,
+/// in which each brick is copied once.
+pub(crate) fn merge_parts(parts: Vec<Part>) -> Vec<Brick> {
+    let total: usize = parts.iter().map(|p| p.order.len()).sum();
     let mut out: Vec<Brick> = Vec::with_capacity(total);
-    for (code, pi, i) in order {
-        let b = &parts[pi as usize][i as usize];
-        match out.last_mut() {
-            Some(last) if last.code == code => {
-                for w in 0..8 {
-                    last.occ[w] |= b.occ[w];
-                    last.free[w] |= b.free[w];
+    let mut pos = vec![0usize; parts.len()];
+    loop {
+        let mut code = u64::MAX;
+        let mut any = false;
+        for (p, &at) in parts.iter().zip(&pos) {
+            if let Some(&(c, _)) = p.order.get(at) {
+                if !any || c < code {
+                    code = c;
+                    any = true;
                 }
             }
-            _ => out.push(b.clone()),
         }
-    }
-    for b in &mut out {
+        if !any {
+            break;
+        }
+        let mut b = Brick::new(code);
+        for (p, at) in parts.iter().zip(pos.iter_mut()) {
+            if let Some(&(c, i)) = p.order.get(*at) {
+                if c == code {
+                    let src = &p.bricks[i as usize];
+                    for w in 0..8 {
+                        b.occ[w] |= src.occ[w];
+                        b.free[w] |= src.free[w];
+                    }
+                    *at += 1;
+                }
+            }
+        }
         for w in 0..8 {
             b.free[w] &= !b.occ[w];
         }
+        out.push(b);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use std::collections::BTreeMap;
+
+    /// Updates split at random among 1..6 maps merge to the same sorted
+    /// bricks as a plain per-key reference (a hit wins over a miss).
+    #[test]
+    fn merged_parts_equal_reference_for_any_split() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        for _ in 0..50 {
+            let updates: Vec<(OcTreeKey, bool)> = (0..rng.random_range(0..3000))
+                .map(|_| {
+                    let k = std::array::from_fn(|_| 32768 + rng.random_range(0..40u16));
+                    (OcTreeKey(k), rng.random_bool(0.2))
+                })
+                .collect();
+            let mut reference: BTreeMap<OcTreeKey, bool> = BTreeMap::new();
+            for &(k, hit) in &updates {
+                *reference.entry(k).or_insert(false) |= hit;
+            }
+            let n = rng.random_range(1..6);
+            let mut maps: Vec<BrickMap> = (0..n).map(|_| BrickMap::new(8)).collect();
+            for &(k, hit) in &updates {
+                maps[rng.random_range(0..n)].set(k, hit);
+            }
+            let parts = maps.into_iter().map(|m| Part::new(m.bricks)).collect();
+            let merged = merge_parts(parts);
+            assert!(merged.windows(2).all(|w| w[0].code < w[1].code));
+            let mut got: BTreeMap<OcTreeKey, bool> = BTreeMap::new();
+            for b in &merged {
+                for bit in 0..512u64 {
+                    let (w, m) = ((bit / 64) as usize, 1u64 << (bit % 64));
+                    assert!(b.occ[w] & b.free[w] == 0);
+                    if (b.occ[w] | b.free[w]) & m == 0 {
+                        continue;
+                    }
+                    // brick code and leaf bit back to a key (both are interleaved x, y, z)
+                    let leaf = |a: u32| {
+                        let c = crate::key::compact3(b.code >> a) << 3;
+                        (c | crate::key::compact3(bit >> a)) as u16
+                    };
+                    got.insert(OcTreeKey([leaf(0), leaf(1), leaf(2)]), b.occ[w] & m != 0);
+                }
+            }
+            assert_eq!(got, reference);
+        }
+    }
 }

@@ -23,7 +23,7 @@
 
 use rayon::prelude::*;
 
-use crate::brick::{finish_bricks, Brick, BrickMap};
+use crate::brick::{finish_bricks, merge_parts, Brick, BrickMap, Part};
 use crate::key::{KeyCoder, OcTreeKey};
 use crate::ray::{clipped_end, for_each_ray_key, mark_beam, norm_f32, sub};
 use crate::tree::Octree;
@@ -201,12 +201,12 @@ impl Octree {
 
     fn trace(&self, beams: &[Beam], origin: [f32; 3], ko: OcTreeKey) -> Vec<Brick> {
         let coder = self.coder;
-        let run = |chunk: &[Beam]| -> Vec<Brick> {
+        let run = |chunk: &[Beam]| -> Part {
             let mut map = BrickMap::new(1024.max(chunk.len() / 4));
             for b in chunk {
                 mark_beam(&mut map, &coder, origin, b.end, ko, b.key, b.hit);
             }
-            map.bricks
+            Part::new(map.bricks)
         };
         let parts = match &self.pool {
             Some(pool) if beams.len() >= 256 => {
@@ -215,7 +215,7 @@ impl Octree {
             }
             _ => vec![run(beams)],
         };
-        finish_bricks(parts)
+        merge_parts(parts)
     }
 
     /// OctoMap `insertRay(origin, end, maxrange, lazy_eval)`: misses along the

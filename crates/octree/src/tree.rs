@@ -236,6 +236,7 @@ impl Octree {
     }
 
     /// Allocate a group for `mask`; the caller fills the child slots.
+    #[inline]
     pub(crate) fn alloc_group(&mut self, mask: u8) -> usize {
         let k = mask.count_ones() as usize;
         let head = self.free_heads[k];
