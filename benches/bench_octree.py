@@ -241,6 +241,8 @@ def main() -> str:
     c_par, w_par, _ = timed(lambda: ours.dense_window((0.0, 0.0), 0.0, shape, cell, z))
     lines.append(f"| dense 256x256x32, ours dense_window, {ours.threads} threads | {c_par:.3f} | "
                  f"{w_par:.3f} | {c_om / c_par:.1f}x | {w_om / w_par:.1f}x |")  # fmt: skip
-    notes.append(f"machine load (1-minute load average, {os.cpu_count()} logical CPUs shared with "
-                 f"other work): {load_start:.1f} at the start, {os.getloadavg()[0]:.1f} at the end")  # fmt: skip
+    load_end = os.getloadavg()[0]
+    notes.append(f"machine load (1-minute load average, {os.cpu_count()} logical CPUs shared "
+                 f"with other work): {load_start:.1f} at the start, {load_end:.1f} at the "
+                 "end")  # fmt: skip
     return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes)
