@@ -43,7 +43,7 @@ TENSORRT_OPS = frozenset(
     """
     Add And ArgMax Cast Clip Concat Constant ConstantOfShape Div Equal Exp Expand Flatten Floor
     GRU Gather GatherElements Gemm Greater Identity LSTM Less Log LogSoftmax MatMul Max Min Mod
-    Mul Neg Not Range ReduceSum Relu Reshape ScatterND Shape Sigmoid Slice Softmax Squeeze
+    Mul Neg Not Range ReduceSum Relu Reshape ScatterND Shape Sigmoid Slice Softmax Split Squeeze
     Sub Tanh Tile TopK Transpose Unsqueeze Where
     """.split()
 )
@@ -72,26 +72,13 @@ class _Encoder(nn.Module):
         return context, state, torch.zeros_like(state)
 
 
-class _Step(nn.Module):
-    """One decoder step for the host's beam search: log-probabilities over all classes (the
-    host may mask cells before ranking), through the same fused step as the unrolled graphs."""
-
-    def __init__(self, m: OctoPathNet) -> None:
-        super().__init__()
-        self.m, self.dec = m, _Decoder(m)
-
-    def forward(self, prev, context, h, c):
-        z, h_next, c_next = self.dec(prev, self.dec.fixed(context), h, c)
-        return torch.log_softmax(z, dim=-1), h_next, c_next
-
-
 class _Head(nn.Module):
     """The decoder's output logits. With ``fold``, one matrix product: the position head's term
     ``inv · (locate(y) @ posᵀ − ½‖p‖²)`` is linear in ``y`` (see :meth:`OctoPathNet.logits`), so
     it folds into the output layer's weights and bias. Without, for the int8 graphs: only the
-    free logits are a ``MatMul`` (which quantises), and the located term, whose scale ``inv`` is
-    large (1/σ², σ about a cell), stays in float32 as elementwise operators. ``MatMul`` + ``Add``
-    rather than ``Gemm``, so that dynamic quantisation sees them."""
+    free logits' product ``y @ weight_t`` is quantised (:func:`quantize` picks it by its
+    weight), and the located term, whose scale ``inv`` is large (1/σ², σ about a cell), stays in
+    float32 as two small products, ``μ = y @ locate_t`` (two columns) and ``μ @ pos_t``."""
 
     def __init__(self, m: OctoPathNet, fold: bool = True) -> None:
         super().__init__()
@@ -105,7 +92,7 @@ class _Head(nn.Module):
                     weight = weight + inv * pos @ m.locate.weight.double()
                     bias = bias + inv * (pos @ m.locate.bias.double())
                 bias = bias - inv * 0.5 * (pos * pos).sum(-1)
-                loc = (inv * m.locate.weight.double()).T[:, :, None]  # (H, 2, 1)
+                loc = (inv * m.locate.weight.double()).T  # (H, 2)
                 self.register_buffer("locate_t", loc.float().contiguous())
                 self.register_buffer("locate_b", (inv * m.locate.bias.double()).float())
                 self.register_buffer("pos_t", pos.T.float().contiguous())  # (2, N)
@@ -116,16 +103,17 @@ class _Head(nn.Module):
         z = torch.matmul(y, self.weight_t) + self.bias
         if not self.located:
             return z
-        mu = (y[:, :, None, None] * self.locate_t).sum(1) + self.locate_b[:, None]  # (B, 2, 1)
-        return z + (mu * self.pos_t).sum(1)
+        mu = torch.matmul(y, self.locate_t) + self.locate_b  # (B, 2)
+        return z + torch.matmul(mu, self.pos_t)
 
 
 class _Cell(nn.Module):
-    """One layer of the decoder's LSTM or GRU (PyTorch's equations and gate order) written as
-    matrix products, so that the part of the input that never changes while decoding (the
-    context, in layer 0) is projected once per graph, not once per step, and the products
-    quantise to ``MatMulInteger``. ``x`` is the layer's changing input, ``fixed`` the
-    precomputed projection of the rest plus the biases that add to it."""
+    """One layer of the decoder's LSTM or GRU (PyTorch's equations) written as matrix products,
+    so that the part of the input that never changes while decoding (the context, in layer 0)
+    is projected once per graph, not once per step (``fixed``), and each step is few operators
+    (each costs onnxruntime microseconds of its own, however small): for an LSTM one product of
+    ``[x, h]`` with the stacked weights, the gates reordered (i, f, o, g) so that one sigmoid
+    and one split cover three of them. ``x`` is the layer's changing input."""
 
     def __init__(self, rnn: nn.Module, layer: int, fixed_from: int) -> None:
         super().__init__()
@@ -134,17 +122,22 @@ class _Cell(nn.Module):
         w_hh = getattr(rnn, f"weight_hh_l{layer}").detach()
         b_ih = getattr(rnn, f"bias_ih_l{layer}").detach()
         b_hh = getattr(rnn, f"bias_hh_l{layer}").detach()
+        self.hidden = hidden = w_hh.shape[1]
+        if self.lstm:  # PyTorch's (i, f, g, o) as (i, f, o, g); both biases add to every gate
+            order = torch.cat([torch.arange(2 * hidden), torch.arange(3 * hidden, 4 * hidden),
+                               torch.arange(2 * hidden, 3 * hidden)])  # fmt: skip
+            w_ih, w_hh, b = w_ih[order], w_hh[order], (b_ih + b_hh)[order]
+            self.register_buffer("w_xh", torch.cat([w_ih[:, :fixed_from], w_hh], 1).T.contiguous())
+            self.register_buffer("w_fixed", w_ih[:, fixed_from:].T.contiguous())
+            self.register_buffer("b_fixed", b)
+            return
+        # GRU: the candidate gate's recurrent bias sits inside r * (...), so h has its own product
         self.register_buffer("w_x", w_ih[:, :fixed_from].T.contiguous())
         self.register_buffer("w_fixed", w_ih[:, fixed_from:].T.contiguous())
         self.register_buffer("w_h", w_hh.T.contiguous())
-        hidden = w_hh.shape[1]
-        if self.lstm:  # both biases add to every gate
-            self.register_buffer("b_fixed", b_ih + b_hh)
-            self.register_buffer("b_h", torch.zeros(0))
-        else:  # GRU: the candidate gate's recurrent bias sits inside r * (...)
-            self.register_buffer("b_fixed", b_ih + torch.cat([b_hh[: 2 * hidden],
-                                                              0 * b_hh[2 * hidden :]]))  # fmt: skip
-            self.register_buffer("b_h", torch.cat([0 * b_hh[: 2 * hidden], b_hh[2 * hidden :]]))
+        self.register_buffer("b_fixed", b_ih + torch.cat([b_hh[: 2 * hidden],
+                                                          0 * b_hh[2 * hidden :]]))  # fmt: skip
+        self.register_buffer("b_h", torch.cat([0 * b_hh[: 2 * hidden], b_hh[2 * hidden :]]))
 
     def fixed(self, rest: torch.Tensor | None) -> torch.Tensor:
         """The step-invariant part of the gates."""
@@ -153,18 +146,18 @@ class _Cell(nn.Module):
         return torch.matmul(rest, self.w_fixed) + self.b_fixed
 
     def forward(self, x, fixed, h, c):
+        n = self.hidden
         if self.lstm:
-            g = torch.matmul(x, self.w_x) + torch.matmul(h, self.w_h) + fixed
-            i, f, cand, o = g.chunk(4, dim=-1)
-            c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(cand)
-            return torch.sigmoid(o) * torch.tanh(c), c
-        gx = torch.matmul(x, self.w_x) + fixed
-        gh = torch.matmul(h, self.w_h) + self.b_h
-        rx, zx, nx = gx.chunk(3, dim=-1)
-        rh, zh, nh = gh.chunk(3, dim=-1)
-        r, z = torch.sigmoid(rx + rh), torch.sigmoid(zx + zh)
-        n = torch.tanh(nx + r * nh)
-        return n + z * (h - n), c
+            g = torch.matmul(torch.cat([x, h], -1), self.w_xh) + fixed
+            ifo, cand = g.split([3 * n, n], -1)
+            i, f, o = torch.sigmoid(ifo).split([n, n, n], -1)
+            c = f * c + i * torch.tanh(cand)
+            return o * torch.tanh(c), c
+        rzx, nx = (torch.matmul(x, self.w_x) + fixed).split([2 * n, n], -1)
+        rzh, nh = (torch.matmul(h, self.w_h) + self.b_h).split([2 * n, n], -1)
+        r, z = torch.sigmoid(rzx + rzh).split([n, n], -1)
+        cand = torch.tanh(nx + r * nh)
+        return cand + z * (h - cand), c
 
 
 class _Decoder(nn.Module):
@@ -172,7 +165,8 @@ class _Decoder(nn.Module):
     (its table plus the linear map of each cell's position, summed once here), the recurrent
     cells with the context's projection taken once (:class:`_Cell`), and the folded output layer
     (:class:`_Head`). Returns logits, not log-probabilities: their order is the same, so greedy
-    decoding needs no softmax at all and beam search only each row's normaliser."""
+    decoding needs no softmax at all and beam search only each row's normaliser. The states are
+    lists of ``(B, H)``, one per layer, so that the unrolled graphs never stack and slice them."""
 
     def __init__(self, m: OctoPathNet, fold: bool = True) -> None:
         super().__init__()
@@ -191,21 +185,35 @@ class _Decoder(nn.Module):
         """The gates' step-invariant parts, once per graph."""
         return [cell.fixed(context if i == 0 else None) for i, cell in enumerate(self.cells)]
 
-    def forward(self, prev, fixed, h, c):
-        """Previous classes ``(B,)``, :meth:`fixed`, states ``(L, B, H)`` → logits ``(B, N)``
-        and the next states."""
+    def forward(self, prev, fixed, hs, cs):
+        """Previous classes ``(B,)``, :meth:`fixed`, states (lists of ``(B, H)``) → logits
+        ``(B, N)`` and the next states."""
         x = self.embed[prev]
-        hs, cs = [], []
+        hs, cs = list(hs), list(cs)
         for i, cell in enumerate(self.cells):
-            x, ci = cell(x, fixed[i], h[i], c[i])
-            hs.append(x)
-            cs.append(ci)
-        return self.head(x), torch.stack(hs), torch.stack(cs)
+            x, cs[i] = cell(x, fixed[i], hs[i], cs[i])
+            hs[i] = x
+        return self.head(x), hs, cs
 
 
-def _split(state) -> tuple[torch.Tensor, torch.Tensor]:
-    """(h, c) of an LSTM state; (h, zeros) of a GRU's."""
-    return state if isinstance(state, tuple) else (state, torch.zeros_like(state))
+def _layers(state) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+    """(h, c) of an LSTM state, (h, zeros) of a GRU's, each as a list of layers."""
+    h, c = state if isinstance(state, tuple) else (state, torch.zeros_like(state))
+    return [h[i] for i in range(len(h))], [c[i] for i in range(len(c))]
+
+
+class _Step(nn.Module):
+    """One decoder step for the host's beam search: log-probabilities over all classes (the
+    host may mask cells before ranking), through the same fused step as the unrolled graphs."""
+
+    def __init__(self, m: OctoPathNet) -> None:
+        super().__init__()
+        self.m, self.dec = m, _Decoder(m)
+
+    def forward(self, prev, context, h, c):
+        hs, cs = _layers((h, c))
+        z, hs, cs = self.dec(prev, self.dec.fixed(context), hs, cs)
+        return torch.log_softmax(z, dim=-1), torch.stack(hs), torch.stack(cs)
 
 
 class _Greedy(nn.Module):
@@ -215,12 +223,12 @@ class _Greedy(nn.Module):
 
     def forward(self, windows, route):
         context, state = self.m.encode(windows, route)
-        h, c = _split(state)
+        hs, cs = _layers(state)
         fixed = self.dec.fixed(context)
         prev = self.m.start(windows.shape[0])
         out = []
         for _ in range(self.m.cfg.tau_out):
-            z, h, c = self.dec(prev, fixed, h, c)
+            z, hs, cs = self.dec(prev, fixed, hs, cs)
             prev = z.argmax(dim=-1)  # argmax of the logits is argmax of the log-softmax
             out.append(prev)
         return torch.stack(out, dim=1)
@@ -236,7 +244,8 @@ class _Beam(nn.Module):
       ``log Σ exp(z − max)``; onnxruntime's ``ReduceLogSumExp`` and ``LogSoftmax`` measured
       slower);
     * the first step runs once per sample, not once per beam: every beam starts from the same
-      state, and the reference's extra beams (score −1e9) can never win it.
+      state, and the reference's extra beams (score −1e9) can never win it;
+    * the history is one ``(B·K, t)`` tensor, reordered by one gather per step.
 
     Ties break as in the reference, the lower (beam, class) first (ONNX ``TopK`` is stable)."""
 
@@ -248,27 +257,30 @@ class _Beam(nn.Module):
         m, k = self.m, self.width
         b, kk = windows.shape[0], min(self.width, m.cfg.num_classes)
         context, state = m.encode(windows, route)
-        h, c = _split(state)
+        hs, cs = _layers(state)
         fixed = self.dec.fixed(context)
-        z, h, c = self.dec(m.start(b), fixed, h, c)
+        z, hs, cs = self.dec(m.start(b), fixed, hs, cs)
         top, cls = z.topk(k, dim=1)  # needs width <= N, as the reference's first step does
-        scores = _log_probs(z, top)
-        prev = cls.reshape(b * k)
-        h, c = h.repeat_interleave(k, dim=1), c.repeat_interleave(k, dim=1)
+        scores = _log_probs(z, top).reshape(-1, 1)  # (B*K, 1); -1, not b: no shape ops
+        prev = cls.reshape(-1)
+        hs = [t.repeat_interleave(k, dim=0) for t in hs]
+        cs = [t.repeat_interleave(k, dim=0) for t in cs]
         fixed = [f.repeat_interleave(k, dim=0) if f.dim() == 2 else f for f in fixed]
         base = (torch.arange(b) * k)[:, None]
-        history = [prev]
+        history = prev[:, None]
         for _ in range(m.cfg.tau_out - 1):
-            z, h, c = self.dec(prev, fixed, h, c)
+            z, hs, cs = self.dec(prev, fixed, hs, cs)
             top, cls = z.topk(kk, dim=1)  # (B*K, kk), each row best first
-            total = (scores.reshape(b * k, 1) + _log_probs(z, top)).reshape(b, k * kk)
-            scores, idx = total.topk(k, dim=1)
+            total = (scores + _log_probs(z, top)).reshape(-1, k * kk)
+            best, idx = total.topk(k, dim=1)
+            scores = best.reshape(-1, 1)
             parent = torch.div(idx, kk, rounding_mode="trunc")  # idx >= 0: trunc is floor
-            prev = cls.reshape(b, k * kk).gather(1, idx).reshape(b * k)
-            rows = (base + parent).reshape(b * k)
-            h, c = h.index_select(1, rows), c.index_select(1, rows)
-            history = [t.index_select(0, rows) for t in history] + [prev]
-        return torch.stack(history, dim=1).reshape(b, k, m.cfg.tau_out), scores
+            prev = cls.reshape(-1, k * kk).gather(1, idx).reshape(-1)
+            rows = (base + parent).reshape(-1)
+            hs = [t.index_select(0, rows) for t in hs]
+            cs = [t.index_select(0, rows) for t in cs]
+            history = torch.cat([history.index_select(0, rows), prev[:, None]], dim=1)
+        return history.reshape(-1, k, m.cfg.tau_out), scores.reshape(-1, k)
 
 
 def _log_probs(z: torch.Tensor, top: torch.Tensor) -> torch.Tensor:
@@ -358,13 +370,16 @@ def has_vnni() -> bool:
     return any(f in flags.split() for f in ("avx512_vnni", "avx_vnni"))
 
 
-PARTS = {"head": "/head", "cells": "/cells.", "encoder": ""}
-"""The parts of an unrolled graph :func:`quantize` can quantise, by node-name pattern (the
-encoder's are the MatMuls that are neither; see :class:`_Decoder`)."""
+PARTS = ("head", "cells", "encoder")
+"""The parts of an unrolled graph :func:`quantize` can quantise: the output layer's free logits
+(the ``MatMul`` by ``head.weight_t``; the located term's two small products stay float32), the
+recurrent cells (``/cells.``), and the encoder (every other ``MatMul``; see :class:`_Decoder`)."""
 
 
-def _part(name: str) -> str:
-    return next((k for k, pat in PARTS.items() if pat and pat in name), "encoder")
+def _part(node: Any) -> str | None:
+    if "/head" in node.name:
+        return "head" if any(i.endswith("head.weight_t") for i in node.input) else None
+    return "cells" if "/cells." in node.name else "encoder"
 
 
 def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
@@ -393,7 +408,7 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
     if set(parts) - set(PARTS):
         raise ValueError(f"parts must be among {sorted(PARTS)}, got {parts}")
     nodes = [n.name for n in onnx.load(str(src)).graph.node
-             if n.op_type == "MatMul" and _part(n.name) in parts]  # fmt: skip
+             if n.op_type == "MatMul" and _part(n) in parts]  # fmt: skip
     if not nodes:
         raise ValueError(f"{src}: no MatMul of {parts} to quantise (not an unrolled graph?)")
     props = {p.key: p.value for p in onnx.load(str(src), load_external_data=False).metadata_props}
