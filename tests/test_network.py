@@ -297,6 +297,8 @@ def test_mirror_is_the_left_right_reflection_of_a_sample(dataset: Path):
 
 
 def test_int8_graphs_score_their_beams_as_the_float_model_does(tmp_path: Path):
+    import onnx
+
     model_path = _random_model(tmp_path, 3)
     report = export(model_path, tmp_path / "onnx")
     for form in ("greedy_int8", "beam5_int8"):
@@ -304,6 +306,9 @@ def test_int8_graphs_score_their_beams_as_the_float_model_does(tmp_path: Path):
         assert "MatMulInteger" in report[form]["ops"]  # the output layer
         assert report[form]["metadata"]["quantised"] == "head"
         assert report[form]["opset"] <= 17 and report[form]["ir_version"] <= 8
+        graph = onnx.load(str(tmp_path / "onnx" / f"{form}.onnx")).graph
+        products = [n for n in graph.node if n.op_type == "MatMulInteger"]
+        assert len(products) == 6  # one per step: the free logits; the located term is float32
     int8 = Predictor(tmp_path / "onnx", precision="int8")
     assert {"greedy_int8", "beam5_int8"} <= set(int8.forms)
     assert Predictor(tmp_path / "onnx" / "beam5_int8.onnx").precision == "int8"
