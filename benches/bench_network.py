@@ -3,10 +3,12 @@
 * Latency: onnxruntime (the graphs as first exported, today's fused float32 graphs, and their
   int8 forms) against eager torch (``OctoPathNet.greedy`` / ``OctoPathNet.beam``) in the same
   run, 1 and 2 threads, measured round-robin so that every variant sees the same load.
-* Where the time goes: onnxruntime's profiler, per graph and per operator.
-* Session options, chosen by measurement: optimisation level, thread spinning (wall and CPU
-  time: a planner sharing two cores with the mapper should not spin), the memory arena, and IO
-  binding with pre-allocated outputs.
+* Where the time goes: onnxruntime's profiler, per graph and per operator, and how many
+  operators each graph runs (each costs microseconds of its own, however small its tensors).
+* Session options, chosen by measurement: optimisation level, the memory arena, IO binding
+  with pre-allocated outputs, beam search on the host over the one-step graph; then intra-op
+  threads 1 and 2, with and without spinning, in wall and CPU time (a planner sharing two
+  cores with the mapper should not spin).
 * int8 agreement: a model trained here on simulated drives, float32 against int8 on its
   held-out samples (share with the identical best trajectory, RMSE to the driven path).
 * Training throughput and model size (the planning cycle is bench_cycle.py's, through
@@ -21,6 +23,7 @@ from __future__ import annotations
 import collections
 import json
 import math
+import os
 import sys
 import tempfile
 import time
@@ -119,9 +122,10 @@ def session(path: Path, threads: int, spin: bool = False, level: str = "all",
     return ort.InferenceSession(str(path), o, providers=["CPUExecutionProvider"])
 
 
-def profile(path: Path, feeds: dict, threads: int = 2, runs: int = 30) -> tuple[float, list]:
-    """onnxruntime's profiler over ``runs`` runs: kernel time per run (ms) and the operators'
-    shares, largest first."""
+def profile(path: Path, feeds: dict, threads: int = 2,
+            runs: int = 30) -> tuple[float, int, list]:  # fmt: skip
+    """onnxruntime's profiler over ``runs`` runs: kernel time per run (ms), operators run per
+    run (after onnxruntime's graph optimisation), and the operators' shares, largest first."""
     import onnxruntime as ort
 
     o = ort.SessionOptions()
@@ -135,12 +139,14 @@ def profile(path: Path, feeds: dict, threads: int = 2, runs: int = 30) -> tuple[
             s.run(None, feeds)
         events = json.loads(Path(s.end_profiling()).read_text())
     per_op: dict[str, float] = collections.defaultdict(float)
+    nodes = 0
     for e in events:
         if e.get("cat") == "Node" and e["name"].endswith("_kernel_time"):
             per_op[e["args"]["op_name"]] += e["dur"]
+            nodes += 1
     total = sum(per_op.values())
     shares = sorted(((k, v / total) for k, v in per_op.items()), key=lambda x: -x[1])
-    return total / runs / 1e3, shares
+    return total / runs / 1e3, nodes // runs, shares
 
 
 def latency(model: OctoPathNet, onnx: Path, first: dict[str, Path], w, r) -> list[str]:
@@ -178,11 +184,13 @@ def options(onnx: Path, feeds: dict) -> list[str]:
         "Predictor's: level all, no spinning, arena on": session(path, 2),
         "optimisation level basic": session(path, 2, level="basic"),
         "optimisation level extended": session(path, 2, level="extended"),
-        "spinning on": session(path, 2, spin=True),
         "memory arena off": session(path, 2, arena=False),
-        "1 thread": session(path, 1),
     }
     fns = {k: (lambda s=s: s.run(None, feeds)) for k, s in variants.items()}
+    host = Predictor(onnx, threads=2)
+    fns["one step graph, beam search on the host"] = lambda: host._host_beam(
+        feeds["windows"], feeds["route"], 5, None
+    )
     s = variants["Predictor's: level all, no spinning, arena on"]
     bind = s.io_binding()
     for name, value in feeds.items():
@@ -200,18 +208,39 @@ def options(onnx: Path, feeds: dict) -> list[str]:
     return rows
 
 
+def threads_spinning(onnx: Path, feeds: dict) -> list[str]:
+    """Intra-op threads and spinning, wall and CPU time (of all threads), round-robin: spinning
+    trades CPU the mapper needs for the wake-up latency of the second thread."""
+    graphs = {"greedy float32": "greedy", "beam 5 float32": "beam5", "greedy int8": "greedy_int8",
+              "beam 5 int8": "beam5_int8"}  # fmt: skip
+    fns = {}
+    for name, form in graphs.items():
+        for threads in (1, 2):
+            for spin in (False, True):
+                s = session(onnx / f"{form}.onnx", threads, spin=spin)
+                fns[name, threads, spin] = lambda s=s: s.run(None, feeds)
+    t = round_robin(fns, repeats=30)
+    rows = ["| graph, intra-op threads | wall, no spinning (ms) | CPU, no spinning (ms) "
+            "| wall, spinning (ms) | CPU, spinning (ms) |", "|---|---|---|---|---|"]  # fmt: skip
+    for name in graphs:
+        for threads in (1, 2):
+            (w0, c0), (w1, c1) = t[name, threads, False], t[name, threads, True]
+            rows.append(f"| {name}, {threads} | {w0:.2f} | {c0:.2f} | {w1:.2f} | {c1:.2f} |")
+    return rows
+
+
 def breakdown(onnx: Path, first: dict[str, Path], feeds: dict) -> list[str]:
     """The profiler's per-operator shares of each graph (2 threads)."""
-    rows = ["| graph | kernel time per run (ms) | largest operators (share of kernel time) |",
-            "|---|---|---|"]  # fmt: skip
+    rows = ["| graph | kernel time per run (ms) | operators per run | largest operators (share of "
+            "kernel time) |", "|---|---|---|---|"]  # fmt: skip
     graphs = {"greedy, first export": first["greedy"], "beam 5, first export": first["beam5"],
               "greedy float32": onnx / "greedy.onnx", "beam 5 float32": onnx / "beam5.onnx",
               "greedy int8": onnx / "greedy_int8.onnx",
               "beam 5 int8": onnx / "beam5_int8.onnx"}  # fmt: skip
     for name, path in graphs.items():
-        ms, shares = profile(path, feeds)
+        ms, nodes, shares = profile(path, feeds)
         top = ", ".join(f"{op_} {100 * s:.0f} %" for op_, s in shares[:6])
-        rows.append(f"| {name} | {ms:.2f} | {top} |")
+        rows.append(f"| {name} | {ms:.2f} | {nodes} | {top} |")
     return rows
 
 
@@ -286,6 +315,7 @@ def progress(rows: list[str]) -> None:
 
 
 def main() -> str:
+    start = loadavg()
     cfg = DatasetConfig()
     mcfg = ModelConfig()
     torch.manual_seed(0)
@@ -306,6 +336,8 @@ def main() -> str:
         rows += ["", *breakdown(d / "onnx", first, feeds)]
         progress(rows)
         rows += ["", *options(d / "onnx", feeds)]
+        progress(rows)
+        rows += ["", *threads_spinning(d / "onnx", feeds)]
         progress(rows)
         rows += ["", *agreement(d / "trained")]
     # Training throughput on random data of the real shapes.
@@ -329,4 +361,10 @@ def main() -> str:
              f"| model size (greedy.onnx / greedy_int8.onnx) | {mb['greedy']:.1f} / "
              f"{mb['greedy_int8']:.1f} MB |",
              f"| training throughput (batch 64, 2 threads) | {sps:.0f} samples/s |"]  # fmt: skip
-    return "\n".join(rows)
+    load = f"Load average (1, 5, 15 min) at the start {start}, at the end {loadavg()}."
+    return "\n".join([load, "", *rows])
+
+
+def loadavg() -> str:
+    """The machine's load averages (the other engineers' work shares these CPUs)."""
+    return ", ".join(f"{x:.1f}" for x in os.getloadavg())

@@ -6,8 +6,10 @@ search, and turns classes into trajectories in metres, in the ego frame and, giv
 pose, in the world frame. Sessions are tuned for batch 1, by measurement
 (``benches/bench_network.py``): full graph optimisation, one inter-op thread, the CPU memory
 arena on, and no thread spinning (a planner sharing two cores with the mapper must not burn
-them waiting; spinning measured slower there, too). IO binding with pre-allocated outputs
-measured no faster than ``run``, so it is not used. ``precision="int8"`` picks the quantised
+them waiting; on the loaded two-core machine spinning measured no faster, and it costs CPU
+time). IO binding with pre-allocated outputs measured no faster than ``run``, and beam search
+on the host over the one-step graph about twice as slow as the unrolled graph, so decoding
+uses the unrolled graphs wherever nothing is masked. ``precision="int8"`` picks the quantised
 unrolled graphs (:func:`octopath.nn.export.quantize`).
 """
 
