@@ -112,8 +112,9 @@ class _Cell(nn.Module):
     so that the part of the input that never changes while decoding (the context, in layer 0)
     is projected once per graph, not once per step (``fixed``), and each step is few operators
     (each costs onnxruntime microseconds of its own, however small): for an LSTM one product of
-    ``[x, h]`` with the stacked weights, the gates reordered (i, f, o, g) so that one sigmoid
-    and one split cover three of them. ``x`` is the layer's changing input."""
+    ``[x, h]`` with the stacked weights, added to ``fixed`` in the same ``Gemm``, and the gates
+    reordered (i, f, o, g) so that one sigmoid and one split cover three of them. ``x`` is the
+    layer's changing input."""
 
     def __init__(self, rnn: nn.Module, layer: int, fixed_from: int) -> None:
         super().__init__()
@@ -148,7 +149,7 @@ class _Cell(nn.Module):
     def forward(self, x, fixed, h, c):
         n = self.hidden
         if self.lstm:
-            g = torch.matmul(torch.cat([x, h], -1), self.w_xh) + fixed
+            g = torch.addmm(fixed, torch.cat([x, h], -1), self.w_xh)
             ifo, cand = g.split([3 * n, n], -1)
             i, f, o = torch.sigmoid(ifo).split([n, n, n], -1)
             c = f * c + i * torch.tanh(cand)
