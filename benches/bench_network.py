@@ -297,15 +297,18 @@ def what_to_quantise(model, meta, root: Path, test, f32: Predictor) -> list[str]
                         {"windows": {0: "b"}, "route": {0: "b"}}, props)  # fmt: skip
     feeds = {"windows": test.windows[:1], "route": test.route[:1]}
     ref = f32.predict(test.windows, test.route, beam_width=5)
-    rows = ["| int8 parts (beam 5) | same best trajectory as float32 "
-            "| latency, batch 1, 2 threads (ms) |", "|---|---|---|"]  # fmt: skip
-    for parts in (("head",), ("head", "cells"), ("head", "cells", "encoder")):
-        dst = root / f"beam5_{'_'.join(parts)}_int8.onnx"
-        onnx_export.quantize(src, dst, parts=parts)
+    rows = ["| int8 parts (beam 5) | weights | same best trajectory as float32 "
+            "| latency, batch 1, 2 threads (ms) |", "|---|---|---|---|"]  # fmt: skip
+    variants = [(("head",), {}), (("head",), {"unsigned": False, "reduce_range": True}),
+                (("head", "cells"), {}), (("head", "cells", "encoder"), {})]  # fmt: skip
+    for i, (parts, how) in enumerate(variants):
+        dst = root / f"beam5_{i}_int8.onnx"
+        onnx_export.quantize(src, dst, parts=parts, **how)
         q = Predictor(dst, threads=2)
         same = np.all(q.predict(test.windows, test.route, beam_width=5) == ref, axis=(1, 2)).mean()
         ms = best_ms(lambda q=q: q.sessions["beam5_int8"].run(None, feeds))
-        rows.append(f"| {' + '.join(parts)} | {100 * same:.1f} % | {ms:.2f} |")
+        weights = q.sessions["beam5_int8"].get_modelmeta().custom_metadata_map["weights"]
+        rows.append(f"| {' + '.join(parts)} | {weights} | {100 * same:.1f} % | {ms:.2f} |")
     return rows
 
 

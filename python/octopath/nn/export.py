@@ -384,13 +384,13 @@ def _part(node: Any) -> str | None:
 
 
 def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
-             unsigned: bool | None = None,
-             parts: tuple[str, ...] = ("head",)) -> None:  # fmt: skip
+             unsigned: bool | None = None, parts: tuple[str, ...] = ("head",),
+             reduce_range: bool = False) -> None:  # fmt: skip
     """Writes ``dst``, the int8 form of the exported unrolled graph ``src``: onnxruntime's
     dynamic quantisation (weights per output channel, activations at run time, so no
-    calibration data) of the output layer's free logits, the ``MatMul`` of every
-    ``/head`` (:class:`_Head`, unfolded), which is two thirds of the weights read per step;
-    its ``MatMulInteger`` reads a quarter of the bytes. The rest stays float32, by measurement
+    calibration data) of the output layer's free logits, each step's ``MatMul`` by
+    ``head.weight_t`` (:class:`_Head`, unfolded), which is four fifths of the weights read per
+    step; its ``MatMulInteger`` reads a quarter of the bytes. The rest stays float32, by measurement
     on a trained model (``benches/bench_network.py``, "int8 parts"): quantising the recurrent
     cells and the encoder too (the window embedding and the context's projection, run once,
     whose error reaches every step) changes the best trajectory of several times more samples.
@@ -398,7 +398,8 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
     ``unsigned`` weights (uint8) by default where the CPU lacks VNNI: there onnxruntime's int8
     kernels multiply uint8 by int8 with AVX2's saturating 16-bit multiply-add (full-range
     int8 weights gave garbage on this AVX2 EPYC, and 7-bit ``reduce_range`` ones lost agreement),
-    while uint8 × uint8 widens first. ``parts`` (of :data:`PARTS`) quantises others, to measure.
+    while uint8 × uint8 widens first. ``parts`` (of :data:`PARTS`) quantises others, and
+    ``reduce_range`` (7-bit weights) is onnxruntime's remedy for that saturation, to measure.
     The metadata is the source's, with form ``<form>_int8``, ``precision`` int8, and what was
     quantised how."""
     import onnx
@@ -416,7 +417,7 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
     props.update(
         form=f"{props['form']}_int8",
         precision="int8",
-        weights="uint8" if u8 else "int8",
+        weights=("uint8" if u8 else "int8") + (" (7-bit)" if reduce_range else ""),
         quantised=",".join(parts),
     )
 
@@ -426,7 +427,7 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
             quantize_dynamic(str(src), str(tmp), op_types_to_quantize=["MatMul"],
                              per_channel=True,
                              weight_type=QuantType.QUInt8 if u8 else QuantType.QInt8,
-                             nodes_to_quantize=nodes)  # fmt: skip
+                             nodes_to_quantize=nodes, reduce_range=reduce_range)  # fmt: skip
         model = onnx.load(str(tmp))
         model.ir_version = min(model.ir_version, IR_VERSION)
         del model.metadata_props[:]
