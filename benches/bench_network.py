@@ -220,7 +220,9 @@ def threads_spinning(onnx: Path, feeds: dict) -> list[str]:
                 s = session(onnx / f"{form}.onnx", threads, spin=spin)
                 fns[name, threads, spin] = lambda s=s: s.run(None, feeds)
     t = round_robin(fns, repeats=30)
-    rows = ["| graph, intra-op threads | wall, no spinning (ms) | CPU, no spinning (ms) "
+    rows = ["Sixteen sessions in turn, each with its own copy of the weights: they evict each "
+            "other from the cache, so compare within this table only.", "",
+            "| graph, intra-op threads | wall, no spinning (ms) | CPU, no spinning (ms) "
             "| wall, spinning (ms) | CPU, spinning (ms) |", "|---|---|---|---|---|"]  # fmt: skip
     for name in graphs:
         for threads in (1, 2):

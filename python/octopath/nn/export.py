@@ -409,8 +409,10 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
     u8 = not has_vnni() if unsigned is None else unsigned
     if set(parts) - set(PARTS):
         raise ValueError(f"parts must be among {sorted(PARTS)}, got {parts}")
-    nodes = [n.name for n in onnx.load(str(src)).graph.node
-             if n.op_type == "MatMul" and _part(n) in parts]  # fmt: skip
+    # the quantiser splits a Gemm (the cells') into <name>_MatMul + <name>_Add before it looks
+    nodes = [n.name if n.op_type == "MatMul" else f"{n.name}_MatMul"
+             for n in onnx.load(str(src)).graph.node
+             if n.op_type in ("MatMul", "Gemm") and _part(n) in parts]  # fmt: skip
     if not nodes:
         raise ValueError(f"{src}: no MatMul of {parts} to quantise (not an unrolled graph?)")
     props = {p.key: p.value for p in onnx.load(str(src), load_external_data=False).metadata_props}
