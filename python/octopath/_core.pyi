@@ -329,6 +329,25 @@ class RangeCodec:
     def decode(
         self, range: npt.NDArray[np.uint16], azimuth: npt.NDArray[np.uint16] | None = None
     ) -> tuple[_F32, npt.NDArray[np.uint16]]: ...
+    def encode_chunk(
+        self,
+        points: _F32,
+        ring: npt.NDArray[np.uint16],
+        column: npt.NDArray[np.uint16] | None = None,
+        intensity: npt.NDArray[np.uint8] | None = None,
+        compress: bool = True,
+    ) -> tuple[bytes, int, int, int, int] | None: ...
+    def decode_chunk(
+        self,
+        stored: npt.NDArray[np.uint8],
+        *,
+        codec: int,
+        raw_bytes: int,
+        crc32: int,
+        columns: int,
+        count: int,
+        has_intensity: bool,
+    ) -> tuple[_F32, npt.NDArray[np.uint16], npt.NDArray[np.float32] | None]: ...
 
 # ---- planner ---------------------------------------------------------------------------------
 # Grids: 2-D arrays ``grid[row, col]``, rows along y, ``origin`` the world (x, y) of the outer

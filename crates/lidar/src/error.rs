@@ -169,4 +169,7 @@ pub enum RangeImageError {
     /// A grid step outside `[0.01, 10]` degrees or not dividing 360.
     #[error("azimuth step must be in [0.01, 10] deg and divide 360, got {0}")]
     Step(f64),
+    /// A stored chunk that fails its checks (checksum, codec, size).
+    #[error("{0}")]
+    Chunk(String),
 }

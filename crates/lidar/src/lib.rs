@@ -38,6 +38,7 @@
 #![deny(missing_docs)]
 
 mod calibration;
+pub mod chunk;
 mod decode;
 mod error;
 mod packet;
@@ -53,7 +54,9 @@ pub use packet::{
     Block, DateTime, Packet, ReturnMode, BLOCKS_PER_PACKET, DISTANCE_UNIT_M, PACKET_LEN,
     PACKET_LEN_WITH_SEQUENCE,
 };
-pub use range_image::{grid_direction, ColumnModel, RangeCodec, RangeImage, RANGE_UNIT_M};
+pub use range_image::{
+    grid_direction, round_half_away, ColumnModel, RangeCodec, RangeImage, RANGE_UNIT_M,
+};
 pub use receiver::{
     Next, Received, Receiver, ReceiverConfig, ReceiverError, ReceiverStats, SequenceCounts,
     SequenceTracker, StreamEnd,

@@ -115,11 +115,9 @@ impl RangeCodec {
     }
 
     /// The point of `laser` in `column` at `units` of range (grid only).
-    #[inline]
+    #[cfg(test)]
     fn grid_point(&self, column: usize, laser: usize, units: u16) -> [f32; 3] {
-        let d = self.dirs[column * LASER_COUNT + laser];
-        let r = f64::from(units) * RANGE_UNIT_M;
-        [(r * d[0]) as f32, (r * d[1]) as f32, (r * d[2]) as f32]
+        grid_point(&self.dirs[column * LASER_COUNT + laser], units)
     }
 
     /// Decodes an image into points (column by column, rings ascending) and their rings,
@@ -143,7 +141,85 @@ impl RangeCodec {
         xyz: &mut Vec<[f32; 3]>,
         ring: &mut Vec<u16>,
     ) -> Result<(), RangeImageError> {
-        xyz.reserve(range.iter().filter(|&&u| u != 0).count());
+        let n = range.iter().filter(|&&u| u != 0).count();
+        xyz.reserve(n);
+        ring.reserve(n);
+        self.decode_each(c, range, azimuth, |p, l| {
+            xyz.push(p);
+            ring.push(l);
+        })
+    }
+
+    /// Number of returns (non-zero cells) of an image.
+    pub fn count(range: &[u16]) -> usize {
+        range.iter().filter(|&&u| u != 0).count()
+    }
+
+    /// Decodes a grid or firing image of exactly `xyz.len()` returns into `xyz` and `ring`
+    /// (of equal lengths), overwriting them: the fast path of a recording's reader, with no
+    /// allocation and no branch per cell for grids. Fails (leaving the outputs unspecified) on
+    /// an image that does not fit the model or holds another number of returns.
+    pub fn decode_into(
+        &self,
+        c: usize,
+        range: &[u16],
+        azimuth: &[u16],
+        xyz: &mut [[f32; 3]],
+        ring: &mut [u16],
+    ) -> Result<(), RangeImageError> {
+        let n = xyz.len();
+        if ring.len() != n {
+            return Err(RangeImageError::Shape("one ring per point"));
+        }
+        if Self::count(range) != n {
+            return Err(RangeImageError::Shape(
+                "the image holds another number of points",
+            ));
+        }
+        let ColumnModel::Grid { columns, .. } = self.model else {
+            let mut i = 0;
+            return self.decode_each(c, range, azimuth, |p, l| {
+                xyz[i] = p;
+                ring[i] = l;
+                i += 1;
+            });
+        };
+        if c != columns || !azimuth.is_empty() || range.len() != c * LASER_COUNT {
+            return Err(RangeImageError::Shape(
+                "a grid image has 40 × the grid's columns and no azimuths",
+            ));
+        }
+        // Every cell is written at the next free slot, which advances only for a return; the
+        // last return's slot may be rewritten by the empty cells after it, so those write to a
+        // spare slot once the outputs are full.
+        let (mut spare_p, mut spare_r) = ([0.0f32; 3], 0u16);
+        let mut i = 0usize;
+        for_each_column(range, c, |k, col| {
+            let dirs = &self.dirs[k * LASER_COUNT..(k + 1) * LASER_COUNT];
+            for (l, (&u, d)) in col.iter().zip(dirs).enumerate() {
+                let p = grid_point(d, u);
+                let (slot_p, slot_r) = match (xyz.get_mut(i), ring.get_mut(i)) {
+                    (Some(a), Some(b)) => (a, b),
+                    _ => (&mut spare_p, &mut spare_r),
+                };
+                *slot_p = p;
+                *slot_r = l as u16;
+                i += usize::from(u != 0);
+            }
+        });
+        Ok(())
+    }
+
+    /// Calls `emit(point, ring)` for every return of an image, in decoding order (column by
+    /// column, rings ascending); fails, before emitting anything, on an image that does not fit
+    /// the model.
+    pub fn decode_each(
+        &self,
+        c: usize,
+        range: &[u16],
+        azimuth: &[u16],
+        mut emit: impl FnMut([f32; 3], u16),
+    ) -> Result<(), RangeImageError> {
         let cells = c
             .checked_mul(LASER_COUNT)
             .ok_or(RangeImageError::Shape("columns overflow"))?;
@@ -158,10 +234,10 @@ impl RangeCodec {
                     ));
                 }
                 for_each_column(range, c, |k, col| {
-                    for (l, &u) in col.iter().enumerate() {
+                    let dirs = &self.dirs[k * LASER_COUNT..(k + 1) * LASER_COUNT];
+                    for (l, (&u, d)) in col.iter().zip(dirs).enumerate() {
                         if u != 0 {
-                            xyz.push(self.grid_point(k, l, u));
-                            ring.push(l as u16);
+                            emit(grid_point(d, u), l as u16);
                         }
                     }
                 });
@@ -178,8 +254,7 @@ impl RangeCodec {
                     for (l, &u) in col.iter().enumerate() {
                         if u != 0 {
                             let d = f64::from(u) * RANGE_UNIT_M;
-                            xyz.push(firing_point(&self.calibration, l, sa, ca, d));
-                            ring.push(l as u16);
+                            emit(firing_point(&self.calibration, l, sa, ca, d), l as u16);
                         }
                     }
                 });
@@ -205,9 +280,10 @@ impl RangeCodec {
             ColumnModel::Grid {
                 azimuth_step_deg,
                 columns,
-            } => self.encode_grid(xyz, ring, column, azimuth_step_deg, columns)?,
+            } => return self.encode_grid(xyz, ring, column, azimuth_step_deg, columns),
             ColumnModel::Firing => self.encode_firing(xyz, ring)?,
         };
+        // Decode and compare: an image is kept only if it gives back the very same bits.
         let (mut back, mut back_ring) = (Vec::with_capacity(xyz.len()), Vec::new());
         self.decode(&image, &mut back, &mut back_ring).ok()?;
         let same = back.len() == xyz.len()
@@ -219,6 +295,9 @@ impl RangeCodec {
         same.then_some(image)
     }
 
+    /// A grid image, checked point by point as it is built: each point must be exactly the
+    /// one its cell decodes to, and cells must come in decoding order (strictly increasing
+    /// column, then ring), so decoding the image gives back the same points in the same order.
     fn encode_grid(
         &self,
         xyz: &[[f32; 3]],
@@ -246,7 +325,20 @@ impl RangeCodec {
                 return None;
             }
             last = Some((k, l));
-            range[l * columns + k] = units(p)?;
+            // The range along the beam's own unit direction (no square root, no division);
+            // the check below makes any rounding slip a refusal, never a wrong image.
+            let d = &self.dirs[k * LASER_COUNT + l];
+            let along = f64::from(p[0]) * d[0] + f64::from(p[1]) * d[1] + f64::from(p[2]) * d[2];
+            let u = round_half_away(along * (1.0 / RANGE_UNIT_M));
+            if !(1.0..=f64::from(u16::MAX)).contains(&u) {
+                return None;
+            }
+            let u = u as u16;
+            let back = grid_point(d, u);
+            if back.iter().zip(p).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                return None;
+            }
+            range[l * columns + k] = u;
         }
         Some(RangeImage {
             columns,
@@ -311,11 +403,34 @@ fn for_each_column(range: &[u16], c: usize, mut f: impl FnMut(usize, &[u16; LASE
     }
 }
 
+/// The grid point at `units` of range along the unit direction `d`.
+#[inline]
+fn grid_point(d: &[f64; 3], units: u16) -> [f32; 3] {
+    let r = f64::from(units) * RANGE_UNIT_M;
+    [(r * d[0]) as f32, (r * d[1]) as f32, (r * d[2]) as f32]
+}
+
+/// `x.round()` (halves away from zero), bit for bit, without the library call that
+/// `f64::round` becomes on baseline x86-64 (no SSE4.1 `roundsd`) and without a branch on the
+/// fraction (a coin toss for ranges): the fraction `x - trunc(x)` is exact below 2^52, every
+/// float from 2^52 up is whole already, and the result has the sign of `x` (as `-0.0` for
+/// `-0.3`).
+#[inline]
+pub fn round_half_away(x: f64) -> f64 {
+    if !(x.abs() < 4_503_599_627_370_496.0) {
+        return x; // whole already, or not finite
+    }
+    let t = x as i64 as f64;
+    let f = x - t;
+    let step = f64::from(u8::from(f >= 0.5)) - f64::from(u8::from(f <= -0.5));
+    (t + step).copysign(x)
+}
+
 /// The range of a point in whole units, if it is 1..=65535 of them.
 #[inline]
 fn units(p: &[f32; 3]) -> Option<u16> {
     let (x, y, z) = (f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-    let u = ((x * x + y * y + z * z).sqrt() / RANGE_UNIT_M).round();
+    let u = round_half_away((x * x + y * y + z * z).sqrt() / RANGE_UNIT_M);
     (1.0..=f64::from(u16::MAX)).contains(&u).then_some(u as u16)
 }
 
@@ -390,6 +505,27 @@ mod tests {
             .decode(&image, &mut back, &mut back_ring)
             .expect("decodes");
         assert_eq!((back, back_ring), (xyz, ring));
+    }
+
+    #[test]
+    fn round_half_away_is_std_round() {
+        let mut v = vec![
+            0.5,
+            1.5,
+            2.5,
+            -0.5,
+            -2.5,
+            0.49999999999999994,
+            -0.3,
+            4.5e15,
+            1e300,
+        ];
+        v.extend((0..20_000).map(|i| (i as f64) * 0.25 - 2500.0 + (i as f64) * 1e-9));
+        v.extend([f64::INFINITY, f64::NEG_INFINITY, 2f64.powi(52) - 0.5]);
+        for x in v {
+            assert_eq!(round_half_away(x).to_bits(), x.round().to_bits(), "{x}");
+        }
+        assert!(round_half_away(f64::NAN).is_nan());
     }
 
     #[test]

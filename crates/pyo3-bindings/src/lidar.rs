@@ -2,16 +2,18 @@
 //! revolution assembler, `PandarReceiver`, the same fed live from a UDP socket by a Rust
 //! thread, and `RangeCodec`, lossless range images of its revolutions.
 
+use std::cell::RefCell;
 use std::net::{IpAddr, SocketAddr};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 use std::time::Duration;
 
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use octopath_lidar::chunk::{self, ChunkCodec, ChunkStore};
 use octopath_lidar::{
     AssemblerConfig, Calibration, ColumnModel, DecodeStats, Decoder, DecoderConfig, Next,
-    PointCloud, RangeCodec, Received, Receiver, ReceiverConfig, ReceiverError, ScanAssembler,
-    StreamEnd, LASER_COUNT,
+    PointCloud, RangeCodec, RangeImageError, Received, Receiver, ReceiverConfig, ReceiverError,
+    ScanAssembler, StreamEnd, LASER_COUNT,
 };
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
@@ -392,6 +394,14 @@ impl PyPandarReceiver {
 /// A NumPy array handed to Python.
 type Array<'py, T> = Bound<'py, PyArrayDyn<T>>;
 
+thread_local! {
+    /// Each thread's zstd contexts and chunk buffer, kept between frames.
+    static CHUNKS: RefCell<ChunkStore> = RefCell::new(ChunkStore::new());
+}
+
+/// A stored chunk as Python gets it: `(data, columns, codec, raw_bytes, crc32)`.
+type ChunkTuple<'py> = (Bound<'py, PyBytes>, usize, u8, usize, u32);
+
 /// A `u16` array as a contiguous slice, or a `ValueError` naming it.
 fn u16_slice<'a>(a: &'a PyReadonlyArrayDyn<'_, u16>, name: &str) -> PyResult<&'a [u16]> {
     a.as_slice()
@@ -499,6 +509,117 @@ impl PyRangeCodec {
         Ok((
             into_numpy(py, xyz.into_flattened(), vec![n, 3])?,
             into_numpy(py, ring, vec![n])?,
+        ))
+    }
+
+    /// The stored chunk of a recording frame (``frame_store``'s layout) of points `(N, 3)`
+    /// float32 with their rings (and grid columns where known, and `intensity` uint8 per
+    /// point): `(data, columns, codec, raw_bytes, crc32)`, or `None` when the points are not
+    /// exactly a range image of this codec (then keep the points). zstd level 1 when
+    /// `compress` and smaller.
+    #[pyo3(signature = (points, ring, column = None, intensity = None, compress = true))]
+    fn encode_chunk<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+        ring: PyReadonlyArrayDyn<'py, u16>,
+        column: Option<PyReadonlyArrayDyn<'py, u16>>,
+        intensity: Option<PyReadonlyArrayDyn<'py, u8>>,
+        compress: bool,
+    ) -> PyResult<Option<ChunkTuple<'py>>> {
+        let points = points_f32(points, "points")?;
+        let xyz = as_points(&points)?;
+        let ring = u16_slice(&ring, "ring")?;
+        let column = column
+            .as_ref()
+            .map(|c| u16_slice(c, "column"))
+            .transpose()?;
+        let intensity = intensity
+            .as_ref()
+            .map(|a| {
+                a.as_slice()
+                    .map_err(|_| value_error("`intensity` must be a C-contiguous uint8 array"))
+            })
+            .transpose()?;
+        let n = xyz.len();
+        if ring.len() != n
+            || column.is_some_and(|c| c.len() != n)
+            || intensity.is_some_and(|i| i.len() != n)
+        {
+            return Err(value_error(
+                "`ring`, `column` and `intensity` need one value per point",
+            ));
+        }
+        let codec = &self.codec;
+        let stored = py.detach(|| {
+            let image = codec.encode(xyz, ring, column)?;
+            let plane = match intensity {
+                Some(i) => chunk::intensity_plane(&image.range, image.columns, i)?,
+                None => Vec::new(),
+            };
+            let raw = chunk::image_bytes(&image.range, &image.azimuth, &plane);
+            let stored = CHUNKS.with_borrow_mut(|st| st.store(raw, compress));
+            Some((stored, image.columns))
+        });
+        Ok(stored.map(|(st, columns)| {
+            (
+                PyBytes::new(py, &st.data),
+                columns,
+                st.codec as u8,
+                st.raw_bytes,
+                st.crc32,
+            )
+        }))
+    }
+
+    /// Points `(N, 3)` float32, rings `(N,)` uint16 and intensities `(N,)` float32 (or `None`
+    /// without them) of a stored chunk (`stored`, a uint8 array: a slice of the mapped
+    /// ``scans.bin``), checked first against its CRC-32, codec and sizes; `count` is the
+    /// number of points the frame table promises. `ValueError` saying what is wrong.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (stored, *, codec, raw_bytes, crc32, columns, count, has_intensity))]
+    fn decode_chunk<'py>(
+        &self,
+        py: Python<'py>,
+        stored: PyReadonlyArrayDyn<'py, u8>,
+        codec: i64,
+        raw_bytes: usize,
+        crc32: u32,
+        columns: usize,
+        count: usize,
+        has_intensity: bool,
+    ) -> PyResult<(Array<'py, f32>, Array<'py, u16>, Option<Array<'py, f32>>)> {
+        let stored = stored
+            .as_slice()
+            .map_err(|_| value_error("`stored` must be a C-contiguous uint8 array"))?;
+        let kind = ChunkCodec::from_id(codec).map_err(CoreError::from)?;
+        let this = &self.codec;
+        let firing = matches!(this.model(), ColumnModel::Firing);
+        let (xyz, ring, inten) = py
+            .detach(|| {
+                CHUNKS.with_borrow_mut(|st| {
+                    let raw = st.load(stored, kind, raw_bytes, crc32)?;
+                    let (range, azimuth, plane) =
+                        chunk::image_parts(raw, columns, firing, has_intensity)?;
+                    let found = RangeCodec::count(&range);
+                    if found != count {
+                        return Err(RangeImageError::Chunk(format!(
+                            "the range image holds {found} points, not {count}"
+                        )));
+                    }
+                    let (mut xyz, mut ring) = (vec![[0.0f32; 3]; count], vec![0u16; count]);
+                    this.decode_into(columns, &range, &azimuth, &mut xyz, &mut ring)?;
+                    let inten =
+                        has_intensity.then(|| chunk::return_intensity(&range, columns, plane));
+                    Ok((xyz, ring, inten))
+                })
+            })
+            .map_err(CoreError::from)?;
+        let n = xyz.len();
+        Ok((
+            into_numpy(py, xyz.into_flattened(), vec![n, 3])?,
+            into_numpy(py, ring, vec![n])?,
+            inten.map(|v| into_numpy(py, v, vec![n])).transpose()?,
         ))
     }
 

@@ -14,6 +14,11 @@ chunk_bytes, raw_bytes, crc32``). Before compression a chunk holds, little-endia
 ``codec`` is ``RAW`` or ``ZSTD`` (level 1, chosen by measurement: ``benches/bench_recording.py``);
 a chunk that does not shrink is kept raw, so its points are read as views of the mapped file.
 ``crc32`` is of the stored bytes, checked before anything is decoded.
+
+Range-image chunks are made and read in Rust (:meth:`octopath.RangeCodec.encode_chunk`,
+:meth:`~octopath.RangeCodec.decode_chunk`: checked, decompressed and turned into points in one
+call, without NumPy temporaries); the functions here are the same layout in NumPy, for point
+chunks and for the tests.
 """
 
 from __future__ import annotations
@@ -52,11 +57,8 @@ class Chunk:
     has_ring: bool
     codec: int
     raw_bytes: int
-
-    @property
-    def crc32(self) -> int:
-        """CRC-32 of the stored bytes."""
-        return zlib.crc32(self.data)
+    crc32: int
+    """CRC-32 of the stored bytes."""
 
 
 def _planes(rng: np.ndarray) -> bytes:
@@ -87,7 +89,20 @@ def image_chunk(rng: np.ndarray, azimuth: np.ndarray, intensity: np.ndarray | No
         parts.append(np.asarray(intensity, np.uint8).tobytes())
     raw = b"".join(parts)
     data, codec = _compress(raw, compress)
-    return Chunk(data, IMAGE, rng.shape[1], intensity is not None, True, codec, len(raw))
+    return Chunk(data, IMAGE, rng.shape[1], intensity is not None, True, codec, len(raw),
+                 zlib.crc32(data))  # fmt: skip
+
+
+def encoded_image_chunk(codec: Any, points: np.ndarray, ring: np.ndarray,
+                        column: np.ndarray | None, intensity: np.ndarray | None,
+                        compress: bool) -> Chunk | None:  # fmt: skip
+    """The chunk of a scan that is exactly a range image of ``codec`` (a
+    :class:`octopath.RangeCodec`), made in Rust; ``None`` when it is not one."""
+    out = codec.encode_chunk(points, ring, column, intensity, compress)
+    if out is None:
+        return None
+    data, columns, kind, raw_bytes, crc = out
+    return Chunk(data, IMAGE, columns, intensity is not None, True, kind, raw_bytes, crc)
 
 
 def points_chunk(points: np.ndarray, intensity: np.ndarray | None, ring: np.ndarray | None,
@@ -100,7 +115,8 @@ def points_chunk(points: np.ndarray, intensity: np.ndarray | None, ring: np.ndar
         parts.append(np.asarray(ring, "<u2").tobytes())
     raw = b"".join(parts)
     data, codec = _compress(raw, compress)
-    return Chunk(data, POINTS, 0, intensity is not None, ring is not None, codec, len(raw))
+    return Chunk(data, POINTS, 0, intensity is not None, ring is not None, codec, len(raw),
+                 zlib.crc32(data))  # fmt: skip
 
 
 def expected_raw_bytes(layout: int, count: int, columns: int, firing: bool,

@@ -211,16 +211,8 @@ class RecordingWriter:
             return None
         ring = np.ascontiguousarray(scan.ring, np.uint16)
         col = None if scan.column is None else np.ascontiguousarray(scan.column, np.uint16)
-        image = self.lidar.codec.encode(pts, ring, col)
-        if image is None:
-            return None
-        rng, azimuth = image
-        img_i = None
-        if inten is not None:
-            img_i = np.zeros((rng.shape[1], frame_store.RINGS), np.uint8)
-            img_i[rng.T != 0] = inten
-            img_i = img_i.T
-        return frame_store.image_chunk(rng, azimuth, img_i, self.compress)
+        return frame_store.encoded_image_chunk(self.lidar.codec, pts, ring, col, inten,
+                                               self.compress)  # fmt: skip
 
     def add_scan(self, scan: Scan) -> None:
         """Appends a frame; times must increase, points must be finite ``(N, 3)``."""
@@ -335,6 +327,7 @@ class Recording:
         else:
             self._open_v2(manifest)
         self._frames = self._read_frames()
+        self._rows: list[dict[str, Any]] = self._frames.to_dicts()  # a polars row costs more
 
     # ---- opening -----------------------------------------------------------------------------
 
@@ -478,29 +471,24 @@ class Recording:
     def _points_v2(self, i: int, row: dict[str, Any]) -> tuple[np.ndarray, np.ndarray,
                                                                 np.ndarray]:  # fmt: skip
         where = f"{self._bin_path}, frame {i}"
-        lo = row["chunk_offset"]
-        raw = frame_store.unpack(memoryview(self._bin[lo : lo + row["chunk_bytes"]]), row, where)
-        n = row["count"]
+        lo, n = row["chunk_offset"], row["count"]
         if row["layout"] == frame_store.POINTS:
+            stored = memoryview(self._bin[lo : lo + row["chunk_bytes"]])
+            raw = frame_store.unpack(stored, row, where)
             pts, inten, ring = frame_store.points_arrays(raw, n, row["has_intensity"],
                                                          row["has_ring"])  # fmt: skip
             return (pts, np.zeros(n, np.float32) if inten is None else inten,
                     np.zeros(n, np.uint16) if ring is None else ring)  # fmt: skip
         assert self.lidar is not None  # checked on open
-        firing = self.lidar.azimuth_step is None
-        rng, azimuth, inten_img = frame_store.image_arrays(raw, row["columns"], firing,
-                                                           row["has_intensity"])  # fmt: skip
         try:
-            pts, ring = self.lidar.codec.decode(rng, azimuth)
-        except ValueError as e:
-            raise FormatError(f"{where}: bad range image: {e}") from None
-        if len(pts) != n:
-            raise FormatError(f"{where}: the range image holds {len(pts)} points, not {n}")
-        if inten_img is None:
-            inten = np.zeros(n, np.float32)
-        else:
-            inten = inten_img.T[rng.T != 0].astype(np.float32)
-        return pts, inten, ring
+            pts, ring, inten = self.lidar.codec.decode_chunk(
+                self._bin[lo : lo + row["chunk_bytes"]], codec=row["codec"],
+                raw_bytes=row["raw_bytes"], crc32=row["crc32"], columns=row["columns"], count=n,
+                has_intensity=row["has_intensity"],
+            )  # fmt: skip
+        except (ValueError, OverflowError) as e:  # OverflowError: a size or CRC out of range
+            raise FormatError(f"{where}: {e}") from None
+        return pts, np.zeros(n, np.float32) if inten is None else inten, ring
 
     def scan(self, i: int) -> Scan:
         """Frame ``i``. Version 1 points are views of the memory-mapped files; version 2
@@ -508,7 +496,7 @@ class Recording:
         if not -self.num_scans <= i < self.num_scans:
             raise IndexError(f"frame {i} of a recording with {self.num_scans}")
         i %= max(self.num_scans, 1)
-        row = self._frames.row(i, named=True)
+        row = self._rows[i]
         if self.version == 1:
             pts, inten, ring = self._points_v1(row)
         else:
