@@ -4,12 +4,15 @@ intensity.npy, ring.npy), on the same simulated drives at full Pandar40P resolut
 simulator with recording writes on one thread (target >= 20x real time per family).
 
 Version 1 is written by the independent old-layout writer of ``octopath.testing.recordings_v1``.
-Best of ``REPEATS`` runs where timed (the machine is shared).
+Best of ``REPEATS`` runs where timed (the machine is shared). The zstd level table compresses
+the same raw range-image chunks with the ``zstandard`` package (the same C library the Rust
+writer links) at levels 1-3.
 """
 
 from __future__ import annotations
 
 import itertools
+import os
 import sys
 import tempfile
 import time
@@ -18,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import octopath as op
+from octopath.data import frame_store
 from octopath.data.convert import folder_bytes
 from octopath.data.dataset import DatasetConfig, samples_from_recording
 from octopath.data.recording import LidarModel, Recording, RecordingWriter, Scan
@@ -54,6 +58,29 @@ def _read_points(path: Path) -> float:
     return total
 
 
+def _levels(rec: Recording) -> list[tuple[int, float, float, float]]:
+    """(level, MB of chunks, compress ms/frame, decompress ms/frame) over a recording's raw
+    range-image chunks."""
+    import zstandard
+
+    assert rec.lidar is not None
+    raws = []
+    for s in rec.scans():
+        rng, _ = rec.lidar.codec.encode(np.ascontiguousarray(s.points), s.ring)
+        raws.append(frame_store._planes(rng))
+    out = []
+    for level in (1, 2, 3):
+        comp = zstandard.ZstdCompressor(level=level)
+        packed: list[bytes] = []
+        t_c = _best(lambda comp=comp, packed=packed: packed.__setitem__(
+            slice(None), [comp.compress(r) for r in raws]))  # fmt: skip
+        dec = zstandard.ZstdDecompressor()
+        t_d = _best(lambda dec=dec, packed=packed: [dec.decompress(p) for p in packed])
+        n = len(raws)
+        out.append((level, sum(map(len, packed)) / 1e6, 1e3 * t_c / n, 1e3 * t_d / n))
+    return out
+
+
 def main() -> str:
     if default_calibration() is None:
         return "skipped: no Pandar40P calibration next to the repository"
@@ -65,6 +92,8 @@ def main() -> str:
     speed = ["| family | threads | simulated s | no writes x real time "
              "| with v2 writes x real time |",
              "|---|---|---|---|---|"]  # fmt: skip
+    levels = ["| family | zstd level | chunks MB | compress ms/frame | decompress ms/frame |",
+              "|---|---|---|---|---|"]  # fmt: skip
     cfg = DatasetConfig(stride=4)
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
@@ -116,15 +145,20 @@ def main() -> str:
             t_d1 = _once(lambda v1=v1: samples_from_recording(v1, cfg))
             t_d2 = _once(lambda v2=v2: samples_from_recording(v2, cfg))
             b1, b2 = folder_bytes(v1), folder_bytes(v2)
+            for level, mb, t_c, t_d in _levels(rec):
+                levels.append(f"| {family} | {level} | {mb:.2f} | {t_c:.2f} | {t_d:.2f} |")
             print(family, "done", file=sys.stderr, flush=True)
             sizes.append(
                 f"| {family} | {frames} | {pts / frames:.0f} | {b1 / 1e6:.1f} | {b2 / 1e6:.2f} "
                 f"| {b1 / b2:.1f}x | {1e3 * t_write / frames:.2f} | {1e3 * t_r1 / frames:.2f} "
                 f"| {1e3 * t_r2 / frames:.2f} | {t_r1 / t_r2:.2f} | {t_d1:.2f} | {t_d2:.2f} |"
             )
-    return "\n".join(["Size, write, read, dataset builder (same scans, v1 against v2):", "",
+    load = " ".join(f"{v:.1f}" for v in os.getloadavg())
+    return "\n".join([f"Load average at the end (1, 5, 15 min): {load} on {os.cpu_count()} CPUs.",
+                      "", "Size, write, read, dataset builder (same scans, v1 against v2):", "",
                       *sizes, "", "Simulator with recording writes (one thread):", "",
-                      *speed])  # fmt: skip
+                      *speed, "", "zstd level of the chunks (same raw range images):", "",
+                      *levels])  # fmt: skip
 
 
 if __name__ == "__main__":

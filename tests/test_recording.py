@@ -128,6 +128,55 @@ def test_simulated_scans_round_trip_as_range_images(tmp_path: Path):
     assert folder_bytes(tmp_path / "v1") >= 10 * folder_bytes(tmp_path / "rec")
 
 
+@needs_calibration
+def test_rust_chunks_are_the_documented_layout(tmp_path: Path):
+    """The Rust chunk writer and reader agree with the NumPy statement of the layout in
+    ``frame_store`` (planes, zstd, CRC-32 as zlib computes it), with and without intensity,
+    and the reader rebuilds the simulator's points to the bit."""
+    import zlib
+
+    from octopath.data import frame_store
+
+    sim = op.Simulator("indoor", default_calibration(), duration=0.2, parallel=False)
+    f = sim.episode(2).next_frame()
+    codec = LidarModel.from_calibration(default_calibration(), 0.2).codec
+    pts, ring = np.ascontiguousarray(f["points"]), f["ring"].astype(np.uint16)
+    rng, az = codec.encode(pts, ring)
+    inten = np.random.default_rng(0).integers(1, 256, len(pts)).astype(np.uint8)
+    plane = np.zeros((rng.shape[1], 40), np.uint8)
+    plane[rng.T != 0] = inten  # the returns in decoding order: column by column
+    for intensity, img in ((None, None), (inten, plane.T)):
+        for compress in (False, True):
+            rust = frame_store.encoded_image_chunk(codec, pts, ring, f["column"], intensity,
+                                                   compress)  # fmt: skip
+            numpy = frame_store.image_chunk(rng, az, img, compress)
+            assert rust is not None
+            assert rust == numpy and rust.crc32 == zlib.crc32(rust.data)
+            back, back_ring, back_i = codec.decode_chunk(
+                np.frombuffer(rust.data, np.uint8), codec=rust.codec, raw_bytes=rust.raw_bytes,
+                crc32=rust.crc32, columns=rust.columns, count=len(pts),
+                has_intensity=rust.has_intensity)  # fmt: skip
+            np.testing.assert_array_equal(back.view(np.uint32), pts.view(np.uint32))
+            np.testing.assert_array_equal(back_ring, ring)
+            if intensity is None:
+                assert back_i is None
+            else:
+                np.testing.assert_array_equal(back_i, inten.astype(np.float32))
+    stored = np.frombuffer(rust.data, np.uint8)
+    kw = dict(codec=rust.codec, raw_bytes=rust.raw_bytes, crc32=rust.crc32,
+              columns=rust.columns, has_intensity=True)  # fmt: skip
+    with pytest.raises(ValueError, match="holds .* points, not"):
+        codec.decode_chunk(stored, count=len(pts) + 1, **kw)
+    with pytest.raises(ValueError, match="checksum"):
+        codec.decode_chunk(stored[:-1], count=len(pts), **kw)
+    with pytest.raises(ValueError, match="codec"):
+        codec.decode_chunk(stored, count=len(pts), **{**kw, "codec": 7})
+    # Points off the grid are no image: the writer keeps them as points.
+    moved = pts.copy()
+    moved[0, 0] = np.nextafter(moved[0, 0], np.float32(np.inf))
+    assert codec.encode_chunk(moved, ring, f["column"]) is None
+
+
 def test_version_1_recordings_open_and_convert(tmp_path: Path):
     scans = _scans(23, seed=4)
     write_v1(tmp_path / "old", scans, *_states(23))

@@ -102,6 +102,7 @@ pub struct ChunkStore {
     compressor: Option<zstd::bulk::Compressor<'static>>,
     decompressor: Option<zstd::bulk::Decompressor<'static>>,
     buf: Vec<u8>,
+    range: Vec<u16>,
 }
 
 impl std::fmt::Debug for ChunkStore {
@@ -140,6 +141,39 @@ impl ChunkStore {
             data: raw,
             codec: ChunkCodec::Raw,
             raw_bytes,
+        }
+    }
+
+    /// [`Self::load`] and [`image_parts`] in one: `(range, azimuth, intensity)` of a stored
+    /// image chunk, the range kept in this store's buffer (a reader allocates nothing per
+    /// frame but its output).
+    #[allow(clippy::too_many_arguments)]
+    pub fn load_image<'a>(
+        &'a mut self,
+        stored: &'a [u8],
+        codec: ChunkCodec,
+        raw_bytes: usize,
+        crc: u32,
+        columns: usize,
+        firing: bool,
+        has_intensity: bool,
+    ) -> Result<(&'a [u16], Vec<u16>, &'a [u8]), RangeImageError> {
+        let mut range = std::mem::take(&mut self.range);
+        let raw = self.load(stored, codec, raw_bytes, crc)?;
+        let parts = split_image(raw, columns, firing, has_intensity, &mut range);
+        match parts {
+            Ok((azimuth, inten_at)) => {
+                self.range = range;
+                let raw: &[u8] = match codec {
+                    ChunkCodec::Raw => stored,
+                    ChunkCodec::Zstd => &self.buf,
+                };
+                Ok((&self.range, azimuth, &raw[inten_at..]))
+            }
+            Err(e) => {
+                self.range = range;
+                Err(e)
+            }
         }
     }
 
@@ -192,6 +226,20 @@ pub fn image_parts(
     firing: bool,
     has_intensity: bool,
 ) -> Result<(Vec<u16>, Vec<u16>, &[u8]), RangeImageError> {
+    let mut range = Vec::new();
+    let (azimuth, inten_at) = split_image(raw, columns, firing, has_intensity, &mut range)?;
+    Ok((range, azimuth, &raw[inten_at..]))
+}
+
+/// Joins the range planes into `range` (overwritten); returns the azimuths and where the
+/// intensities start.
+fn split_image(
+    raw: &[u8],
+    columns: usize,
+    firing: bool,
+    has_intensity: bool,
+    range: &mut Vec<u16>,
+) -> Result<(Vec<u16>, usize), RangeImageError> {
     let cells = columns
         .checked_mul(LASER_COUNT)
         .ok_or(RangeImageError::Shape("columns overflow"))?;
@@ -204,17 +252,18 @@ pub fn image_parts(
     }
     let (lo, rest) = raw.split_at(cells);
     let (hi, rest) = rest.split_at(cells);
-    let range = lo
-        .iter()
-        .zip(hi)
-        .map(|(&l, &h)| u16::from(l) | (u16::from(h) << 8))
-        .collect();
-    let (az, inten) = rest.split_at(2 * columns * usize::from(firing));
-    let azimuth = az
+    range.clear();
+    range.extend(
+        lo.iter()
+            .zip(hi)
+            .map(|(&l, &h)| u16::from(l) | (u16::from(h) << 8)),
+    );
+    let az_bytes = 2 * columns * usize::from(firing);
+    let azimuth = rest[..az_bytes]
         .chunks_exact(2)
         .map(|b| u16::from_le_bytes([b[0], b[1]]))
         .collect();
-    Ok((range, azimuth, inten))
+    Ok((azimuth, 2 * cells + az_bytes))
 }
 
 #[cfg(test)]

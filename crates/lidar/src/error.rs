@@ -169,6 +169,14 @@ pub enum RangeImageError {
     /// A grid step outside `[0.01, 10]` degrees or not dividing 360.
     #[error("azimuth step must be in [0.01, 10] deg and divide 360, got {0}")]
     Step(f64),
+    /// An image with another number of returns than its frame promises.
+    #[error("the range image holds {found} points, not {expected}")]
+    Count {
+        /// Returns in the image.
+        found: usize,
+        /// Returns expected.
+        expected: usize,
+    },
     /// A stored chunk that fails its checks (checksum, codec, size).
     #[error("{0}")]
     Chunk(String),

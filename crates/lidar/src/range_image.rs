@@ -171,17 +171,16 @@ impl RangeCodec {
         if ring.len() != n {
             return Err(RangeImageError::Shape("one ring per point"));
         }
-        if Self::count(range) != n {
-            return Err(RangeImageError::Shape(
-                "the image holds another number of points",
-            ));
+        let found = Self::count(range);
+        if found != n {
+            return Err(RangeImageError::Count { found, expected: n });
         }
         let ColumnModel::Grid { columns, .. } = self.model else {
-            let mut i = 0;
+            let mut out = xyz.iter_mut().zip(ring.iter_mut());
             return self.decode_each(c, range, azimuth, |p, l| {
-                xyz[i] = p;
-                ring[i] = l;
-                i += 1;
+                if let Some((a, b)) = out.next() {
+                    (*a, *b) = (p, l);
+                }
             });
         };
         if c != columns || !azimuth.is_empty() || range.len() != c * LASER_COUNT {
@@ -189,9 +188,9 @@ impl RangeCodec {
                 "a grid image has 40 × the grid's columns and no azimuths",
             ));
         }
-        // Every cell is written at the next free slot, which advances only for a return; the
-        // last return's slot may be rewritten by the empty cells after it, so those write to a
-        // spare slot once the outputs are full.
+        // Every cell is written to the next free slot, which advances only for a return: an
+        // empty cell's write is overwritten by the next return, and those after the last
+        // return go to a spare slot.
         let (mut spare_p, mut spare_r) = ([0.0f32; 3], 0u16);
         let mut i = 0usize;
         for_each_column(range, c, |k, col| {

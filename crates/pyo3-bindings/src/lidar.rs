@@ -598,20 +598,20 @@ impl PyRangeCodec {
         let (xyz, ring, inten) = py
             .detach(|| {
                 CHUNKS.with_borrow_mut(|st| {
-                    let raw = st.load(stored, kind, raw_bytes, crc32)?;
-                    let (range, azimuth, plane) =
-                        chunk::image_parts(raw, columns, firing, has_intensity)?;
-                    let found = RangeCodec::count(&range);
-                    if found != count {
-                        return Err(RangeImageError::Chunk(format!(
-                            "the range image holds {found} points, not {count}"
-                        )));
-                    }
+                    let (range, azimuth, plane) = st.load_image(
+                        stored,
+                        kind,
+                        raw_bytes,
+                        crc32,
+                        columns,
+                        firing,
+                        has_intensity,
+                    )?;
                     let (mut xyz, mut ring) = (vec![[0.0f32; 3]; count], vec![0u16; count]);
-                    this.decode_into(columns, &range, &azimuth, &mut xyz, &mut ring)?;
+                    this.decode_into(columns, range, &azimuth, &mut xyz, &mut ring)?;
                     let inten =
-                        has_intensity.then(|| chunk::return_intensity(&range, columns, plane));
-                    Ok((xyz, ring, inten))
+                        has_intensity.then(|| chunk::return_intensity(range, columns, plane));
+                    Ok::<_, RangeImageError>((xyz, ring, inten))
                 })
             })
             .map_err(CoreError::from)?;

@@ -289,24 +289,132 @@ impl Shape {
     /// nothing of it).
     #[inline]
     pub fn ray(&self, o: [f64; 3], d: [f64; 3], t_max: f64) -> Option<f64> {
+        self.from_origin(o).ray(d, t_max)
+    }
+}
+
+/// A shape seen from one ray origin: the part of a ray test that depends on the origin alone
+/// (a box's rotation and the origin in its frame, a cylinder's offset, a wall's cross product),
+/// computed once for all the rays of a LiDAR column group. [`ShapeFrom::ray`] does the very
+/// same arithmetic as [`Shape::ray`] (which is built on it), so hits agree to the bit.
+#[derive(Debug, Clone, Copy)]
+pub enum ShapeFrom<'a> {
+    /// A wall: the origin, the wall's edge `b − a`, `a − o` and `(a − o) × e`.
+    Wall {
+        /// The wall.
+        wall: &'a Wall,
+        /// Ray origin.
+        o: [f64; 3],
+        /// `b − a`.
+        e: [f64; 2],
+        /// `a − o`.
+        wv: [f64; 2],
+        /// `(a − o) × e`.
+        cross: f64,
+    },
+    /// A box: `sin, cos` of its yaw and the origin in its frame.
+    Box {
+        /// The box.
+        b: &'a OrientedBox,
+        /// `sin yaw`.
+        s: f64,
+        /// `cos yaw`.
+        c: f64,
+        /// The origin in the box's frame.
+        lo: [f64; 3],
+    },
+    /// A cylinder: the origin relative to its axis.
+    Cylinder {
+        /// The cylinder.
+        cy: &'a Cylinder,
+        /// Ray origin.
+        o: [f64; 3],
+        /// Origin minus axis, x.
+        px: f64,
+        /// Origin minus axis, y.
+        py: f64,
+        /// `px² + py² − r²`.
+        c: f64,
+    },
+}
+
+impl Shape {
+    /// This shape as seen from the ray origin `o`.
+    #[inline]
+    pub fn from_origin(&self, o: [f64; 3]) -> ShapeFrom<'_> {
         match self {
-            Shape::Wall(w) => ray_wall(w, o, d, t_max),
-            Shape::Box(b) => ray_box(b, o, d, t_max),
-            Shape::Cylinder(c) => ray_cylinder(c, o, d, t_max),
+            Shape::Wall(w) => {
+                let e = [w.b[0] - w.a[0], w.b[1] - w.a[1]];
+                let wv = [w.a[0] - o[0], w.a[1] - o[1]];
+                ShapeFrom::Wall {
+                    wall: w,
+                    o,
+                    e,
+                    wv,
+                    cross: cross2(wv, e),
+                }
+            }
+            Shape::Box(b) => {
+                let (s, c) = b.yaw.sin_cos();
+                let px = o[0] - b.center[0];
+                let py = o[1] - b.center[1];
+                ShapeFrom::Box {
+                    b,
+                    s,
+                    c,
+                    lo: [c * px + s * py, -s * px + c * py, o[2]],
+                }
+            }
+            Shape::Cylinder(cy) => {
+                let px = o[0] - cy.center[0];
+                let py = o[1] - cy.center[1];
+                let r2 = cy.radius * cy.radius;
+                ShapeFrom::Cylinder {
+                    cy,
+                    o,
+                    px,
+                    py,
+                    c: px * px + py * py - r2,
+                }
+            }
+        }
+    }
+}
+
+impl ShapeFrom<'_> {
+    /// [`Shape::ray`] for a ray from the origin this view was made for.
+    #[inline]
+    pub fn ray(&self, d: [f64; 3], t_max: f64) -> Option<f64> {
+        match *self {
+            ShapeFrom::Wall {
+                wall,
+                o,
+                e,
+                wv,
+                cross,
+            } => ray_wall(wall, o, e, wv, cross, d, t_max),
+            ShapeFrom::Box { b, s, c, lo } => ray_box(b, s, c, lo, d, t_max),
+            ShapeFrom::Cylinder { cy, o, px, py, c } => ray_cylinder(cy, o, px, py, c, d, t_max),
         }
     }
 }
 
 #[inline]
-fn ray_wall(w: &Wall, o: [f64; 3], d: [f64; 3], t_max: f64) -> Option<f64> {
-    let e = [w.b[0] - w.a[0], w.b[1] - w.a[1]];
+fn ray_wall(
+    w: &Wall,
+    o: [f64; 3],
+    e: [f64; 2],
+    wv: [f64; 2],
+    cross: f64,
+    d: [f64; 3],
+    t_max: f64,
+) -> Option<f64> {
     let dh = [d[0], d[1]];
     let denom = cross2(dh, e);
     if denom.abs() < 1e-15 {
         return None;
     }
-    let wv = [w.a[0] - o[0], w.a[1] - o[1]];
-    let t = cross2(wv, e) / denom;
+    let t = cross / denom;
     if !(t > RAY_EPS && t < t_max) {
         return None;
     }
@@ -319,11 +427,7 @@ fn ray_wall(w: &Wall, o: [f64; 3], d: [f64; 3], t_max: f64) -> Option<f64> {
 }
 
 #[inline]
-fn ray_box(b: &OrientedBox, o: [f64; 3], d: [f64; 3], t_max: f64) -> Option<f64> {
-    let (s, c) = b.yaw.sin_cos();
-    let px = o[0] - b.center[0];
-    let py = o[1] - b.center[1];
-    let lo = [c * px + s * py, -s * px + c * py, o[2]];
+fn ray_box(b: &OrientedBox, s: f64, c: f64, lo: [f64; 3], d: [f64; 3], t_max: f64) -> Option<f64> {
     let ld = [c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]];
     let lower = [-b.half_extents[0], -b.half_extents[1], b.z_min];
     let upper = [b.half_extents[0], b.half_extents[1], b.z_max];
@@ -345,14 +449,19 @@ fn ray_box(b: &OrientedBox, o: [f64; 3], d: [f64; 3], t_max: f64) -> Option<f64>
 }
 
 #[inline]
-fn ray_cylinder(cy: &Cylinder, o: [f64; 3], d: [f64; 3], t_max: f64) -> Option<f64> {
-    let px = o[0] - cy.center[0];
-    let py = o[1] - cy.center[1];
+fn ray_cylinder(
+    cy: &Cylinder,
+    o: [f64; 3],
+    px: f64,
+    py: f64,
+    c: f64,
+    d: [f64; 3],
+    t_max: f64,
+) -> Option<f64> {
     let r2 = cy.radius * cy.radius;
     let mut best = t_max;
     let mut hit = false;
     let a = d[0] * d[0] + d[1] * d[1];
-    let c = px * px + py * py - r2;
     if a > 1e-30 && c > 0.0 {
         let bh = px * d[0] + py * d[1];
         let disc = bh * bh - a * c;
@@ -365,7 +474,6 @@ fn ray_cylinder(cy: &Cylinder, o: [f64; 3], d: [f64; 3], t_max: f64) -> Option<f
             }
         }
     }
-    // Caps: the top seen from above, the bottom from below.
     for (zc, from_above) in [(cy.z_max, true), (cy.z_min, false)] {
         let outside = if from_above { o[2] > zc } else { o[2] < zc };
         let towards = if from_above { d[2] < 0.0 } else { d[2] > 0.0 };

@@ -181,14 +181,15 @@ impl Grid {
                 }
                 mailbox[slot] = k;
                 slot = (slot + 1) & (MAILBOX - 1);
-                let shape = &shapes[k as usize];
+                // Shared by the group's rays: the shape as seen from their common origin.
+                let shape = shapes[k as usize].from_origin(o);
                 for i in 0..n {
                     if r_lim[i] <= r_in {
                         continue;
                     }
                     let (c, s) = slopes[i];
                     let d = [c * u[0], c * u[1], s];
-                    if let Some(t) = shape.ray(o, d, limits[i]) {
+                    if let Some(t) = shape.ray(d, limits[i]) {
                         limits[i] = t;
                         r_lim[i] = t * c;
                         hits[i] = Some(t);

@@ -45,7 +45,8 @@
 
 use octopath_kinematics::Pose2;
 use octopath_lidar::{
-    grid_direction, timing::LASER_FIRING_OFFSET_US, Calibration, LASER_COUNT, RANGE_UNIT_M,
+    grid_direction, round_half_away, timing::LASER_FIRING_OFFSET_US, Calibration, LASER_COUNT,
+    RANGE_UNIT_M,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -165,6 +166,17 @@ pub struct Scan {
 }
 
 impl Scan {
+    /// An empty scan starting at `t0` with room for `capacity` returns.
+    fn with_capacity(t0: f64, capacity: usize) -> Self {
+        Self {
+            t0,
+            points: Vec::with_capacity(capacity),
+            ring: Vec::with_capacity(capacity),
+            column: Vec::with_capacity(capacity),
+            time: Vec::with_capacity(capacity),
+        }
+    }
+
     /// Number of returns.
     pub fn len(&self) -> usize {
         self.points.len()
@@ -411,7 +423,7 @@ impl Lidar {
         let tilted = self.config.mount.rpy[0] != 0.0 || self.config.mount.rpy[1] != 0.0;
         let noisy = self.config.range_noise > 0.0 || self.config.dropout > 0.0;
 
-        let column = |k: usize, out: &mut Vec<Return>| {
+        let column = |k: usize, out: &mut Scan| {
             let tk = t0 + k as f64 * period / n as f64;
             let pose = if sweep { trajectory.pose_at(tk) } else { pose0 };
             let (o, s, c) = self.origin(pose);
@@ -500,58 +512,48 @@ impl Lidar {
                 // reports it, so that a recording stores the scan as a lossless range image).
                 let unit = self.config.range_unit;
                 let range = if unit > 0.0 {
-                    (range / unit).round() * unit
+                    round_half_away(range / unit) * unit
                 } else {
                     range
                 };
                 let ds = self.dirs_sensor[idx];
-                out.push((
-                    [
-                        (range * ds[0]) as f32,
-                        (range * ds[1]) as f32,
-                        (range * ds[2]) as f32,
-                    ],
-                    l as u8,
-                    k as u16,
-                    tk + firing_offset * 1e-6,
-                ));
+                out.points.push([
+                    (range * ds[0]) as f32,
+                    (range * ds[1]) as f32,
+                    (range * ds[2]) as f32,
+                ]);
+                out.ring.push(l as u8);
+                out.column.push(k as u16);
+                out.time.push(tk + firing_offset * 1e-6);
             }
         };
 
         let chunk = 50usize;
-        let chunks: Vec<Vec<Return>> = if self.config.parallel {
-            (0..n.div_ceil(chunk))
-                .into_par_iter()
-                .map(|ci| {
-                    let mut out = Vec::with_capacity(chunk * LASER_COUNT);
-                    for k in ci * chunk..((ci + 1) * chunk).min(n) {
-                        column(k, &mut out);
-                    }
-                    out
-                })
-                .collect()
-        } else {
-            let mut out = Vec::with_capacity(n * LASER_COUNT);
+        if !self.config.parallel {
+            // Straight into the scan's arrays.
+            let mut scan = Scan::with_capacity(t0, n * LASER_COUNT);
             for k in 0..n {
-                column(k, &mut out);
+                column(k, &mut scan);
             }
-            vec![out]
-        };
-        let total: usize = chunks.iter().map(Vec::len).sum();
-        let mut scan = Scan {
-            t0,
-            points: Vec::with_capacity(total),
-            ring: Vec::with_capacity(total),
-            column: Vec::with_capacity(total),
-            time: Vec::with_capacity(total),
-        };
+            return scan;
+        }
+        let chunks: Vec<Scan> = (0..n.div_ceil(chunk))
+            .into_par_iter()
+            .map(|ci| {
+                let mut out = Scan::with_capacity(t0, chunk * LASER_COUNT);
+                for k in ci * chunk..((ci + 1) * chunk).min(n) {
+                    column(k, &mut out);
+                }
+                out
+            })
+            .collect();
+        let total: usize = chunks.iter().map(Scan::len).sum();
+        let mut scan = Scan::with_capacity(t0, total);
         for ch in chunks {
-            for (p, r, k, t) in ch {
-                scan.points.push(p);
-                scan.ring.push(r);
-                scan.column.push(k);
-                scan.time.push(t);
-            }
+            scan.points.extend_from_slice(&ch.points);
+            scan.ring.extend_from_slice(&ch.ring);
+            scan.column.extend_from_slice(&ch.column);
+            scan.time.extend_from_slice(&ch.time);
         }
         scan
     }
@@ -559,6 +561,3 @@ impl Lidar {
 
 /// Lasers sharing one azimuth offset: the offset (deg), their indices, their `(cos e, sin e)`.
 type LaserGroup = (f64, Vec<usize>, Vec<(f64, f64)>);
-
-/// One return before it is split into the scan's arrays: point, ring, column, time.
-type Return = ([f32; 3], u8, u16, f64);

@@ -519,14 +519,17 @@ impl Scene {
                 limit[i] = t;
                 hits[i] = Some(t);
             }
-            if !actors.is_empty() {
+        }
+        // Actors one by one, each seen once from the common origin; every ray still meets them
+        // in the same order, so its nearest hit is the one a ray-by-ray loop finds.
+        for a in actors {
+            let a = a.from_origin(o);
+            for i in 0..n {
                 let (c, s) = slopes[i];
                 let d = [c * u[0], c * u[1], s];
-                for a in actors {
-                    if let Some(t) = a.ray(o, d, limit[i]) {
-                        limit[i] = t;
-                        hits[i] = Some(t);
-                    }
+                if let Some(t) = a.ray(d, limit[i]) {
+                    limit[i] = t;
+                    hits[i] = Some(t);
                 }
             }
         }
