@@ -165,7 +165,7 @@ def test_rust_chunks_are_the_documented_layout(tmp_path: Path):
     stored = np.frombuffer(rust.data, np.uint8)
     kw = dict(codec=rust.codec, raw_bytes=rust.raw_bytes, crc32=rust.crc32,
               columns=rust.columns, has_intensity=True)  # fmt: skip
-    with pytest.raises(ValueError, match="holds .* points, not"):
+    with pytest.raises(ValueError, match=r"holds \d+ points, not"):
         codec.decode_chunk(stored, count=len(pts) + 1, **kw)
     with pytest.raises(ValueError, match="checksum"):
         codec.decode_chunk(stored[:-1], count=len(pts), **kw)

@@ -95,6 +95,9 @@ pub fn return_intensity(range: &[u16], columns: usize, plane: &[u8]) -> Vec<f32>
     out
 }
 
+/// An image's parts: `(range, azimuth, intensity)`.
+pub type ImageParts<'a, R> = (R, Vec<u16>, &'a [u8]);
+
 /// Stores and loads chunks, keeping its zstd contexts and buffer between calls (making a
 /// context costs more than compressing a frame).
 #[derive(Default)]
@@ -157,7 +160,7 @@ impl ChunkStore {
         columns: usize,
         firing: bool,
         has_intensity: bool,
-    ) -> Result<(&'a [u16], Vec<u16>, &'a [u8]), RangeImageError> {
+    ) -> Result<ImageParts<'a, &'a [u16]>, RangeImageError> {
         let mut range = std::mem::take(&mut self.range);
         let raw = self.load(stored, codec, raw_bytes, crc)?;
         let parts = split_image(raw, columns, firing, has_intensity, &mut range);
@@ -225,7 +228,7 @@ pub fn image_parts(
     columns: usize,
     firing: bool,
     has_intensity: bool,
-) -> Result<(Vec<u16>, Vec<u16>, &[u8]), RangeImageError> {
+) -> Result<ImageParts<'_, Vec<u16>>, RangeImageError> {
     let mut range = Vec::new();
     let (azimuth, inten_at) = split_image(raw, columns, firing, has_intensity, &mut range)?;
     Ok((range, azimuth, &raw[inten_at..]))

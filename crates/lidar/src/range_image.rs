@@ -416,8 +416,8 @@ fn grid_point(d: &[f64; 3], units: u16) -> [f32; 3] {
 /// `-0.3`).
 #[inline]
 pub fn round_half_away(x: f64) -> f64 {
-    if !(x.abs() < 4_503_599_627_370_496.0) {
-        return x; // whole already, or not finite
+    if x.is_nan() || x.abs() >= 4_503_599_627_370_496.0 {
+        return x; // whole already, or not a number
     }
     let t = x as i64 as f64;
     let f = x - t;

@@ -399,6 +399,9 @@ thread_local! {
     static CHUNKS: RefCell<ChunkStore> = RefCell::new(ChunkStore::new());
 }
 
+/// A decoded chunk as Python gets it: points, rings, intensities (or `None`).
+type DecodedChunk<'py> = (Array<'py, f32>, Array<'py, u16>, Option<Array<'py, f32>>);
+
 /// A stored chunk as Python gets it: `(data, columns, codec, raw_bytes, crc32)`.
 type ChunkTuple<'py> = (Bound<'py, PyBytes>, usize, u8, usize, u32);
 
@@ -588,7 +591,7 @@ impl PyRangeCodec {
         columns: usize,
         count: usize,
         has_intensity: bool,
-    ) -> PyResult<(Array<'py, f32>, Array<'py, u16>, Option<Array<'py, f32>>)> {
+    ) -> PyResult<DecodedChunk<'py>> {
         let stored = stored
             .as_slice()
             .map_err(|_| value_error("`stored` must be a C-contiguous uint8 array"))?;

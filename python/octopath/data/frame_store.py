@@ -17,8 +17,8 @@ a chunk that does not shrink is kept raw, so its points are read as views of the
 
 Range-image chunks are made and read in Rust (:meth:`octopath.RangeCodec.encode_chunk`,
 :meth:`~octopath.RangeCodec.decode_chunk`: checked, decompressed and turned into points in one
-call, without NumPy temporaries); the functions here are the same layout in NumPy, for point
-chunks and for the tests.
+call, without NumPy temporaries); :func:`image_chunk` is the same layout in NumPy (the tests
+compare the two), the rest serves point chunks.
 """
 
 from __future__ import annotations
@@ -64,13 +64,6 @@ class Chunk:
 def _planes(rng: np.ndarray) -> bytes:
     rng = np.asarray(rng, np.uint16)
     return (rng & 0xFF).astype(np.uint8).tobytes() + (rng >> 8).astype(np.uint8).tobytes()
-
-
-def _unplanes(buf: memoryview | bytes, columns: int) -> np.ndarray:
-    cells = RINGS * columns
-    lo = np.frombuffer(buf, np.uint8, cells).astype(np.uint16)
-    hi = np.frombuffer(buf, np.uint8, cells, cells).astype(np.uint16)
-    return (lo | (hi << 8)).reshape(RINGS, columns)
 
 
 def _compress(raw: bytes, compress: bool) -> tuple[bytes, int]:
@@ -147,21 +140,6 @@ def unpack(stored: memoryview, row: dict[str, Any], where: str) -> memoryview | 
 
 
 _Arrays = tuple[np.ndarray, np.ndarray | None, np.ndarray | None]
-
-
-def image_arrays(raw: memoryview | bytes, columns: int, firing: bool,
-                 has_intensity: bool) -> _Arrays:  # fmt: skip
-    """``(range (40, C), azimuth (C,) or None, intensity (40, C) or None)`` of an image."""
-    rng = _unplanes(raw, columns)
-    at = 2 * RINGS * columns
-    azimuth = None
-    if firing:
-        azimuth = np.frombuffer(raw, "<u2", columns, at)
-        at += 2 * columns
-    inten = None
-    if has_intensity:
-        inten = np.frombuffer(raw, np.uint8, RINGS * columns, at).reshape(RINGS, columns)
-    return rng, azimuth, inten
 
 
 def points_arrays(raw: memoryview | bytes, count: int, has_intensity: bool,
