@@ -178,6 +178,31 @@ def octree_real_capture(ctx: Context) -> object:
     }
 
 
+@case(tolerance_ulp=4)
+def range_image_chunks(ctx: Context) -> dict[str, object]:
+    """A recording's range-image chunk (zstd, the C library built for the target) written
+    and read back; the bytes must match the host's exactly, the points to libm's last bits
+    (the beam directions come from sin/cos)."""
+    elevation = [15.0 - 0.75 * i for i in range(40)]
+    offsets = [(-1.042, 3.125, 1.042)[i % 3] for i in range(40)]
+    codec = op.RangeCodec(elevation, offsets, azimuth_step=2.0)
+    units = np.floor(ctx.uniform(31, 40 * 180, 0.0, 20000.0)).astype(np.uint16)
+    units[units < 3000] = 0  # no returns
+    points, ring = codec.decode(units.reshape(40, 180))
+    data, columns, kind, raw_bytes, crc = codec.encode_chunk(points, ring)
+    back, back_ring, _ = codec.decode_chunk(
+        np.frombuffer(data, np.uint8), codec=kind, raw_bytes=raw_bytes, crc32=crc,
+        columns=columns, count=len(points), has_intensity=False,
+    )  # fmt: skip
+    return {
+        "stored": np.frombuffer(data, np.uint8).astype(np.int64),
+        "crc32": crc,
+        "points": back.astype(np.float64),
+        "same_points": int(np.array_equal(back.view(np.uint32), points.view(np.uint32))),
+        "ring": back_ring.astype(np.int64),
+    }
+
+
 # --- hybrid A* and Reeds-Shepp: trigonometry in the search, so libm's last bit may differ ---
 
 
