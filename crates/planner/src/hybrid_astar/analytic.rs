@@ -1,0 +1,104 @@
+//! The analytic expansion: Reeds-Shepp (Dubins) shots to the goal, their cost and their
+//! collision check.
+
+/// Analytic candidates (cheapest first) collision-checked per shot.
+const SHOTS_PER_EXPANSION: usize = 3;
+
+use super::search::{Node, Search};
+use crate::curves::{advance, CurvePath, Dubins, ReedsShepp, Steer};
+use crate::lut::CurveKind;
+
+impl Search<'_> {
+    /// The search cost of driving `path` from a node that arrived with direction `dir`:
+    /// length (reverse multiplied), steering on the arcs and a switch penalty per change of
+    /// direction, including the change at the join. `None` when the path holds a reversing run
+    /// shorter than the minimum (a run carried in from the node counts, `run` metres).
+    pub(super) fn shot_cost(&self, dir: i8, run: f64, path: &CurvePath) -> Option<f64> {
+        let c = &self.cfg.costs;
+        let (mut cost, mut prev, mut rev) = (0.0, dir, if dir < 0 { run } else { 0.0 });
+        for seg in path.segments.iter().filter(|s| s.length.abs() > 1e-12) {
+            let d: i8 = if seg.length < 0.0 { -1 } else { 1 };
+            let l = seg.length.abs();
+            cost += l * if d < 0 { c.reverse } else { 1.0 };
+            if seg.steer != Steer::Straight {
+                cost += c.steering * l;
+            }
+            if prev != 0 && prev != d {
+                cost += c.direction_switch;
+            }
+            if d < 0 {
+                rev += l;
+            } else {
+                if !self.reverse_run_ok(rev) {
+                    return None;
+                }
+                rev = 0.0;
+            }
+            prev = d;
+        }
+        self.reverse_run_ok(rev).then_some(cost)
+    }
+
+    /// The cheapest collision-free analytic path from `node` to the goal among the
+    /// [`SHOTS_PER_EXPANSION`] cheapest candidates (by [`Self::shot_cost`]), if any.
+    pub(super) fn analytic_shot(&self, node: &Node) -> Option<CurvePath> {
+        let p = node.pose;
+        let mut cands: Vec<(f64, CurvePath)> = match self.curve {
+            CurveKind::ReedsShepp => ReedsShepp::new(self.radius)
+                .ok()?
+                .all_paths(p, self.goal)
+                .ok()?,
+            CurveKind::Dubins => vec![Dubins::new(self.radius)
+                .ok()?
+                .shortest_unchecked(p, self.goal)],
+        }
+        .into_iter()
+        .filter_map(|c| Some((self.shot_cost(node.dir, f64::from(node.run), &c)?, c)))
+        .collect();
+        cands.sort_by(|a, b| a.0.total_cmp(&b.0));
+        cands
+            .into_iter()
+            .take(SHOTS_PER_EXPANSION)
+            .map(|(_, c)| c)
+            .find(|c| !c.segments.is_empty() && self.curve_free(p, c))
+    }
+
+    /// Collision check along `path` from `p` in driving order; the goal itself was checked
+    /// with the nominal footprint, the poses before it with the swept one.
+    fn curve_free(&self, p: [f64; 3], path: &CurvePath) -> bool {
+        let last_seg = path.segments.iter().rposition(|s| s.length.abs() > 1e-12);
+        let mut q = p;
+        for (si, seg) in path.segments.iter().enumerate() {
+            let l = seg.length.abs();
+            if l <= 1e-12 {
+                continue;
+            }
+            let max_dth = 2.5f64.to_radians();
+            let turn = if seg.steer == Steer::Straight {
+                0.0
+            } else {
+                l / self.radius
+            };
+            let n = ((l / self.check_step).ceil() as usize)
+                .max((turn / max_dth).ceil() as usize)
+                .max(1);
+            for k in 1..=n {
+                if Some(si) == last_seg && k == n {
+                    break;
+                }
+                let s = seg.length * k as f64 / n as f64;
+                let r = advance(q, seg.steer, s, self.radius);
+                let checker = if seg.steer == Steer::Straight {
+                    self.nominal
+                } else {
+                    self.checker
+                };
+                if checker.collides(r[0], r[1], r[2]) {
+                    return false;
+                }
+            }
+            q = advance(q, seg.steer, seg.length, self.radius);
+        }
+        true
+    }
+}

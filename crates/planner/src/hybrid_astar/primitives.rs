@@ -1,0 +1,150 @@
+//! Motion primitives: arcs (and turns on the spot) in the body frame, with the sub-poses at
+//! which they are collision-checked and the poses they add to the output.
+use super::HybridAStarConfig;
+use crate::curves::{advance, Steer};
+
+#[derive(Debug, Clone)]
+pub(super) struct Primitive {
+    /// +1, −1 or 0 (on the spot).
+    pub(super) dir: i8,
+    /// Signed curvature (1/m); 0 for straight and on-the-spot turns.
+    pub(super) kappa: f64,
+    /// Translation length (m).
+    pub(super) length: f64,
+    /// Intermediate and final relative poses at the collision-check spacing.
+    pub(super) sub: Vec<[f64; 3]>,
+    /// `(sin, cos)` of each `sub` pose's heading change.
+    pub(super) sub_sc: Vec<(f64, f64)>,
+    /// Intermediate and final relative poses at the output spacing.
+    pub(super) out: Vec<[f64; 3]>,
+    /// Base cost (length, reverse, steering, turn); switch and steering change are added later.
+    pub(super) cost: f64,
+}
+
+/// `p ⊕ d`: a relative pose applied to a world pose.
+#[inline]
+pub(super) fn compose(p: [f64; 3], d: [f64; 3]) -> [f64; 3] {
+    let (s, c) = p[2].sin_cos();
+    [
+        p[0] + c * d[0] - s * d[1],
+        p[1] + s * d[0] + c * d[1],
+        p[2] + d[2],
+    ]
+}
+
+/// The goal-frame pose of `p`.
+#[inline]
+pub(super) fn to_frame(p: [f64; 3], frame: [f64; 3]) -> [f64; 3] {
+    let (s, c) = frame[2].sin_cos();
+    let (dx, dy) = (p[0] - frame[0], p[1] - frame[1]);
+    [c * dx + s * dy, -s * dx + c * dy, p[2] - frame[2]]
+}
+
+/// Lengths of each motion's primitives relative to the nominal step, shortest first: longer
+/// ones are used where the nominal one ends in its own bin, shorter ones where it collides.
+const LENGTH_SCALES: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
+
+/// Every motion's primitives: per motion (direction and curvature, or a turn on the spot) one
+/// family of [`LENGTH_SCALES`] × `step` long primitives, shortest first (those shorter than the
+/// check spacing left out); returns the primitives and the families' indices into them.
+pub(super) fn primitive_set(
+    cfg: &HybridAStarConfig,
+    step: f64,
+    check_step: f64,
+) -> (Vec<Primitive>, Vec<Vec<usize>>) {
+    let kappa_max = cfg.model.max_curvature();
+    let mut prims = Vec::new();
+    let mut families = Vec::new();
+    let dirs: &[i8] = if cfg.allow_reverse { &[1, -1] } else { &[1] };
+    let k = cfg.curvature_steps as i32;
+    let max_dth = 2.5f64.to_radians();
+    for &dir in dirs {
+        for i in -k..=k {
+            let kappa = kappa_max * i as f64 / k as f64;
+            let mut family = Vec::new();
+            for v in LENGTH_SCALES {
+                let len = step * v;
+                if v < 1.0 && len < check_step {
+                    continue;
+                }
+                family.push(prims.len());
+                prims.push(Primitive::arc(cfg, dir, kappa, kappa_max, len, check_step));
+            }
+            families.push(family);
+        }
+    }
+    if cfg.model.turns_in_place() {
+        for sign in [1.0, -1.0] {
+            let mut family = Vec::new();
+            for v in LENGTH_SCALES {
+                let turn = sign * cfg.turn_in_place_step * v;
+                let n = (turn.abs() / max_dth).ceil().max(1.0) as usize;
+                let sub: Vec<[f64; 3]> = (1..=n)
+                    .map(|j| [0.0, 0.0, turn * j as f64 / n as f64])
+                    .collect();
+                family.push(prims.len());
+                prims.push(Primitive {
+                    dir: 0,
+                    kappa: 0.0,
+                    length: 0.0,
+                    out: sub.clone(),
+                    sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
+                    sub,
+                    cost: cfg.costs.turn_in_place * turn.abs(),
+                });
+            }
+            families.push(family);
+        }
+    }
+    (prims, families)
+}
+
+impl Primitive {
+    /// An arc (straight for `kappa = 0`) of `len` metres driven in direction `dir`.
+    pub(super) fn arc(
+        cfg: &HybridAStarConfig,
+        dir: i8,
+        kappa: f64,
+        kappa_max: f64,
+        len: f64,
+        check_step: f64,
+    ) -> Self {
+        let max_dth = 2.5f64.to_radians();
+        let at = |s: f64| {
+            if kappa.abs() < 1e-12 {
+                advance([0.0; 3], Steer::Straight, s, 1.0)
+            } else {
+                let r = 1.0 / kappa.abs();
+                let steer = if kappa > 0.0 {
+                    Steer::Left
+                } else {
+                    Steer::Right
+                };
+                advance([0.0; 3], steer, s, r)
+            }
+        };
+        let n = ((len / check_step).ceil() as usize)
+            .max((len * kappa.abs() / max_dth).ceil() as usize)
+            .max(1);
+        let sub: Vec<[f64; 3]> = (1..=n)
+            .map(|j| at(len * j as f64 / n as f64 * dir as f64))
+            .collect();
+        let m = ((len / cfg.output_step).ceil() as usize)
+            .max((len * kappa.abs() / 5f64.to_radians()).ceil() as usize)
+            .max(1);
+        let out = (1..=m)
+            .map(|j| at(len * j as f64 / m as f64 * dir as f64))
+            .collect();
+        let mut cost = len * if dir < 0 { cfg.costs.reverse } else { 1.0 };
+        cost += cfg.costs.steering * len * kappa.abs() / kappa_max;
+        Self {
+            dir,
+            kappa,
+            length: len,
+            sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
+            sub,
+            out,
+            cost,
+        }
+    }
+}

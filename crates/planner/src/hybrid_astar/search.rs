@@ -1,0 +1,421 @@
+//! The search itself: bins, the open list, expansion with the adaptive primitive lengths.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+use std::f64::consts::TAU;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::time::Instant;
+
+use super::primitives::{compose, primitive_set, to_frame, Primitive};
+use super::{HybridAStarConfig, NoPath, NoPathReason, PlanResult, SearchStats};
+use crate::collision::CollisionChecker;
+use crate::heuristic::{DeadlinePassed, ObstacleHeuristic};
+use crate::lut::{CurveKind, LengthTable};
+// -------------------------------------------------------------------------------------------------
+
+#[derive(Default)]
+struct FxHasher(u64);
+impl Hasher for FxHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+
+/// One motion primitive in the body frame.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Node {
+    pub(super) pose: [f64; 3],
+    pub(super) g: f64,
+    pub(super) parent: u32,
+    pub(super) prim: u16,
+    pub(super) dir: i8,
+    pub(super) kappa: f64,
+    /// Length (m) driven in the current direction since the last switch.
+    pub(super) run: f32,
+    pub(super) closed: bool,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+pub(super) struct QItem {
+    pub(super) f: f64,
+    pub(super) h: f64,
+    pub(super) node: u32,
+}
+impl Eq for QItem {}
+impl Ord for QItem {
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.f.total_cmp(&self.f)
+            .then_with(|| o.h.total_cmp(&self.h))
+            .then_with(|| o.node.cmp(&self.node))
+    }
+}
+impl PartialOrd for QItem {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+pub(super) const NO_PARENT: u32 = u32::MAX;
+
+pub(super) struct Search<'a> {
+    pub(super) cfg: &'a HybridAStarConfig,
+    /// The swept-footprint checker for turning motions.
+    pub(super) checker: &'a CollisionChecker,
+    /// The nominal checker, enough for straight motions: a rectangle moved along its own axis
+    /// by less than its length stays inside the union of its two end poses.
+    pub(super) nominal: &'a CollisionChecker,
+    pub(super) heur: &'a mut ObstacleHeuristic,
+    pub(super) start: [f64; 3],
+    pub(super) goal: [f64; 3],
+    pub(super) t0: Instant,
+    pub(super) deadline: Option<Instant>,
+    pub(super) prims: Vec<Primitive>,
+    /// Per motion (direction, curvature), its primitives' indices, shortest first.
+    pub(super) families: Vec<Vec<usize>>,
+    pub(super) kappa_max: f64,
+    pub(super) radius: f64,
+    pub(super) curve: CurveKind,
+    pub(super) nh_euclid_only: bool,
+    pub(super) check_step: f64,
+    /// Bin size (m), bins per grid cell side and heading bins at this refinement level.
+    pub(super) bin_cell: f64,
+    pub(super) sub: usize,
+    pub(super) heading_bins: usize,
+    pub(super) max_expansions: usize,
+    /// Shortest allowed reversing segment (m); 0 when unconstrained.
+    pub(super) min_reverse: f64,
+    pub(super) nodes: Vec<Node>,
+    map: FxMap<u64, u32>,
+    open: BinaryHeap<QItem>,
+    pub(super) stats: SearchStats,
+}
+
+impl<'a> Search<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn new(
+        cfg: &'a HybridAStarConfig,
+        (checker, nominal): (&'a CollisionChecker, &'a CollisionChecker),
+        heur: &'a mut ObstacleHeuristic,
+        start: [f64; 3],
+        goal: [f64; 3],
+        t0: Instant,
+        level: usize,
+        max_expansions: usize,
+    ) -> Self {
+        let res = checker.geometry().resolution;
+        let sub = 1usize << level;
+        let kappa_max = cfg.model.max_curvature();
+        let check_step = (0.25 * res).min(0.5 * cfg.output_step);
+        let step = if cfg.step_length > 0.0 {
+            cfg.step_length
+        } else {
+            1.5 * res * std::f64::consts::SQRT_2
+        } / sub as f64;
+        let (prims, families) = primitive_set(cfg, step, check_step);
+        let curve = if cfg.allow_reverse {
+            CurveKind::ReedsShepp
+        } else {
+            CurveKind::Dubins
+        };
+        Self {
+            cfg,
+            checker,
+            nominal,
+            heur,
+            start,
+            goal,
+            t0,
+            deadline: t0.checked_add(cfg.time_budget),
+            prims,
+            families,
+            kappa_max,
+            radius: 1.0 / kappa_max,
+            curve,
+            nh_euclid_only: cfg.model.turns_in_place(),
+            check_step,
+            bin_cell: res / sub as f64,
+            sub,
+            heading_bins: cfg.heading_bins * sub,
+            max_expansions,
+            min_reverse: 0.0,
+            nodes: Vec::new(),
+            map: FxMap::default(),
+            open: BinaryHeap::new(),
+            stats: SearchStats::default(),
+        }
+    }
+
+    fn bin_key(&self, p: [f64; 3]) -> Option<u64> {
+        let g = self.checker.geometry();
+        let r = ((p[1] - g.origin[1]) / self.bin_cell).floor();
+        let c = ((p[0] - g.origin[0]) / self.bin_cell).floor();
+        let (rows, cols) = ((g.rows * self.sub) as f64, (g.cols * self.sub) as f64);
+        if !(r >= 0.0 && c >= 0.0 && r < rows && c < cols) {
+            return None;
+        }
+        let nb = self.heading_bins;
+        let hb = ((p[2].rem_euclid(TAU) / TAU) * nb as f64).floor() as usize % nb;
+        Some(((r as u64 * cols as u64) + c as u64) * nb as u64 + hb as u64)
+    }
+
+    fn heuristic(&mut self, p: [f64; 3]) -> Result<f64, DeadlinePassed> {
+        let h2 = self.heur.value_by(p[0], p[1], self.deadline)?;
+        if !h2.is_finite() {
+            return Ok(f64::INFINITY);
+        }
+        let hn = if self.nh_euclid_only {
+            ((p[0] - self.goal[0]).powi(2) + (p[1] - self.goal[1]).powi(2)).sqrt()
+        } else {
+            LengthTable::get(self.curve).length(to_frame(p, self.goal), self.radius)
+        };
+        Ok(self.cfg.heuristic_weight * h2.max(hn))
+    }
+
+    fn no_path(&mut self, reason: NoPathReason) -> PlanResult {
+        self.stats.nodes = self.nodes.len();
+        self.stats.elapsed = self.t0.elapsed();
+        Err(NoPath {
+            reason,
+            stats: self.stats,
+        })
+    }
+
+    /// Whether a reversing run of `run` metres may end here.
+    pub(super) fn reverse_run_ok(&self, run: f64) -> bool {
+        run <= 0.0 || run + 1e-9 >= self.min_reverse
+    }
+
+    pub(super) fn run(&mut self) -> PlanResult {
+        match self
+            .heur
+            .value_by(self.start[0], self.start[1], self.deadline)
+        {
+            Err(DeadlinePassed) => return self.no_path(NoPathReason::TimeLimit),
+            Ok(h) if !h.is_finite() => return self.no_path(NoPathReason::Disconnected),
+            Ok(_) => {}
+        }
+        let Some(k0) = self.bin_key(self.start) else {
+            return self.no_path(NoPathReason::Disconnected);
+        };
+        self.nodes.push(Node {
+            pose: self.start,
+            g: 0.0,
+            parent: NO_PARENT,
+            prim: 0,
+            dir: 0,
+            kappa: 0.0,
+            run: 0.0,
+            closed: false,
+        });
+        self.map.insert(k0, 0);
+        let Ok(h0) = self.heuristic(self.start) else {
+            return self.no_path(NoPathReason::TimeLimit);
+        };
+        self.open.push(QItem {
+            f: h0,
+            h: h0,
+            node: 0,
+        });
+        let mut since_shot = usize::MAX / 2;
+        while let Some(item) = self.open.pop() {
+            let ni = item.node as usize;
+            if self.nodes[ni].closed {
+                continue;
+            }
+            self.nodes[ni].closed = true;
+            if self.stats.expansions >= self.max_expansions {
+                return self.no_path(NoPathReason::ExpansionLimit);
+            }
+            if self.stats.expansions.is_multiple_of(16) && self.t0.elapsed() > self.cfg.time_budget
+            {
+                return self.no_path(NoPathReason::TimeLimit);
+            }
+            self.stats.expansions += 1;
+            let node = self.nodes[ni];
+            // goal within tolerance (and not ending on a too short reversing run)?
+            let p = node.pose;
+            let dxy = ((p[0] - self.goal[0]).powi(2) + (p[1] - self.goal[1]).powi(2)).sqrt();
+            let dth = crate::collision::angle_diff(p[2], self.goal[2]).abs();
+            let run_ok = node.dir >= 0 || self.reverse_run_ok(f64::from(node.run));
+            if dxy <= self.cfg.goal_tolerance_xy && dth <= self.cfg.goal_tolerance_theta && run_ok {
+                return Ok(self.reconstruct(ni, None));
+            }
+            // analytic expansion
+            let h_raw = item.h / self.cfg.heuristic_weight;
+            let interval = 1 + (h_raw / self.cfg.analytic_scale).floor() as usize;
+            since_shot += 1;
+            if since_shot >= interval {
+                since_shot = 0;
+                self.stats.analytic_attempts += 1;
+                if let Some(path) = self.analytic_shot(&node) {
+                    self.stats.analytic_success = true;
+                    return Ok(self.reconstruct(ni, Some(path)));
+                }
+            }
+            if self.expand(ni).is_err() {
+                return self.no_path(NoPathReason::TimeLimit);
+            }
+        }
+        self.no_path(NoPathReason::SearchExhausted)
+    }
+
+    /// Whether every sub-pose of `prim` from `base` (with `(sin, cos)` of its heading) is free.
+    fn motion_free(&self, base: [f64; 3], (s, c): (f64, f64), prim: &Primitive) -> bool {
+        let n = prim.sub.len();
+        let checker = if prim.dir != 0 && prim.kappa == 0.0 {
+            self.nominal
+        } else {
+            self.checker
+        };
+        let at = |k: usize| {
+            let d = prim.sub[k];
+            let (ds, dc) = prim.sub_sc[k];
+            let x = base[0] + c * d[0] - s * d[1];
+            let y = base[1] + s * d[0] + c * d[1];
+            // sin/cos of base + dθ by angle addition
+            let (ss, cc) = (s * dc + c * ds, c * dc - s * ds);
+            checker.collides_sc(x, y, base[2] + d[2], ss, cc)
+        };
+        if n == 0 || at(n - 1) {
+            return n == 0;
+        }
+        !(0..n - 1).any(at)
+    }
+
+    /// Creates the successors of node `ni`. Per motion, the longest primitive that is free is
+    /// used; shorter ones are tried only when the longer one collides (or leaves the grid), and
+    /// never one that stays in the node's bin.
+    fn expand(&mut self, ni: usize) -> Result<(), DeadlinePassed> {
+        let prims = std::mem::take(&mut self.prims);
+        let families = std::mem::take(&mut self.families);
+        let r = self.expand_with(ni, &prims, &families);
+        self.prims = prims;
+        self.families = families;
+        r
+    }
+
+    fn expand_with(
+        &mut self,
+        ni: usize,
+        prims: &[Primitive],
+        families: &[Vec<usize>],
+    ) -> Result<(), DeadlinePassed> {
+        let node = self.nodes[ni];
+        let parent_key = self.bin_key(node.pose);
+        let base_sc = node.pose[2].sin_cos();
+        for family in families {
+            // the nominal primitive, or the first longer one that leaves the node's bin
+            let nominal = family.len().saturating_sub(3);
+            let Some(mut v) = (nominal..family.len()).find(|&v| {
+                let end = prims[family[v]].sub.last().map(|d| compose(node.pose, *d));
+                end.is_none_or(|e| self.bin_key(e) != parent_key)
+            }) else {
+                continue;
+            };
+            loop {
+                let pi = family[v];
+                let prim = &prims[pi];
+                let moving = prim.dir != 0;
+                if self.min_reverse > 0.0
+                    && node.dir < 0
+                    && prim.dir > 0
+                    && !self.reverse_run_ok(f64::from(node.run))
+                {
+                    break;
+                }
+                let Some(last) = prim.sub.last() else {
+                    break;
+                };
+                let end = compose(node.pose, *last);
+                let key = self.bin_key(end);
+                if key == parent_key {
+                    break; // shorter ones stay in the bin too
+                }
+                // the next shorter primitive, tried when this one collides or leaves the grid
+                let shorter = v.checked_sub(1);
+                let Some(key) = key else {
+                    match shorter {
+                        Some(s) => {
+                            v = s;
+                            continue;
+                        }
+                        None => break,
+                    }
+                };
+                let existing = self.map.get(&key).copied();
+                if let Some(e) = existing {
+                    if self.nodes[e as usize].closed {
+                        break;
+                    }
+                }
+                // cost
+                let mut g = node.g + prim.cost;
+                if node.parent != NO_PARENT && node.dir != 0 && moving && node.dir != prim.dir {
+                    g += self.cfg.costs.direction_switch;
+                }
+                if moving && node.dir != 0 {
+                    g += self.cfg.costs.steering_change * (prim.kappa - node.kappa).abs()
+                        / self.kappa_max;
+                }
+                if let Some(e) = existing {
+                    if self.nodes[e as usize].g <= g {
+                        break;
+                    }
+                }
+                // collision: the end pose first (most likely to collide), then the rest
+                if !self.motion_free(node.pose, base_sc, prim) {
+                    match shorter {
+                        Some(s) => {
+                            v = s;
+                            continue;
+                        }
+                        None => break,
+                    }
+                }
+                let h = self.heuristic(end)?;
+                if !h.is_finite() {
+                    break;
+                }
+                let run = if !moving {
+                    node.run
+                } else if prim.dir == node.dir {
+                    node.run + prim.length as f32
+                } else {
+                    prim.length as f32
+                };
+                let idx = self.nodes.len() as u32;
+                self.nodes.push(Node {
+                    pose: end,
+                    g,
+                    parent: ni as u32,
+                    prim: pi as u16,
+                    dir: if moving { prim.dir } else { node.dir },
+                    kappa: if moving { prim.kappa } else { node.kappa },
+                    run,
+                    closed: false,
+                });
+                if let Some(e) = existing {
+                    // the old node stays in the heap but is marked closed so it is skipped
+                    self.nodes[e as usize].closed = true;
+                }
+                self.map.insert(key, idx);
+                self.open.push(QItem {
+                    f: g + h,
+                    h,
+                    node: idx,
+                });
+                break;
+            }
+        }
+        Ok(())
+    }
+}
