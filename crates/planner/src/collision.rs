@@ -139,6 +139,8 @@ pub struct FootprintTable {
     resolution: f64,
     /// Per heading bin, candidate `(d_row, d_col)` offsets.
     offsets: Vec<Vec<(i32, i32)>>,
+    /// Largest `|d_row|` or `|d_col|` among the offsets.
+    reach: i64,
 }
 
 impl FootprintTable {
@@ -203,10 +205,17 @@ impl FootprintTable {
             }
             offsets.push(list);
         }
+        let reach = offsets
+            .iter()
+            .flatten()
+            .map(|&(dr, dc)| i64::from(dr.abs().max(dc.abs())))
+            .max()
+            .unwrap_or(0);
         Ok(Self {
             config,
             resolution,
             offsets,
+            reach,
         })
     }
 
@@ -238,6 +247,40 @@ pub struct CollisionChecker {
     half: [f64; 2],
     r_in: f64,
     r_circ: f64,
+    discs: Discs,
+}
+
+/// Discs covering the grown rectangle, spaced along its long side: a pose whose discs all
+/// clear the nearest blocked cell is free without the exact test. Far tighter than the one
+/// circumscribed circle for an elongated footprint (a car's three discs have about half its
+/// radius), so most poses near obstacles are decided from the distance transform alone.
+#[derive(Debug, Clone, Copy)]
+struct Discs {
+    /// How many (1: only the circumscribed circle, nothing to add).
+    count: usize,
+    /// Centre of the first disc along the long axis, from the rectangle's centre (m).
+    first: f64,
+    /// Spacing of the centres (m).
+    step: f64,
+    /// Radius of each (m).
+    radius: f64,
+    /// Whether the long axis is the body x-axis.
+    along_x: bool,
+}
+
+impl Discs {
+    fn new([hx, hy]: [f64; 2]) -> Self {
+        let (long, short) = if hx >= hy { (hx, hy) } else { (hy, hx) };
+        let count = ((long / short).ceil() as usize).clamp(1, 8);
+        let part = long / count as f64;
+        Self {
+            count,
+            first: -long + part,
+            step: 2.0 * part,
+            radius: (part * part + short * short).sqrt(),
+            along_x: hx >= hy,
+        }
+    }
 }
 
 impl CollisionChecker {
@@ -317,6 +360,7 @@ impl CollisionChecker {
             half,
             r_in: half[0].min(half[1]),
             r_circ: (half[0] * half[0] + half[1] * half[1]).sqrt(),
+            discs: Discs::new(half),
         }))
     }
 
@@ -346,6 +390,7 @@ impl CollisionChecker {
             half,
             r_in: half[0].min(half[1]),
             r_circ: (half[0] * half[0] + half[1] * half[1]).sqrt(),
+            discs: Discs::new(half),
         })
     }
 
@@ -448,6 +493,9 @@ impl CollisionChecker {
                 if d - 2.0 * h > self.r_circ {
                     return false;
                 }
+                if d - 2.0 * h > self.discs.radius && self.discs_clear(pcx, pcy, s, c) {
+                    return false;
+                }
             }
             None => {
                 if self.table.config.outside_is_occupied {
@@ -459,6 +507,12 @@ impl CollisionChecker {
         let n = self.table.offsets.len();
         let bin = ((theta.rem_euclid(TAU) / TAU) * n as f64).round() as usize % n;
         let (r0, c0) = g.cell_signed(x, y);
+        let reach = self.table.reach;
+        // every candidate on the grid: index the blocked cells without bounds checks
+        let inside =
+            r0 >= reach && c0 >= reach && r0 + reach < g.rows as i64 && c0 + reach < g.cols as i64;
+        let cols = g.cols as i64;
+        let base = r0 * cols + c0;
         let [hx, hy] = self.half;
         let (ac, as_) = (c.abs(), s.abs());
         let ext_x = hx * ac + hy * as_;
@@ -467,7 +521,12 @@ impl CollisionChecker {
         let proj = hc * (ac + as_);
         for &(dr, dc) in &self.table.offsets[bin] {
             let (r, col) = (r0 + dr as i64, c0 + dc as i64);
-            if !self.is_blocked(r, col) {
+            let blocked = if inside {
+                self.blocked[(base + dr as i64 * cols + dc as i64) as usize]
+            } else {
+                self.is_blocked(r, col)
+            };
+            if !blocked {
                 continue;
             }
             let qx = g.origin[0] + (col as f64 + 0.5) * res;
@@ -482,6 +541,26 @@ impl CollisionChecker {
             }
         }
         false
+    }
+
+    /// Whether every disc of [`Discs`] about the rectangle's centre `(pcx, pcy)` (heading
+    /// `(s, c)`) clears the nearest blocked cell, judged from the distance transform.
+    #[inline]
+    fn discs_clear(&self, pcx: f64, pcy: f64, s: f64, c: f64) -> bool {
+        let k = self.discs;
+        if k.count < 2 {
+            return false;
+        }
+        let g = self.grid.geometry();
+        let limit = k.radius + g.resolution * std::f64::consts::SQRT_2;
+        let (ux, uy) = if k.along_x { (c, s) } else { (-s, c) };
+        (0..k.count).all(|i| {
+            let t = k.first + k.step * i as f64;
+            match g.cell_of(pcx + t * ux, pcy + t * uy) {
+                Some((r, col)) => self.dist[r * g.cols + col] as f64 > limit,
+                None => false,
+            }
+        })
     }
 
     /// Whether every pose of `poses` (`[x, y, θ]`) is free and the straight interpolation

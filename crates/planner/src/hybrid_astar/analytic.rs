@@ -4,9 +4,10 @@
 /// Analytic candidates (cheapest first) collision-checked per shot.
 const SHOTS_PER_EXPANSION: usize = 3;
 
+use super::primitives::to_frame;
 use super::search::{Node, Search};
 use crate::curves::{advance, CurvePath, Dubins, ReedsShepp, Steer};
-use crate::lut::CurveKind;
+use crate::lut::{CurveKind, LengthTable};
 
 impl Search<'_> {
     /// The search cost of driving `path` from a node that arrived with direction `dir`:
@@ -39,10 +40,26 @@ impl Search<'_> {
         self.reverse_run_ok(rev).then_some(cost)
     }
 
+    /// Whether a curve of `length` metres could be collision-free when the 2-D distance from
+    /// its start to the goal over the inflated grid is `lower`: the 8-connected grid path
+    /// through the cells a free curve crosses is at most about 1.08 times as long (octile
+    /// against Euclidean) plus a few cells, so a curve shorter than that must cut through an
+    /// obstacle (the shot is then not worth its dense check).
+    fn may_be_free(&self, length: f64, lower: f64) -> bool {
+        let res = self.checker.geometry().resolution;
+        1.1 * length + 3.0 * res >= lower
+    }
+
     /// The cheapest collision-free analytic path from `node` to the goal among the
-    /// [`SHOTS_PER_EXPANSION`] cheapest candidates (by [`Self::shot_cost`]), if any.
-    pub(super) fn analytic_shot(&self, node: &Node) -> Option<CurvePath> {
+    /// [`SHOTS_PER_EXPANSION`] cheapest candidates (by [`Self::shot_cost`]) that are long
+    /// enough to go round the obstacles (`lower`: the node's 2-D obstacle distance), if any.
+    pub(super) fn analytic_shot(&self, node: &Node, lower: f64) -> Option<CurvePath> {
         let p = node.pose;
+        // the shortest candidate is the table's length: every one cuts through an obstacle
+        let shortest = LengthTable::get(self.curve).length(to_frame(p, self.goal), self.radius);
+        if !self.may_be_free(0.95 * shortest, lower) {
+            return None;
+        }
         let mut cands: Vec<(f64, CurvePath)> = match self.curve {
             CurveKind::ReedsShepp => ReedsShepp::new(self.radius)
                 .ok()?
@@ -53,6 +70,7 @@ impl Search<'_> {
                 .shortest_unchecked(p, self.goal)],
         }
         .into_iter()
+        .filter(|c| self.may_be_free(c.length(), lower))
         .filter_map(|c| Some((self.shot_cost(node.dir, f64::from(node.run), &c)?, c)))
         .collect();
         cands.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -73,15 +91,12 @@ impl Search<'_> {
             if l <= 1e-12 {
                 continue;
             }
-            let max_dth = 2.5f64.to_radians();
-            let turn = if seg.steer == Steer::Straight {
+            let kappa = if seg.steer == Steer::Straight {
                 0.0
             } else {
-                l / self.radius
+                1.0 / self.radius
             };
-            let n = ((l / self.check_step).ceil() as usize)
-                .max((turn / max_dth).ceil() as usize)
-                .max(1);
+            let n = self.spacing.steps(l, kappa);
             for k in 1..=n {
                 if Some(si) == last_seg && k == n {
                     break;

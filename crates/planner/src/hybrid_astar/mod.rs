@@ -17,6 +17,7 @@
 //! Results are deterministic for a given input unless the time budget cuts the search.
 
 mod analytic;
+mod bins;
 mod primitives;
 mod reconstruct;
 mod search;

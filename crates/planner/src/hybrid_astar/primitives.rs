@@ -24,7 +24,12 @@ pub(super) struct Primitive {
 /// `p ⊕ d`: a relative pose applied to a world pose.
 #[inline]
 pub(super) fn compose(p: [f64; 3], d: [f64; 3]) -> [f64; 3] {
-    let (s, c) = p[2].sin_cos();
+    compose_sc(p, p[2].sin_cos(), d)
+}
+
+/// [`compose`] with `(sin, cos)` of `p`'s heading already known.
+#[inline]
+pub(super) fn compose_sc(p: [f64; 3], (s, c): (f64, f64), d: [f64; 3]) -> [f64; 3] {
     [
         p[0] + c * d[0] - s * d[1],
         p[1] + s * d[0] + c * d[1],
@@ -51,13 +56,13 @@ pub(super) fn primitive_set(
     cfg: &HybridAStarConfig,
     step: f64,
     check_step: f64,
+    spacing: &Spacing,
 ) -> (Vec<Primitive>, Vec<Vec<usize>>) {
     let kappa_max = cfg.model.max_curvature();
     let mut prims = Vec::new();
     let mut families = Vec::new();
     let dirs: &[i8] = if cfg.allow_reverse { &[1, -1] } else { &[1] };
     let k = cfg.curvature_steps as i32;
-    let max_dth = 2.5f64.to_radians();
     for &dir in dirs {
         for i in -k..=k {
             let kappa = kappa_max * i as f64 / k as f64;
@@ -68,7 +73,7 @@ pub(super) fn primitive_set(
                     continue;
                 }
                 family.push(prims.len());
-                prims.push(Primitive::arc(cfg, dir, kappa, kappa_max, len, check_step));
+                prims.push(Primitive::arc(cfg, dir, kappa, kappa_max, len, spacing));
             }
             families.push(family);
         }
@@ -78,7 +83,7 @@ pub(super) fn primitive_set(
             let mut family = Vec::new();
             for v in LENGTH_SCALES {
                 let turn = sign * cfg.turn_in_place_step * v;
-                let n = (turn.abs() / max_dth).ceil().max(1.0) as usize;
+                let n = spacing.turn_steps(turn);
                 let sub: Vec<[f64; 3]> = (1..=n)
                     .map(|j| [0.0, 0.0, turn * j as f64 / n as f64])
                     .collect();
@@ -99,6 +104,39 @@ pub(super) fn primitive_set(
     (prims, families)
 }
 
+/// How densely a motion must be collision-checked for the planner's sweep margin to cover it
+/// (see [`super::HybridAStar::sweep_margin`]): the margin covers a footprint point moving up to
+/// `budget` metres between two checked poses. On an arc of curvature `κ` a point at distance
+/// `ρ` from the rotation centre moves `Δs·(1 + ρ|κ|)` while the centre moves `Δs`; on the spot
+/// it moves `ρ·Δθ`. A straight motion shorter than the footprint sweeps exactly the union of
+/// its two end rectangles, so it needs its end pose only (with the nominal footprint).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Spacing {
+    /// Largest displacement of a footprint point between checked poses (m).
+    pub(super) budget: f64,
+    /// Circumscribed radius of the nominal footprint about the rotation centre (m).
+    pub(super) radius: f64,
+    /// Longest straight step between checked poses (m): just under the footprint's length.
+    pub(super) straight: f64,
+}
+
+impl Spacing {
+    /// Checked steps for `len` metres at curvature `kappa` (straight for `0`).
+    pub(super) fn steps(&self, len: f64, kappa: f64) -> usize {
+        let n = if kappa == 0.0 {
+            len / self.straight
+        } else {
+            len * (1.0 + self.radius * kappa.abs()) / self.budget
+        };
+        (n.ceil() as usize).max(1)
+    }
+
+    /// Checked steps for turning `turn` radians on the spot.
+    pub(super) fn turn_steps(&self, turn: f64) -> usize {
+        ((turn.abs() * self.radius / self.budget).ceil() as usize).max(1)
+    }
+}
+
 impl Primitive {
     /// An arc (straight for `kappa = 0`) of `len` metres driven in direction `dir`.
     pub(super) fn arc(
@@ -107,9 +145,8 @@ impl Primitive {
         kappa: f64,
         kappa_max: f64,
         len: f64,
-        check_step: f64,
+        spacing: &Spacing,
     ) -> Self {
-        let max_dth = 2.5f64.to_radians();
         let at = |s: f64| {
             if kappa.abs() < 1e-12 {
                 advance([0.0; 3], Steer::Straight, s, 1.0)
@@ -123,9 +160,7 @@ impl Primitive {
                 advance([0.0; 3], steer, s, r)
             }
         };
-        let n = ((len / check_step).ceil() as usize)
-            .max((len * kappa.abs() / max_dth).ceil() as usize)
-            .max(1);
+        let n = spacing.steps(len, if kappa.abs() < 1e-12 { 0.0 } else { kappa });
         let sub: Vec<[f64; 3]> = (1..=n)
             .map(|j| at(len * j as f64 / n as f64 * dir as f64))
             .collect();

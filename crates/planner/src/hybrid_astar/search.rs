@@ -1,34 +1,17 @@
 //! The search itself: bins, the open list, expansion with the adaptive primitive lengths.
 
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
-use std::hash::{BuildHasherDefault, Hasher};
 use std::time::Instant;
 
-use super::primitives::{compose, primitive_set, to_frame, Primitive};
+use super::bins::{BinTable, Slot};
+use super::primitives::{compose_sc, primitive_set, to_frame, Primitive, Spacing};
 use super::{HybridAStarConfig, NoPath, NoPathReason, PlanResult, SearchStats};
 use crate::collision::CollisionChecker;
 use crate::heuristic::{DeadlinePassed, ObstacleHeuristic};
 use crate::lut::{CurveKind, LengthTable};
 // -------------------------------------------------------------------------------------------------
-
-#[derive(Default)]
-struct FxHasher(u64);
-impl Hasher for FxHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(b as u64);
-        }
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
-type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
 
 /// One motion primitive in the body frame.
 #[derive(Debug, Clone, Copy)]
@@ -41,7 +24,8 @@ pub(super) struct Node {
     pub(super) kappa: f64,
     /// Length (m) driven in the current direction since the last switch.
     pub(super) run: f32,
-    pub(super) closed: bool,
+    /// Its bin.
+    pub(super) key: u64,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -85,7 +69,8 @@ pub(super) struct Search<'a> {
     pub(super) radius: f64,
     pub(super) curve: CurveKind,
     pub(super) nh_euclid_only: bool,
-    pub(super) check_step: f64,
+    /// How densely motions are collision-checked.
+    pub(super) spacing: Spacing,
     /// Bin size (m), bins per grid cell side and heading bins at this refinement level.
     pub(super) bin_cell: f64,
     pub(super) sub: usize,
@@ -94,7 +79,7 @@ pub(super) struct Search<'a> {
     /// Shortest allowed reversing segment (m); 0 when unconstrained.
     pub(super) min_reverse: f64,
     pub(super) nodes: Vec<Node>,
-    map: FxMap<u64, u32>,
+    bins: BinTable,
     open: BinaryHeap<QItem>,
     pub(super) stats: SearchStats,
 }
@@ -120,7 +105,11 @@ impl<'a> Search<'a> {
         } else {
             1.5 * res * std::f64::consts::SQRT_2
         } / sub as f64;
-        let (prims, families) = primitive_set(cfg, step, check_step);
+        let spacing = Self::spacing(cfg, nominal, check_step);
+        let (prims, families) = primitive_set(cfg, step, check_step, &spacing);
+        let g = checker.geometry();
+        let bin_count =
+            (g.rows * sub) as u64 * (g.cols * sub) as u64 * (cfg.heading_bins * sub) as u64;
         let curve = if cfg.allow_reverse {
             CurveKind::ReedsShepp
         } else {
@@ -141,16 +130,33 @@ impl<'a> Search<'a> {
             radius: 1.0 / kappa_max,
             curve,
             nh_euclid_only: cfg.model.turns_in_place(),
-            check_step,
+            spacing,
             bin_cell: res / sub as f64,
             sub,
             heading_bins: cfg.heading_bins * sub,
             max_expansions,
             min_reverse: 0.0,
             nodes: Vec::new(),
-            map: FxMap::default(),
+            bins: BinTable::new(bin_count),
             open: BinaryHeap::new(),
             stats: SearchStats::default(),
+        }
+    }
+
+    /// The check spacing for `cfg`'s sweep margin (computed, like
+    /// [`super::HybridAStar::sweep_margin`], from `cfg`'s footprint) and the footprint that
+    /// `nominal` checks.
+    fn spacing(cfg: &HybridAStarConfig, nominal: &CollisionChecker, check_step: f64) -> Spacing {
+        let mut c = cfg.collision;
+        c.safety_margin += 0.5 * check_step;
+        let dth = 2.5f64.to_radians();
+        let [hx, _] = nominal.config().half_extents();
+        Spacing {
+            budget: check_step + c.circumscribed_radius_about_rotation_centre() * dth,
+            radius: nominal
+                .config()
+                .circumscribed_radius_about_rotation_centre(),
+            straight: 0.95 * 2.0 * hx,
         }
     }
 
@@ -214,9 +220,9 @@ impl<'a> Search<'a> {
             dir: 0,
             kappa: 0.0,
             run: 0.0,
-            closed: false,
+            key: k0,
         });
-        self.map.insert(k0, 0);
+        self.bins.set(k0, Slot::open(0, 0.0));
         let Ok(h0) = self.heuristic(self.start) else {
             return self.no_path(NoPathReason::TimeLimit);
         };
@@ -228,10 +234,12 @@ impl<'a> Search<'a> {
         let mut since_shot = usize::MAX / 2;
         while let Some(item) = self.open.pop() {
             let ni = item.node as usize;
-            if self.nodes[ni].closed {
-                continue;
+            let key = self.nodes[ni].key;
+            let slot = self.bins.get(key);
+            if slot.closed() || slot.node() != Some(item.node) {
+                continue; // expanded, or replaced by a cheaper node
             }
-            self.nodes[ni].closed = true;
+            self.bins.set(key, slot.close());
             if self.stats.expansions >= self.max_expansions {
                 return self.no_path(NoPathReason::ExpansionLimit);
             }
@@ -256,7 +264,8 @@ impl<'a> Search<'a> {
             if since_shot >= interval {
                 since_shot = 0;
                 self.stats.analytic_attempts += 1;
-                if let Some(path) = self.analytic_shot(&node) {
+                let lower = self.heur.value_by(p[0], p[1], None).unwrap_or(0.0);
+                if let Some(path) = self.analytic_shot(&node, lower) {
                     self.stats.analytic_success = true;
                     return Ok(self.reconstruct(ni, Some(path)));
                 }
@@ -316,7 +325,10 @@ impl<'a> Search<'a> {
             // the nominal primitive, or the first longer one that leaves the node's bin
             let nominal = family.len().saturating_sub(3);
             let Some(mut v) = (nominal..family.len()).find(|&v| {
-                let end = prims[family[v]].sub.last().map(|d| compose(node.pose, *d));
+                let end = prims[family[v]]
+                    .sub
+                    .last()
+                    .map(|d| compose_sc(node.pose, base_sc, *d));
                 end.is_none_or(|e| self.bin_key(e) != parent_key)
             }) else {
                 continue;
@@ -335,7 +347,7 @@ impl<'a> Search<'a> {
                 let Some(last) = prim.sub.last() else {
                     break;
                 };
-                let end = compose(node.pose, *last);
+                let end = compose_sc(node.pose, base_sc, *last);
                 let key = self.bin_key(end);
                 if key == parent_key {
                     break; // shorter ones stay in the bin too
@@ -351,11 +363,9 @@ impl<'a> Search<'a> {
                         None => break,
                     }
                 };
-                let existing = self.map.get(&key).copied();
-                if let Some(e) = existing {
-                    if self.nodes[e as usize].closed {
-                        break;
-                    }
+                let existing = self.bins.get(key);
+                if existing.closed() {
+                    break;
                 }
                 // cost
                 let mut g = node.g + prim.cost;
@@ -366,10 +376,8 @@ impl<'a> Search<'a> {
                     g += self.cfg.costs.steering_change * (prim.kappa - node.kappa).abs()
                         / self.kappa_max;
                 }
-                if let Some(e) = existing {
-                    if self.nodes[e as usize].g <= g {
-                        break;
-                    }
+                if existing.node().is_some() && existing.g() <= g {
+                    break;
                 }
                 // collision: the end pose first (most likely to collide), then the rest
                 if !self.motion_free(node.pose, base_sc, prim) {
@@ -401,13 +409,10 @@ impl<'a> Search<'a> {
                     dir: if moving { prim.dir } else { node.dir },
                     kappa: if moving { prim.kappa } else { node.kappa },
                     run,
-                    closed: false,
+                    key,
                 });
-                if let Some(e) = existing {
-                    // the old node stays in the heap but is marked closed so it is skipped
-                    self.nodes[e as usize].closed = true;
-                }
-                self.map.insert(key, idx);
+                // a replaced node stays in the heap and is skipped when popped
+                self.bins.set(key, Slot::open(idx, g));
                 self.open.push(QItem {
                     f: g + h,
                     h,

@@ -1,0 +1,116 @@
+//! Which node holds each search bin, at what cost, and whether it has been expanded.
+//!
+//! The search looks a bin up for every successor it makes, so this is its hottest memory
+//! access. Up to [`DENSE_LIMIT`] bins the table is one zero-initialised slot per bin, indexed
+//! by the bin key (cells row-major, headings innermost): successors of one node land in nearby
+//! slots, and untouched pages are never written. Larger bin spaces (fine refinement levels on
+//! big grids) fall back to a hash map.
+
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// Most bins held densely (8 bytes each: 64 MiB at most, mostly untouched).
+pub(super) const DENSE_LIMIT: u64 = 1 << 23;
+
+/// A bin's holder: node index and its cost from the start.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Slot {
+    /// Node index + 1 (0: empty), with [`CLOSED`] set once expanded.
+    tag: u32,
+    /// The holder's cost, in single precision (only used to reject costlier duplicates).
+    g: f32,
+}
+
+const CLOSED: u32 = 1 << 31;
+
+impl Slot {
+    /// The slot of node `node` at cost `g`, open.
+    pub(super) fn open(node: u32, g: f64) -> Self {
+        Self {
+            tag: node + 1,
+            g: g as f32,
+        }
+    }
+
+    /// The holder's node index, if any.
+    pub(super) fn node(&self) -> Option<u32> {
+        (self.tag != 0).then(|| (self.tag & !CLOSED) - 1)
+    }
+
+    /// Whether the holder has been expanded.
+    pub(super) fn closed(&self) -> bool {
+        self.tag & CLOSED != 0
+    }
+
+    /// This slot, expanded.
+    pub(super) fn close(self) -> Self {
+        Self {
+            tag: self.tag | CLOSED,
+            g: self.g,
+        }
+    }
+
+    /// The holder's cost.
+    pub(super) fn g(&self) -> f64 {
+        f64::from(self.g)
+    }
+}
+
+#[derive(Default)]
+pub(super) struct FxHasher(u64);
+impl Hasher for FxHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+/// Bin key → [`Slot`].
+pub(super) enum BinTable {
+    /// One slot per bin.
+    Dense(Vec<Slot>),
+    /// Slots of the bins touched so far.
+    Sparse(HashMap<u64, Slot, BuildHasherDefault<FxHasher>>),
+}
+
+impl BinTable {
+    /// A table for keys `0..bins`.
+    pub(super) fn new(bins: u64) -> Self {
+        if bins <= DENSE_LIMIT {
+            BinTable::Dense(vec![Slot::default(); bins as usize])
+        } else {
+            BinTable::Sparse(HashMap::default())
+        }
+    }
+
+    /// The slot of bin `key` (empty when untouched).
+    #[inline]
+    pub(super) fn get(&self, key: u64) -> Slot {
+        match self {
+            BinTable::Dense(v) => v.get(key as usize).copied().unwrap_or_default(),
+            BinTable::Sparse(m) => m.get(&key).copied().unwrap_or_default(),
+        }
+    }
+
+    /// Sets the slot of bin `key`.
+    #[inline]
+    pub(super) fn set(&mut self, key: u64, slot: Slot) {
+        match self {
+            BinTable::Dense(v) => {
+                if let Some(s) = v.get_mut(key as usize) {
+                    *s = slot;
+                }
+            }
+            BinTable::Sparse(m) => {
+                m.insert(key, slot);
+            }
+        }
+    }
+}
