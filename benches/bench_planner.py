@@ -28,6 +28,7 @@ the one-off set-up cost (a new map, a replan on it, the budget on a 6000 x 6000 
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -53,7 +54,12 @@ CAR = {"length": 4.3, "width": 2.0, "radius": 4.39, "wheelbase": 2.7}
 SMALL = {"length": 1.2, "width": 0.8, "radius": 2.0, "wheelbase": 1.0}
 BUDGET = 5.0
 GOAL_XY, GOAL_YAW = 0.1, math.radians(5.0)
-SEEDS = range(10)
+# Subsets while iterating (the full run takes about 10 minutes on 2 loaded cores):
+# OCTOPATH_BENCH_SUITES=nav2,setup (any of boxes, swall, corridor, closed, local, nav2, setup)
+# and OCTOPATH_BENCH_SEEDS=3 (box maps per density; also the Nav2 pairs per density / 10 x 10).
+SUITES = set(filter(None, os.environ.get("OCTOPATH_BENCH_SUITES", "").split(","))) or {
+    "boxes", "swall", "corridor", "closed", "local", "nav2", "setup"}  # fmt: skip
+SEEDS = range(int(os.environ.get("OCTOPATH_BENCH_SEEDS", "10")))
 
 
 def length_of(path: np.ndarray) -> float:
@@ -155,21 +161,23 @@ class Ompl:
 
 
 def run(contender, maps: list[BenchMap], repeats: int, budget: float, expect_path: bool = True):
-    times, lengths, ok, n, failures = [], [], 0, 0, {}
+    times, lengths, ok, n, failures, found, whys, cpu = [], [], 0, 0, {}, [], [], []
     expansions, search_s = [], []
     tol = getattr(contender, "goal_xy", GOAL_XY)
     for m in maps:
         fp = contender.footprint
         checker = op.CollisionChecker(m.grid, m.origin, m.resolution, fp, safety_margin=0.0)
         for _ in range(repeats):
-            t = time.perf_counter()
+            t, tc = time.perf_counter(), time.process_time()
             path = contender.plan(m, budget)
             times.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - tc)
             n += 1
             if isinstance(contender, Ours):
                 lr = contender.last
                 expansions.append(lr.expansions)
                 search_s.append(lr.elapsed - lr.setup)
+            found.append(False)
             if not expect_path:
                 ok += path is None
                 continue
@@ -183,20 +191,26 @@ def run(contender, maps: list[BenchMap], repeats: int, budget: float, expect_pat
                 why = "collides (our checker)"
             else:
                 ok += 1
+                found[-1] = True
                 lengths.append(length_of(path))
                 continue
             failures[why] = failures.get(why, 0) + 1
-    return {"n": n, "ok": ok, "times": np.array(times), "lengths": np.array(lengths),
+            whys.append((len(found) - 1, why))
+    return {"n": n, "ok": ok, "times": np.array(times), "cpu": np.array(cpu),
+            "lengths": np.array(lengths),
             "failures": failures, "expansions": np.array(expansions),
-            "search_s": np.array(search_s)}  # fmt: skip
+            "search_s": np.array(search_s), "found": found,
+            "why": dict(whys)}  # fmt: skip
 
 
 def expansion_cells(r: dict) -> str:
-    """`median expansions | expansions per ms of search` for ours, dashes for the peers."""
+    """`median expansions | expansions per ms of search | per CPU-ms of the whole call` for
+    ours, dashes for the peers."""
     if not len(r["expansions"]):
-        return "— | —"
+        return "— | — | —"
     rate = r["expansions"].sum() / max(r["search_s"].sum() * 1e3, 1e-9)
-    return f"{np.median(r['expansions']):.0f} | {rate:.0f}"
+    cpu_rate = r["expansions"].sum() / max(r["cpu"].sum() * 1e3, 1e-9)
+    return f"{np.median(r['expansions']):.0f} | {rate:.0f} | {cpu_rate:.0f}"
 
 
 # Nav2's tools/planner_benchmarking: 100 x 100 maps at 0.05 m with 10 / 15 / 20 % random
@@ -207,7 +221,9 @@ def expansion_cells(r: dict) -> str:
 # drawn per density, of which the first NAV2_QUERIES are run (to keep the benchmark short on
 # 2 cores).
 NAV2_TINY = {"length": 0.1, "width": 0.1, "radius": 0.2, "wheelbase": 0.1}
-NAV2_QUERIES = 10
+NAV2_QUERIES = len(SEEDS)
+# OMPL's budget for deciding whether a pair has a path at all (run where ours found none)
+NAV2_LONG = 10.0
 
 
 def nav2_maps(frac: float, seed: int = 0) -> list[BenchMap]:
@@ -239,23 +255,45 @@ def nav2_suite() -> list[str]:
         )  # fmt: skip
     lines = [
         "| map | planner | success | median ms | p95 ms | median length m | "
-        "median expansions | expansions/ms |",
-        "|---|---|---|---|---|---|---|---|",
+        "median CPU ms | median expansions | expansions/ms | expansions/CPU-ms |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in contenders:
         c.footprint = tiny_fp
+    unsolved = []
     for frac in (0.10, 0.15, 0.20):
         maps = nav2_maps(frac)
+        results = []
         for c in contenders:
             c.warm(maps[0])
             r = run(c, maps, 1, 1.0, True)
+            results.append(r)
             med = float(np.median(r["times"])) * 1e3
             p95 = float(np.percentile(r["times"], 95)) * 1e3
             ln = float(np.median(r["lengths"])) if len(r["lengths"]) else math.nan
             fails = ", ".join(f"{k}: {v}" for k, v in r["failures"].items())
             lines.append(f"| {frac:.0%} random cells, 100 x 100 @ 0.05 m | {c.name} | "
                          f"{r['ok']}/{r['n']}{' (' + fails + ')' if fails else ''} | {med:.1f} | "
-                         f"{p95:.1f} | {ln:.2f} | {expansion_cells(r)} |")  # fmt: skip
+                         f"{p95:.1f} | {ln:.2f} | {np.median(r['cpu']) * 1e3:.1f} | "
+                         f"{expansion_cells(r)} |")  # fmt: skip
+        # pairs ours (default weight) missed: does a long-budget OMPL find a path?
+        long = Ompl(NAV2_TINY)
+        long.footprint = tiny_fp
+        for i, m in enumerate(maps):
+            if results[0]["found"][i]:
+                continue
+            r = run(long, [m], 1, NAV2_LONG, True)
+            took = r["times"][0]
+            verdict = (f"OMPL finds a path in {took:.1f} s: **ours misses it**" if r["ok"]
+                       else f"OMPL finds none in {NAV2_LONG:g} s")  # fmt: skip
+            if results[2]["found"][i]:
+                verdict += "; `pathplanning` found one in 1 s: **ours misses it**"
+            unsolved.append(f"- {frac:.0%} pair {i} (start {np.round(m.start, 2).tolist()}, goal "
+                            f"{np.round(m.goal, 2).tolist()}): ours (w=1.5) "
+                            f"{results[0]['why'].get(i)}; {verdict}")  # fmt: skip
+    lines += ["", "Pairs without a path from ours at the default weight, each checked with OMPL "
+              f"RRTConnect at {NAV2_LONG:g} s (and against `pathplanning`'s 1 s result):", "",
+              *(unsolved or ["- none"])]  # fmt: skip
     lines += ["", "Published by Nav2 for Smac Hybrid-A* (not measured here; their hardware "
               "and maps): 2-20 ms per plan on 147k-cell maps with 72 headings; a 75 m path in "
               "144 ms; about 222 expansions per ms with full-footprint checks; about 40x faster "
@@ -293,6 +331,7 @@ def main() -> str:
     ou.setLogLevel(ou.LogLevel.LOG_ERROR)
     ou.RNG.setSeed(1)  # once, before OMPL draws anything
     t_all = time.perf_counter()
+    load0 = os.getloadavg()[0]
     warm_map = random_boxes(0.05, 99)
     small_warm = local_window(10, 99)
     car_fp = (CAR["length"], CAR["width"])
@@ -304,16 +343,18 @@ def main() -> str:
         c.footprint = car_fp
         c.warm(warm_map)
     suites = []
-    for frac in (0.10, 0.15, 0.20):
+    for frac in (0.10, 0.15, 0.20) if "boxes" in SUITES else ():
         maps = [random_boxes(frac, s) for s in SEEDS]
-        suites.append((f"boxes {frac:.0%} (10 maps)", maps, [(ours, 1), (ours_w1, 1), (pp, 1),
-                                                           (ompl, 1)], BUDGET, True))  # fmt: skip
+        suites.append((f"boxes {frac:.0%} ({len(maps)} maps)", maps,
+                       [(ours, 1), (ours_w1, 1), (pp, 1), (ompl, 1)], BUDGET, True))  # fmt: skip
     suites.append(("S-wall", [s_wall()], [(ours, 5), (ours_w1, 5), (pp, 1), (ompl, 3)],
                    BUDGET, True))  # fmt: skip
     suites.append(("corridor 4 m", [narrow_corridor(4.0)], [(ours, 5), (ours_w1, 5), (pp, 1),
                                                            (ompl, 3)], BUDGET, True))  # fmt: skip
     suites.append(("closed box (no path)", [dead_end_box()], [(ours, 5), (pp, 1), (ompl, 1)],
                    2.0, False))  # fmt: skip
+    keep = {"S-wall": "swall", "corridor 4 m": "corridor", "closed box (no path)": "closed"}
+    suites = [s for s in suites if keep.get(s[0], "boxes") in SUITES]
     scout = Ours(None, label="octopath Scout 2.0 skid-steer")
     scout.footprint = (0.93, 0.699)
     small = Ours(SMALL, label="octopath 1.2 x 0.8 m car")
@@ -323,14 +364,18 @@ def main() -> str:
     for c in (scout, small, pp_small):
         c.warm(small_warm)
     local = [local_window(25, s) for s in range(20)]
-    suites.append(("local 16 x 16 m @ 0.25 m (20 windows)", local,
-                   [(scout, 5), (small, 5), (pp_small, 1)], 0.5, True))  # fmt: skip
+    if "local" in SUITES:
+        suites.append(("local 16 x 16 m @ 0.25 m (20 windows)", local,
+                       [(scout, 5), (small, 5), (pp_small, 1)], 0.5, True))  # fmt: skip
 
     lines = [
         "| map | planner | success | median ms | p95 ms | median length m | "
-        "time vs pathplanning | length vs pathplanning | median expansions | expansions/ms |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "median CPU ms | CPU time vs pathplanning | length vs pathplanning | median expansions | "
+        "expansions/ms | expansions/CPU-ms |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    if not suites:
+        lines = []
     notes = []
     for title, maps, contenders, budget, expect in suites:
         results = []
@@ -342,9 +387,11 @@ def main() -> str:
             med = float(np.median(r["times"])) * 1e3
             p95 = float(np.percentile(r["times"], 95)) * 1e3
             ln = float(np.median(r["lengths"])) if len(r["lengths"]) else math.nan
+            cmed = float(np.median(r["cpu"])) * 1e3
             if base is not None and base["ok"] and r["ok"]:
-                pmed = float(np.median(base["times"])) * 1e3
-                t_ratio = f"{pmed / med:.1f}x faster" if med < pmed else f"{med / pmed:.1f}x slower"
+                pmed = float(np.median(base["cpu"])) * 1e3
+                t_ratio = (f"{pmed / cmed:.1f}x faster" if cmed < pmed
+                           else f"{cmed / pmed:.1f}x slower")  # fmt: skip
             else:
                 t_ratio = "—"
             if base is not None and len(base["lengths"]) and len(r["lengths"]):
@@ -355,14 +402,19 @@ def main() -> str:
             if r["failures"]:
                 what += " (" + ", ".join(f"{k}: {v}" for k, v in r["failures"].items()) + ")"
             lines.append(f"| {title} | {c.name} | {r['ok']}/{r['n']} {what} | {med:.1f} | "
-                         f"{p95:.1f} | {ln:.1f} | {t_ratio} | {l_ratio} | "
+                         f"{p95:.1f} | {ln:.1f} | {cmed:.1f} | {t_ratio} | {l_ratio} | "
                          f"{expansion_cells(r)} |")  # fmt: skip
-    lines += ["", "### Nav2 planner-benchmark maps", "", *nav2_suite(), "", "### Set-up and budget",
-              "", *setup_rows()]  # fmt: skip
+    if "nav2" in SUITES:
+        lines += ["", "### Nav2 planner-benchmark maps", "", *nav2_suite()]
+    if "setup" in SUITES:
+        lines += ["", "### Set-up and budget", "", *setup_rows()]
     if ompl.simplify_s:
         notes.append(f"OMPL simplifySolution (not in its times): median "
                      f"{np.median(ompl.simplify_s) * 1e3:.0f} ms per solved query")  # fmt: skip
-    notes.append(f"whole benchmark: {time.perf_counter() - t_all:.0f} s")
+    notes.append(f"whole benchmark: {time.perf_counter() - t_all:.0f} s; load average (1 min) "
+                 f"{load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on "
+                 f"{os.cpu_count()} logical CPUs; suites: {', '.join(sorted(SUITES))}, "
+                 f"{len(SEEDS)} seeds")  # fmt: skip
     return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes)
 
 

@@ -29,9 +29,11 @@ pub(super) struct Node {
 }
 
 #[derive(Clone, Copy, PartialEq)]
+/// An open-list entry, 16 bytes (the heap is the search's largest array): `f`, then the
+/// heuristic in single precision for ties (nearer the goal first), then the node.
 pub(super) struct QItem {
     pub(super) f: f64,
-    pub(super) h: f64,
+    pub(super) h: f32,
     pub(super) node: u32,
 }
 impl Eq for QItem {}
@@ -228,7 +230,7 @@ impl<'a> Search<'a> {
         };
         self.open.push(QItem {
             f: h0,
-            h: h0,
+            h: h0 as f32,
             node: 0,
         });
         let mut since_shot = usize::MAX / 2;
@@ -258,7 +260,7 @@ impl<'a> Search<'a> {
                 return Ok(self.reconstruct(ni, None));
             }
             // analytic expansion
-            let h_raw = item.h / self.cfg.heuristic_weight;
+            let h_raw = f64::from(item.h) / self.cfg.heuristic_weight;
             let interval = 1 + (h_raw / self.cfg.analytic_scale).floor() as usize;
             since_shot += 1;
             if since_shot >= interval {
@@ -415,7 +417,7 @@ impl<'a> Search<'a> {
                 self.bins.set(key, Slot::open(idx, g));
                 self.open.push(QItem {
                     f: g + h,
-                    h,
+                    h: h as f32,
                     node: idx,
                 });
                 break;
