@@ -4,7 +4,6 @@
 /// Analytic candidates (cheapest first) collision-checked per shot.
 const SHOTS_PER_EXPANSION: usize = 3;
 
-use super::primitives::to_frame;
 use super::search::{Node, Search};
 use crate::curves::{advance, CurvePath, Dubins, ReedsShepp, Steer};
 use crate::lut::{CurveKind, LengthTable};
@@ -55,10 +54,14 @@ impl Search<'_> {
     /// enough to go round the obstacles (`lower`: the node's 2-D obstacle distance), if any.
     pub(super) fn analytic_shot(&self, node: &Node, lower: f64) -> Option<CurvePath> {
         let p = node.pose;
-        // the shortest candidate is the table's length: every one cuts through an obstacle
-        let shortest = LengthTable::get(self.curve).length(to_frame(p, self.goal), self.radius);
-        if !self.may_be_free(0.95 * shortest, lower) {
-            return None;
+        // the shortest candidate is about the table's length (Reeds-Shepp lengths are
+        // continuous, so interpolating them is close; Dubins lengths jump): if that cannot be
+        // free, none can
+        if self.curve == CurveKind::ReedsShepp {
+            let shortest = LengthTable::get(self.curve).length(self.in_goal_frame(p), self.radius);
+            if !self.may_be_free(0.95 * shortest, lower) {
+                return None;
+            }
         }
         let mut cands: Vec<(f64, CurvePath)> = match self.curve {
             CurveKind::ReedsShepp => ReedsShepp::new(self.radius)

@@ -37,14 +37,6 @@ pub(super) fn compose_sc(p: [f64; 3], (s, c): (f64, f64), d: [f64; 3]) -> [f64; 
     ]
 }
 
-/// The goal-frame pose of `p`.
-#[inline]
-pub(super) fn to_frame(p: [f64; 3], frame: [f64; 3]) -> [f64; 3] {
-    let (s, c) = frame[2].sin_cos();
-    let (dx, dy) = (p[0] - frame[0], p[1] - frame[1]);
-    [c * dx + s * dy, -s * dx + c * dy, p[2] - frame[2]]
-}
-
 /// Lengths of each motion's primitives relative to the nominal step, shortest first: longer
 /// ones are used where the nominal one ends in its own bin, shorter ones where it collides.
 const LENGTH_SCALES: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];

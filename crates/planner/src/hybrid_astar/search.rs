@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 use std::time::Instant;
 
 use super::bins::{BinTable, Slot};
-use super::primitives::{compose_sc, primitive_set, to_frame, Primitive, Spacing};
+use super::primitives::{compose_sc, primitive_set, Primitive, Spacing};
 use super::{HybridAStarConfig, NoPath, NoPathReason, PlanResult, SearchStats};
 use crate::collision::CollisionChecker;
 use crate::heuristic::{DeadlinePassed, ObstacleHeuristic};
@@ -62,6 +62,8 @@ pub(super) struct Search<'a> {
     pub(super) heur: &'a mut ObstacleHeuristic,
     pub(super) start: [f64; 3],
     pub(super) goal: [f64; 3],
+    /// `(sin, cos)` of the goal's heading.
+    goal_sc: (f64, f64),
     pub(super) t0: Instant,
     pub(super) deadline: Option<Instant>,
     pub(super) prims: Vec<Primitive>,
@@ -124,6 +126,7 @@ impl<'a> Search<'a> {
             heur,
             start,
             goal,
+            goal_sc: goal[2].sin_cos(),
             t0,
             deadline: t0.checked_add(cfg.time_budget),
             prims,
@@ -183,9 +186,17 @@ impl<'a> Search<'a> {
         let hn = if self.nh_euclid_only {
             ((p[0] - self.goal[0]).powi(2) + (p[1] - self.goal[1]).powi(2)).sqrt()
         } else {
-            LengthTable::get(self.curve).length(to_frame(p, self.goal), self.radius)
+            LengthTable::get(self.curve).length(self.in_goal_frame(p), self.radius)
         };
         Ok(self.cfg.heuristic_weight * h2.max(hn))
+    }
+
+    /// `p` in the goal's frame.
+    #[inline]
+    pub(super) fn in_goal_frame(&self, p: [f64; 3]) -> [f64; 3] {
+        let (s, c) = self.goal_sc;
+        let (dx, dy) = (p[0] - self.goal[0], p[1] - self.goal[1]);
+        [c * dx + s * dy, -s * dx + c * dy, p[2] - self.goal[2]]
     }
 
     fn no_path(&mut self, reason: NoPathReason) -> PlanResult {
