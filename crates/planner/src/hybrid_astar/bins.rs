@@ -9,16 +9,17 @@
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-/// Most bins held densely (8 bytes each: 64 MiB at most, mostly untouched).
-pub(super) const DENSE_LIMIT: u64 = 1 << 23;
+/// Most bins held densely (16 bytes each: 64 MiB at most, mostly untouched).
+pub(super) const DENSE_LIMIT: u64 = 1 << 22;
 
 /// A bin's holder: node index and its cost from the start.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Slot {
     /// Node index + 1 (0: empty), with [`CLOSED`] set once expanded.
     tag: u32,
-    /// The holder's cost, in single precision (only used to reject costlier duplicates).
-    g: f32,
+    /// The holder's cost (full precision: rounding it changes which duplicates win, and with
+    /// them the search's order).
+    g: f64,
 }
 
 const CLOSED: u32 = 1 << 31;
@@ -26,10 +27,7 @@ const CLOSED: u32 = 1 << 31;
 impl Slot {
     /// The slot of node `node` at cost `g`, open.
     pub(super) fn open(node: u32, g: f64) -> Self {
-        Self {
-            tag: node + 1,
-            g: g as f32,
-        }
+        Self { tag: node + 1, g }
     }
 
     /// The holder's node index, if any.
@@ -52,7 +50,7 @@ impl Slot {
 
     /// The holder's cost.
     pub(super) fn g(&self) -> f64 {
-        f64::from(self.g)
+        self.g
     }
 }
 
