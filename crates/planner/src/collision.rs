@@ -765,31 +765,41 @@ mod tests {
 
     #[test]
     fn staged_test_equals_brute_force() {
-        let cfg = CollisionConfig {
-            footprint: Footprint {
-                length: 0.9,
-                width: 0.5,
-                center_offset: [0.2, 0.05],
-            },
-            safety_margin: 0.03,
-            ..CollisionConfig::default()
-        };
-        let obstacles: Vec<(usize, usize)> =
-            (0..60).map(|i| ((i * 17) % 40, (i * 29) % 40)).collect();
-        let ch = checker(&obstacles, cfg);
-        let mut rng = crate::rng::Rng::new(3);
-        let mut n_coll = 0;
-        for _ in 0..20000 {
-            let (x, y, th) = (
-                rng.range(-0.5, 4.5),
-                rng.range(-0.5, 4.5),
-                rng.range(-7.0, 7.0),
-            );
-            let a = ch.collides(x, y, th);
-            assert_eq!(a, brute(&ch, x, y, th), "{x} {y} {th}");
-            n_coll += usize::from(a);
+        // a short robot (two covering discs) among sparse cells, and a car-like one (four
+        // discs, rotating about its rear) among dense ones
+        let cases = [
+            ([0.9, 0.5, 0.2, 0.05, 0.03], 60usize),
+            ([1.2, 0.3, 0.4, 0.0, 0.0], 25usize),
+        ];
+        for ([length, width, cx, cy, margin], count) in cases {
+            let cfg = CollisionConfig {
+                footprint: Footprint {
+                    length,
+                    width,
+                    center_offset: [cx, cy],
+                },
+                safety_margin: margin,
+                ..CollisionConfig::default()
+            };
+            let obstacles: Vec<(usize, usize)> = (0..count)
+                .map(|i| ((i * 17 + i / 40) % 40, (i * 29) % 40))
+                .collect();
+            let ch = checker(&obstacles, cfg);
+            assert!(ch.discs.count >= 2);
+            let mut rng = crate::rng::Rng::new(3);
+            let mut n_coll = 0;
+            for _ in 0..20000 {
+                let (x, y, th) = (
+                    rng.range(-0.5, 4.5),
+                    rng.range(-0.5, 4.5),
+                    rng.range(-7.0, 7.0),
+                );
+                let a = ch.collides(x, y, th);
+                assert_eq!(a, brute(&ch, x, y, th), "{x} {y} {th}");
+                n_coll += usize::from(a);
+            }
+            assert!(n_coll > 1000 && n_coll < 19000, "{n_coll}");
         }
-        assert!(n_coll > 1000 && n_coll < 19000);
     }
 
     /// Brute force: every lattice point within `max_distance`, sorted by distance.

@@ -135,8 +135,8 @@ pub struct HybridAStarConfig {
     pub goal_tolerance_xy: f64,
     /// Heading tolerance (rad) for accepting a search node as the goal.
     pub goal_tolerance_theta: f64,
-    /// Spacing (m) of the output poses (primitives are also collision-checked at
-    /// `min(output_step, resolution/2)`).
+    /// Spacing (m) of the output poses; it also sets the motion checks' spacing and sweep
+    /// margin ([`HybridAStar::check_spacing`], [`HybridAStar::sweep_margin`]).
     pub output_step: f64,
     /// Shortest reversing segment (m) a path may hold, in the search and in the analytic
     /// shots; dropped only when no path keeps it. Default the footprint length; 0 turns it off.
