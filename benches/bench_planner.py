@@ -287,7 +287,8 @@ def nav2_suite() -> list[str]:
             verdict = (f"OMPL finds a path in {took:.1f} s: **ours misses it**" if r["ok"]
                        else f"OMPL finds none in {NAV2_LONG:g} s")  # fmt: skip
             if results[2]["found"][i]:
-                verdict += "; `pathplanning` found one in 1 s: **ours misses it**"
+                verdict += ("; `pathplanning` found one in 1 s, to within its 0.5 m goal "
+                            "tolerance: **ours may miss it**")  # fmt: skip
             unsolved.append(f"- {frac:.0%} pair {i} (start {np.round(m.start, 2).tolist()}, goal "
                             f"{np.round(m.goal, 2).tolist()}): ours (w=1.5) "
                             f"{results[0]['why'].get(i)}; {verdict}")  # fmt: skip

@@ -450,7 +450,7 @@ class HybridAStar:
         turn_in_place_cost: float = 0.5,
         heuristic_weight: float = 1.5,
         analytic_scale: float = 5.0,
-        max_expansions: int = 200000,
+        max_expansions: int = 1000000,
         time_budget: float = 2.0,
         goal_tolerance_xy: float = 0.1,
         goal_tolerance_theta: float = ...,

@@ -1,16 +1,19 @@
 //! Which node holds each search bin, at what cost, and whether it has been expanded.
 //!
 //! The search looks a bin up for every successor it makes, so this is its hottest memory
-//! access. Up to [`DENSE_LIMIT`] bins the table is one zero-initialised slot per bin, indexed
-//! by the bin key (cells row-major, headings innermost): successors of one node land in nearby
-//! slots, and untouched pages are never written. Larger bin spaces (fine refinement levels on
-//! big grids) fall back to a hash map.
+//! access. Up to [`DENSE_LIMIT`] bins the table is one slot per bin, indexed by the bin key
+//! (cells row-major, headings innermost), so successors of one node land in nearby slots; its
+//! pages of [`PAGE`] slots are allocated when first written, so a short search on a big grid
+//! pays only for what it touches. Larger bin spaces fall back to a hash map.
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-/// Most bins held densely (16 bytes each: 64 MiB at most, mostly untouched).
-pub(super) const DENSE_LIMIT: u64 = 1 << 22;
+/// Most bins held densely (a page pointer per [`PAGE`] bins: 1 MiB of pointers at most).
+pub(super) const DENSE_LIMIT: u64 = 1 << 27;
+
+/// Slots per page of the dense table (16 bytes each: 16 KiB).
+pub(super) const PAGE: usize = 1 << 10;
 
 /// A bin's holder: node index and its cost from the start.
 #[derive(Debug, Clone, Copy, Default)]
@@ -72,8 +75,8 @@ impl Hasher for FxHasher {
 
 /// Bin key → [`Slot`].
 pub(super) enum BinTable {
-    /// One slot per bin.
-    Dense(Vec<Slot>),
+    /// One slot per bin, in pages allocated on first write.
+    Dense(Vec<Option<Box<[Slot]>>>),
     /// Slots of the bins touched so far.
     Sparse(HashMap<u64, Slot, BuildHasherDefault<FxHasher>>),
 }
@@ -82,7 +85,7 @@ impl BinTable {
     /// A table for keys `0..bins`.
     pub(super) fn new(bins: u64) -> Self {
         if bins <= DENSE_LIMIT {
-            BinTable::Dense(vec![Slot::default(); bins as usize])
+            BinTable::Dense(vec![None; (bins as usize).div_ceil(PAGE)])
         } else {
             BinTable::Sparse(HashMap::default())
         }
@@ -92,7 +95,13 @@ impl BinTable {
     #[inline]
     pub(super) fn get(&self, key: u64) -> Slot {
         match self {
-            BinTable::Dense(v) => v.get(key as usize).copied().unwrap_or_default(),
+            BinTable::Dense(pages) => {
+                let (page, i) = (key as usize / PAGE, key as usize % PAGE);
+                match pages.get(page) {
+                    Some(Some(p)) => p[i],
+                    _ => Slot::default(),
+                }
+            }
             BinTable::Sparse(m) => m.get(&key).copied().unwrap_or_default(),
         }
     }
@@ -101,9 +110,11 @@ impl BinTable {
     #[inline]
     pub(super) fn set(&mut self, key: u64, slot: Slot) {
         match self {
-            BinTable::Dense(v) => {
-                if let Some(s) = v.get_mut(key as usize) {
-                    *s = slot;
+            BinTable::Dense(pages) => {
+                let (page, i) = (key as usize / PAGE, key as usize % PAGE);
+                if let Some(p) = pages.get_mut(page) {
+                    p.get_or_insert_with(|| vec![Slot::default(); PAGE].into_boxed_slice())[i] =
+                        slot;
                 }
             }
             BinTable::Sparse(m) => {

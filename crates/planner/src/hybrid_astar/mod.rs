@@ -127,7 +127,8 @@ pub struct HybridAStarConfig {
     /// Distance scale (m) of the analytic expansion: a shot is tried every
     /// `1 + ⌊h / analytic_scale⌋` expansions, so every expansion near the goal.
     pub analytic_scale: f64,
-    /// Expansion limit.
+    /// Expansion limit (default 10⁶, a memory bound of about 200 MB of nodes and open list;
+    /// the time budget is usually what ends a search).
     pub max_expansions: usize,
     /// Wall-clock limit.
     pub time_budget: Duration,
@@ -180,7 +181,7 @@ impl HybridAStarConfig {
             costs: CostWeights::default(),
             heuristic_weight: 1.5,
             analytic_scale: 5.0,
-            max_expansions: 200_000,
+            max_expansions: 1_000_000,
             time_budget: Duration::from_secs(2),
             goal_tolerance_xy: 0.1,
             goal_tolerance_theta: 5f64.to_radians(),

@@ -214,7 +214,7 @@ impl PyHybridAStar {
         step_length = 0.0, turn_in_place_step = 15f64.to_radians(), reverse_cost = 2.0,
         direction_switch_cost = 3.0, steering_cost = 0.1, steering_change_cost = 0.2,
         turn_in_place_cost = 0.5, heuristic_weight = 1.5, analytic_scale = 5.0,
-        max_expansions = 200_000, time_budget = 2.0, goal_tolerance_xy = 0.1,
+        max_expansions = 1_000_000, time_budget = 2.0, goal_tolerance_xy = 0.1,
         goal_tolerance_theta = 5f64.to_radians(), output_step = 0.1,
         unknown_is_occupied = true, outside_is_occupied = true, occupied_threshold = 0.5,
         min_reverse_length = None, refinements = 2))]
