@@ -129,6 +129,36 @@ def test_simulated_scans_round_trip_as_range_images(tmp_path: Path):
 
 
 @needs_calibration
+def test_handed_over_units_are_checked_not_trusted(tmp_path: Path):
+    """The simulator's per-point 4 mm units are the points' ranges; the writer stores the
+    same chunk with them as without, and a frame whose units do not match its points is
+    still stored exactly (as points)."""
+    sim = op.Simulator("indoor", default_calibration(), duration=0.2, parallel=False)
+    f = sim.episode(2).next_frame()
+    pts, units = f["points"], f["units"]
+    assert units is not None and units.dtype == np.uint16 and len(units) == len(pts) > 0
+    np.testing.assert_allclose(np.linalg.norm(pts.astype(np.float64), axis=1) / 0.004, units,
+                               rtol=0, atol=0.01)  # fmt: skip
+    codec = LidarModel.from_calibration(default_calibration(), 0.2).codec
+    ring = f["ring"].astype(np.uint16)
+    derived = codec.encode_chunk(pts, ring, f["column"])
+    assert derived is not None and codec.encode_chunk(pts, ring, f["column"], None, True,
+                                                      units) == derived  # fmt: skip
+    wrong = units.copy()
+    wrong[len(wrong) // 2] += 1
+    assert codec.encode_chunk(pts, ring, f["column"], None, True, wrong) is None
+    w = RecordingWriter(tmp_path / "r", source="test", lidar=LidarModel.from_calibration(
+        default_calibration(), 0.2))  # fmt: skip
+    w.add_scan(Scan(f["t"], f["estimate"][:3], pts, ring=ring, column=f["column"], units=wrong))
+    w.finish({k: np.zeros(2) for k in ("t", "x", "y", "yaw", "v", "omega")}, np.zeros((2, 2)))
+    rec = Recording(tmp_path / "r")
+    assert layout_counts(rec) == {"image": 0, "points": 1}
+    np.testing.assert_array_equal(rec.scan(0).points.view(np.uint32), pts.view(np.uint32))
+    with pytest.raises(ValueError, match="column"):
+        codec.encode_chunk(pts, ring, None, None, True, units)
+
+
+@needs_calibration
 def test_rust_chunks_are_the_documented_layout(tmp_path: Path):
     """The Rust chunk writer and reader agree with the NumPy statement of the layout in
     ``frame_store`` (planes, zstd, CRC-32 as zlib computes it), with and without intensity,

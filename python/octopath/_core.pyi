@@ -336,6 +336,7 @@ class RangeCodec:
         column: npt.NDArray[np.uint16] | None = None,
         intensity: npt.NDArray[np.uint8] | None = None,
         compress: bool = True,
+        units: npt.NDArray[np.uint16] | None = None,
     ) -> tuple[bytes, int, int, int, int] | None: ...
     def decode_chunk(
         self,
@@ -798,6 +799,7 @@ class _Frame(TypedDict):
     points: _F32
     ring: npt.NDArray[np.uint8]
     column: npt.NDArray[np.uint16]
+    units: npt.NDArray[np.uint16] | None
     time: _FloatArray
     pose_true: _FloatArray
     estimate: _FloatArray
@@ -809,6 +811,7 @@ class _ReplayScan(TypedDict):
     points: _F32
     ring: npt.NDArray[np.uint8]
     column: npt.NDArray[np.uint16]
+    units: npt.NDArray[np.uint16] | None
     time: _FloatArray
 
 @final

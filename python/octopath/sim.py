@@ -90,7 +90,7 @@ def record_episode(
                 t=f["t"], pose=est[:3], points=f["points"], ring=f["ring"].astype(np.uint16),
                 true_pose=f["pose_true"], wheel_speeds=(float(f["wheels"][0]),
                                                         float(f["wheels"][1])),
-                gyro=f["gyro"], column=f["column"],
+                gyro=f["gyro"], column=f["column"], units=f["units"],
             ))  # fmt: skip
             frames += 1
             points += len(f["points"])

@@ -294,6 +294,48 @@ impl RangeCodec {
         same.then_some(image)
     }
 
+    /// The grid image of points whose cells are known: each return's `ring`, `column` and
+    /// range in 4 mm `units`, as the simulator hands them over. Nothing is re-derived from the
+    /// points (no projection, no rounding); each point is only checked to be bit for bit the
+    /// one its cell decodes to, and cells to come in decoding order, so the image is exactly
+    /// the one [`RangeCodec::encode`] makes. `None` when any check fails, for firing codecs
+    /// and for arrays of unequal lengths.
+    pub fn encode_units(
+        &self,
+        xyz: &[[f32; 3]],
+        ring: &[u16],
+        column: &[u16],
+        units: &[u16],
+    ) -> Option<RangeImage> {
+        let ColumnModel::Grid { columns, .. } = self.model else {
+            return None;
+        };
+        let n = xyz.len();
+        if ring.len() != n || column.len() != n || units.len() != n {
+            return None;
+        }
+        let mut range = vec![0u16; columns * LASER_COUNT];
+        let mut last: Option<(usize, usize)> = None;
+        for (((p, &l), &k), &u) in xyz.iter().zip(ring).zip(column).zip(units) {
+            let (l, k) = (usize::from(l), usize::from(k));
+            if l >= LASER_COUNT || k >= columns || u == 0 || last.is_some_and(|prev| prev >= (k, l))
+            {
+                return None;
+            }
+            last = Some((k, l));
+            let back = grid_point(&self.dirs[k * LASER_COUNT + l], u);
+            if back.iter().zip(p).any(|(a, b)| a.to_bits() != b.to_bits()) {
+                return None;
+            }
+            range[l * columns + k] = u;
+        }
+        Some(RangeImage {
+            columns,
+            range,
+            azimuth: Vec::new(),
+        })
+    }
+
     /// A grid image, checked point by point as it is built: each point must be exactly the
     /// one its cell decodes to, and cells must come in decoding order (strictly increasing
     /// column, then ring), so decoding the image gives back the same points in the same order.
@@ -482,6 +524,36 @@ mod tests {
         let b = codec.grid_point(3, 2, 1000);
         assert!(codec.encode(&[a, b], &[4, 2], Some(&[3, 3])).is_none());
         assert!(codec.encode(&[a], &[40], Some(&[3])).is_none());
+    }
+
+    #[test]
+    fn handed_over_units_give_the_encoded_image_or_none() {
+        let codec = RangeCodec::grid(calibration(), 2.0).expect("valid step");
+        let (mut xyz, mut ring, mut col, mut units) = (Vec::new(), Vec::new(), Vec::new(), vec![]);
+        for k in (0..180usize).step_by(3) {
+            for l in (0..LASER_COUNT).step_by(2) {
+                let u = (400 + k * 29 + l * 13) as u16;
+                xyz.push(codec.grid_point(k, l, u));
+                ring.push(l as u16);
+                col.push(k as u16);
+                units.push(u);
+            }
+        }
+        let image = codec.encode_units(&xyz, &ring, &col, &units);
+        assert_eq!(image, codec.encode(&xyz, &ring, Some(&col)));
+        assert!(image.is_some());
+        // A unit that does not give the point back, a zero, a wrong column, short arrays.
+        for (i, v) in [(5, units[5] + 1), (7, 0)] {
+            let mut bad = units.clone();
+            bad[i] = v;
+            assert!(codec.encode_units(&xyz, &ring, &col, &bad).is_none());
+        }
+        let mut bad_col = col.clone();
+        bad_col[3] += 1;
+        assert!(codec.encode_units(&xyz, &ring, &bad_col, &units).is_none());
+        assert!(codec.encode_units(&xyz, &ring, &col, &units[1..]).is_none());
+        let firing = RangeCodec::firing(calibration());
+        assert!(firing.encode_units(&xyz, &ring, &col, &units).is_none());
     }
 
     #[test]

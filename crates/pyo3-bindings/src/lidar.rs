@@ -519,8 +519,11 @@ impl PyRangeCodec {
     /// float32 with their rings (and grid columns where known, and `intensity` uint8 per
     /// point): `(data, columns, codec, raw_bytes, crc32)`, or `None` when the points are not
     /// exactly a range image of this codec (then keep the points). zstd level 1 when
-    /// `compress` and smaller.
-    #[pyo3(signature = (points, ring, column = None, intensity = None, compress = true))]
+    /// `compress` and smaller. With `units` (uint16 per point: each range in 4 mm units, as
+    /// the simulator hands them over, `column` then needed) the cells are taken from them and
+    /// only checked against the points: the same image, without deriving it.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (points, ring, column = None, intensity = None, compress = true, units = None))]
     fn encode_chunk<'py>(
         &self,
         py: Python<'py>,
@@ -529,6 +532,7 @@ impl PyRangeCodec {
         column: Option<PyReadonlyArrayDyn<'py, u16>>,
         intensity: Option<PyReadonlyArrayDyn<'py, u8>>,
         compress: bool,
+        units: Option<PyReadonlyArrayDyn<'py, u16>>,
     ) -> PyResult<Option<ChunkTuple<'py>>> {
         let points = points_f32(points, "points")?;
         let xyz = as_points(&points)?;
@@ -544,18 +548,26 @@ impl PyRangeCodec {
                     .map_err(|_| value_error("`intensity` must be a C-contiguous uint8 array"))
             })
             .transpose()?;
+        let units = units.as_ref().map(|u| u16_slice(u, "units")).transpose()?;
         let n = xyz.len();
         if ring.len() != n
             || column.is_some_and(|c| c.len() != n)
             || intensity.is_some_and(|i| i.len() != n)
+            || units.is_some_and(|u| u.len() != n)
         {
             return Err(value_error(
-                "`ring`, `column` and `intensity` need one value per point",
+                "`ring`, `column`, `intensity` and `units` need one value per point",
             ));
+        }
+        if units.is_some() && column.is_none() {
+            return Err(value_error("`units` need the points' `column`"));
         }
         let codec = &self.codec;
         let stored = py.detach(|| {
-            let image = codec.encode(xyz, ring, column)?;
+            let image = match (units, column) {
+                (Some(u), Some(c)) => codec.encode_units(xyz, ring, c, u)?,
+                _ => codec.encode(xyz, ring, column)?,
+            };
             let plane = match intensity {
                 Some(i) => chunk::intensity_plane(&image.range, image.columns, i)?,
                 None => Vec::new(),

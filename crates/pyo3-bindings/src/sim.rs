@@ -312,6 +312,15 @@ fn pose3(p: &Pose2) -> Vec<f64> {
     vec![p.x, p.y, p.theta]
 }
 
+/// A scan's ranges in 4 mm units (uint16 per point), or `None` where the simulator does not
+/// hand them over (another range unit).
+fn units_array(py: Python<'_>, units: Vec<u16>, n: usize) -> PyResult<Option<Bound<'_, PyAny>>> {
+    if units.len() != n {
+        return Ok(None);
+    }
+    Ok(Some(into_numpy(py, units, vec![n])?.into_any()))
+}
+
 fn frame_dict(py: Python<'_>, f: Frame) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("index", f.index)?;
@@ -324,6 +333,7 @@ fn frame_dict(py: Python<'_>, f: Frame) -> PyResult<Bound<'_, PyDict>> {
     )?;
     d.set_item("ring", into_numpy(py, scan.ring, vec![n])?)?;
     d.set_item("column", into_numpy(py, scan.column, vec![n])?)?;
+    d.set_item("units", units_array(py, scan.units, n)?)?;
     d.set_item("time", into_numpy(py, scan.time, vec![n])?)?;
     d.set_item("pose_true", into_numpy(py, pose3(&f.pose), vec![3])?)?;
     d.set_item("estimate", into_numpy(py, f.estimate.to_vec(), vec![5])?)?;
@@ -454,7 +464,8 @@ impl PyEpisode {
     /// Record mode: lets the expert drive until the next LiDAR frame is complete and returns
     /// it, or None once the episode is over. Keys: `index`, `t` (revolution start, s),
     /// `points` `(N, 3)` float32 (sensor frame, m), `ring` uint8 (laser 0..39), `column`
-    /// uint16, `time` float64 (s, per point), `pose_true` `(3,)` world x, y, yaw,
+    /// uint16, `units` uint16 (ranges in 4 mm units, or None with another range unit),
+    /// `time` float64 (s, per point), `pose_true` `(3,)` world x, y, yaw,
     /// `estimate` `(5,)` EKF x, y, θ, v, ω, `wheels` `(2,)` encoder ω_l, ω_r (rad/s),
     /// `gyro` (rad/s), `scan_seed`. Poses and readings are those at `t`.
     fn next_frame<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
@@ -711,6 +722,7 @@ impl PyEpisode {
         )?;
         d.set_item("ring", into_numpy(py, scan.ring, vec![n])?)?;
         d.set_item("column", into_numpy(py, scan.column, vec![n])?)?;
+        d.set_item("units", units_array(py, scan.units, n)?)?;
         d.set_item("time", into_numpy(py, scan.time, vec![n])?)?;
         Ok(d)
     }

@@ -161,6 +161,10 @@ pub struct Scan {
     pub ring: Vec<u8>,
     /// Column (azimuth step) index.
     pub column: Vec<u16>,
+    /// Range of each return in the Pandar40P's 4 mm units ([`RANGE_UNIT_M`]), the cell of a
+    /// range image a recording stores; empty unless `range_unit` is that unit and
+    /// `max_range` fits 16 bits of it. Handed over so that a writer need not re-derive it.
+    pub units: Vec<u16>,
     /// Firing time of each return (s).
     pub time: Vec<f64>,
 }
@@ -173,6 +177,7 @@ impl Scan {
             points: Vec::with_capacity(capacity),
             ring: Vec::with_capacity(capacity),
             column: Vec::with_capacity(capacity),
+            units: Vec::with_capacity(capacity),
             time: Vec::with_capacity(capacity),
         }
     }
@@ -422,6 +427,10 @@ impl Lidar {
         // A tilted sensor's beams leave their column's azimuth: no angular culling then.
         let tilted = self.config.mount.rpy[0] != 0.0 || self.config.mount.rpy[1] != 0.0;
         let noisy = self.config.range_noise > 0.0 || self.config.dropout > 0.0;
+        let unit = self.config.range_unit;
+        // Kept ranges are at most `max_range`, so their units fit 16 bits when it does.
+        let hand_over =
+            unit == RANGE_UNIT_M && round_half_away(self.config.max_range / unit) <= 65535.0;
 
         let column = |k: usize, out: &mut Scan| {
             let tk = t0 + k as f64 * period / n as f64;
@@ -510,9 +519,12 @@ impl Lidar {
                 }
                 // The sensor's resolution: a whole number of units (4 mm, as a Pandar40P
                 // reports it, so that a recording stores the scan as a lossless range image).
-                let unit = self.config.range_unit;
                 let range = if unit > 0.0 {
-                    round_half_away(range / unit) * unit
+                    let u = round_half_away(range / unit);
+                    if hand_over {
+                        out.units.push(u as u16);
+                    }
+                    u * unit
                 } else {
                     range
                 };
@@ -553,6 +565,7 @@ impl Lidar {
             scan.points.extend_from_slice(&ch.points);
             scan.ring.extend_from_slice(&ch.ring);
             scan.column.extend_from_slice(&ch.column);
+            scan.units.extend_from_slice(&ch.units);
             scan.time.extend_from_slice(&ch.time);
         }
         scan

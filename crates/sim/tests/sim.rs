@@ -208,6 +208,42 @@ fn beam_directions_equal_the_calibration() {
     assert!(lidar.beam_direction(1800, 0).is_none());
 }
 
+#[test]
+fn handed_over_units_are_the_points_ranges() {
+    let cal = calibration();
+    let scene = empty_scene(Some(3.0));
+    let pose = Pose2::new(-3.0, 1.0, 2.0);
+    let lidar = Lidar::new(LidarConfig::pandar40p(cal.clone())).unwrap();
+    let scan = lidar.scan(&scene, &pose, 0.0, 4);
+    assert_eq!(scan.units.len(), scan.len());
+    for (((p, &l), &k), &u) in scan
+        .points
+        .iter()
+        .zip(&scan.ring)
+        .zip(&scan.column)
+        .zip(&scan.units)
+    {
+        // The cell a recording stores rebuilds the point to the bit.
+        let d = lidar.beam_direction(k as usize, l as usize).unwrap();
+        let r = f64::from(u) * octopath_lidar::RANGE_UNIT_M;
+        let back = [(r * d[0]) as f32, (r * d[1]) as f32, (r * d[2]) as f32];
+        assert_eq!(back.map(f32::to_bits), p.map(f32::to_bits));
+    }
+    // Exact ranges, or ranges too long for 16 bits of 4 mm: nothing handed over.
+    assert!(Lidar::new(exact_lidar(cal.clone()))
+        .unwrap()
+        .scan(&scene, &pose, 0.0, 4)
+        .units
+        .is_empty());
+    let mut far = LidarConfig::pandar40p(cal);
+    far.max_range = 300.0;
+    assert!(Lidar::new(far)
+        .unwrap()
+        .scan(&scene, &pose, 0.0, 4)
+        .units
+        .is_empty());
+}
+
 fn hash_scan(h: &mut DefaultHasher, s: &octopath_sim::Scan) {
     s.t0.to_bits().hash(h);
     for p in &s.points {

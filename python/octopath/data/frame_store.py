@@ -88,10 +88,12 @@ def image_chunk(rng: np.ndarray, azimuth: np.ndarray, intensity: np.ndarray | No
 
 def encoded_image_chunk(codec: Any, points: np.ndarray, ring: np.ndarray,
                         column: np.ndarray | None, intensity: np.ndarray | None,
-                        compress: bool) -> Chunk | None:  # fmt: skip
+                        compress: bool,
+                        units: np.ndarray | None = None) -> Chunk | None:  # fmt: skip
     """The chunk of a scan that is exactly a range image of ``codec`` (a
-    :class:`octopath.RangeCodec`), made in Rust; ``None`` when it is not one."""
-    out = codec.encode_chunk(points, ring, column, intensity, compress)
+    :class:`octopath.RangeCodec`), made in Rust; ``None`` when it is not one. ``units`` (the
+    ranges in 4 mm units, with ``column``) are checked cells, not derived ones."""
+    out = codec.encode_chunk(points, ring, column, intensity, compress, units)
     if out is None:
         return None
     data, columns, kind, raw_bytes, crc = out

@@ -85,6 +85,10 @@ class Scan:
     column: np.ndarray | None = None
     """Writing only, optional: each point's range-image column where the sensor model knows
     it (the simulator does); it saves finding columns from the points' azimuths."""
+    units: np.ndarray | None = None
+    """Writing only, optional, with ``column``: each point's range in 4 mm units where the
+    sensor model knows it (the simulator does); the writer then only checks that the points
+    are those cells instead of deriving them."""
 
 
 @dataclass(frozen=True)
@@ -211,8 +215,10 @@ class RecordingWriter:
             return None
         ring = np.ascontiguousarray(scan.ring, np.uint16)
         col = None if scan.column is None else np.ascontiguousarray(scan.column, np.uint16)
+        units = None if scan.units is None or col is None else np.ascontiguousarray(
+            scan.units, np.uint16)  # fmt: skip
         return frame_store.encoded_image_chunk(self.lidar.codec, pts, ring, col, inten,
-                                               self.compress)  # fmt: skip
+                                               self.compress, units)  # fmt: skip
 
     def add_scan(self, scan: Scan) -> None:
         """Appends a frame; times must increase, points must be finite ``(N, 3)``."""
@@ -228,7 +234,7 @@ class RecordingWriter:
             raise ValueError(f"scan pose must be 3 finite numbers, got {scan.pose}")
         n = len(pts)
         for name, a in (("intensity", scan.intensity), ("ring", scan.ring),
-                        ("column", scan.column)):  # fmt: skip
+                        ("column", scan.column), ("units", scan.units)):  # fmt: skip
             if a is not None and len(a) != n:
                 raise ValueError(f"scan {name} has {len(a)} values for {n} points")
         chunk = self._image(pts, scan)
