@@ -432,43 +432,26 @@ impl Lidar {
         let hand_over =
             unit == RANGE_UNIT_M && round_half_away(self.config.max_range / unit) <= 65535.0;
 
-        let column = |k: usize, out: &mut Scan| {
+        let column = |k: usize, out: &mut Scan, actors: &mut Vec<Shape>| {
             let tk = t0 + k as f64 * period / n as f64;
             let pose = if sweep { trajectory.pose_at(tk) } else { pose0 };
             let (o, s, c) = self.origin(pose);
             // World azimuth of the column's centre beam (REP yaw = −Hesai azimuth).
             let yaw = pose.theta + self.config.mount.rpy[2]
                 - (k as f64 * self.config.azimuth_step_deg + mid_off).to_radians();
-            let mut local: [Shape; 32] = [Shape::Cylinder(crate::geometry::Cylinder {
-                center: [0.0; 2],
-                radius: 0.0,
-                z_min: 0.0,
-                z_max: 0.0,
-            }); 32];
-            let mut n_local = 0;
-            let mut overflow: Vec<Shape> = Vec::new();
+            // The actors this column can hit, gathered into a buffer reused across columns.
+            actors.clear();
             for (j, &(i, az, half)) in culled.iter().enumerate() {
                 let diff = octopath_kinematics::integrate::wrap_angle(az - yaw).abs();
                 if tilted || diff <= half + spread + 0.02 {
-                    let sh = if sweep {
+                    actors.push(if sweep {
                         scene.actors[i].shape_at(tk)
                     } else {
                         frozen_shapes[j]
-                    };
-                    if n_local < local.len() {
-                        local[n_local] = sh;
-                        n_local += 1;
-                    } else {
-                        overflow.push(sh);
-                    }
+                    });
                 }
             }
-            let actors: &[Shape] = if overflow.is_empty() {
-                &local[..n_local]
-            } else {
-                overflow.extend_from_slice(&local[..n_local]);
-                &overflow
-            };
+            let actors: &[Shape] = actors;
             let mut rng = noisy.then(|| {
                 let mut r = ChaCha8Rng::seed_from_u64(seed);
                 r.set_stream(k as u64);
@@ -544,8 +527,9 @@ impl Lidar {
         if !self.config.parallel {
             // Straight into the scan's arrays.
             let mut scan = Scan::with_capacity(t0, n * LASER_COUNT);
+            let mut actors = Vec::with_capacity(culled.len());
             for k in 0..n {
-                column(k, &mut scan);
+                column(k, &mut scan, &mut actors);
             }
             return scan;
         }
@@ -553,8 +537,9 @@ impl Lidar {
             .into_par_iter()
             .map(|ci| {
                 let mut out = Scan::with_capacity(t0, chunk * LASER_COUNT);
+                let mut actors = Vec::with_capacity(culled.len());
                 for k in ci * chunk..((ci + 1) * chunk).min(n) {
-                    column(k, &mut out);
+                    column(k, &mut out, &mut actors);
                 }
                 out
             })
