@@ -1,7 +1,13 @@
 """Recordings, version 2 (range images, zstd chunks) against version 1 (float32 points.npy,
 intensity.npy, ring.npy), on the same simulated drives at full Pandar40P resolution (0.2 deg,
 10 Hz): size on disk, write and read speed, the dataset builder's time on each, and the
-simulator with recording writes on one thread (target >= 20x real time per family).
+simulator with recording writes on one thread (target >= 20x real time per family, CPU time
+of the process: the simulator runs serially, and CPU time is what a loaded machine distorts
+least).
+
+The simulator hands its 4 mm range units to the writer, which then only checks each point
+against its cell; the write table times that path against deriving the cells from the points
+(the units left out), on the same frames in the same run.
 
 Version 1 is written by the independent old-layout writer of ``octopath.testing.recordings_v1``.
 Best of ``REPEATS`` runs where timed (the machine is shared). The zstd level table compresses
@@ -41,6 +47,15 @@ def _best(fn) -> float:
         fn()
         walls.append(time.perf_counter() - t0)
     return min(walls)
+
+
+def _best_cpu(fn) -> float:
+    cpus = []
+    for _ in range(REPEATS):
+        t0 = time.process_time()
+        fn()
+        cpus.append(time.process_time() - t0)
+    return min(cpus)
 
 
 def _once(fn) -> float:
@@ -86,12 +101,12 @@ def main() -> str:
         return "skipped: no Pandar40P calibration next to the repository"
     cal = default_calibration()
     sizes = ["| family | frames | points/frame | v1 MB | v2 MB | smaller | v2 write ms/frame "
-             "| v1 read ms/frame | v2 read ms/frame | read v1/v2 | dataset v1 s "
-             "| dataset v2 s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "| v2 write ms/frame, cells derived | v1 read ms/frame | v2 read ms/frame "
+             "| read v1/v2 | dataset v1 s | dataset v2 s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     speed = ["| family | threads | simulated s | no writes x real time "
-             "| with v2 writes x real time |",
-             "|---|---|---|---|---|"]  # fmt: skip
+             "| with v2 writes x real time | no writes ms/frame | with writes ms/frame |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
     levels = ["| family | zstd level | chunks MB | compress ms/frame | decompress ms/frame |",
               "|---|---|---|---|---|"]  # fmt: skip
     cfg = DatasetConfig(stride=4)
@@ -105,11 +120,13 @@ def main() -> str:
                 while ep.next_frame() is not None:
                     pass
 
-            t_bare = _best(bare)
-            t_rec = _best(lambda sim=sim, family=family: record_episode(
+            t_bare = _best_cpu(bare)
+            t_rec = _best_cpu(lambda sim=sim, family=family: record_episode(
                 sim, 1, root / f"{family}-{next(_RUN)}"))  # fmt: skip
+            n_frames = DURATION * 10  # 10 Hz
             speed.append(f"| {family} | 1 | {DURATION:.0f} | {DURATION / t_bare:.1f}x | "
-                         f"{DURATION / t_rec:.1f}x |")  # fmt: skip
+                         f"{DURATION / t_rec:.1f}x | {1e3 * t_bare / n_frames:.2f} | "
+                         f"{1e3 * t_rec / n_frames:.2f} |")  # fmt: skip
             v2 = next(root.glob(f"{family}-[0-9]*"))
             rec = Recording(v2)
             scans = list(rec.scans())
@@ -124,8 +141,8 @@ def main() -> str:
             lidar = LidarModel.from_calibration(cal, 0.2)
             states, route = rec.states(), rec.route()
 
-            def write(raw=raw, lidar=lidar, family=family, states=states,
-                      route=route) -> None:  # fmt: skip
+            def write(raw=raw, lidar=lidar, family=family, states=states, route=route,
+                      units: bool = True) -> None:  # fmt: skip
                 w = RecordingWriter(root / f"{family}-w{next(_RUN)}", source="bench", lidar=lidar)
                 for f in raw:
                     w.add_scan(
@@ -135,11 +152,13 @@ def main() -> str:
                             f["points"],
                             ring=f["ring"].astype(np.uint16),
                             column=f["column"],
+                            units=f["units"] if units else None,
                         )
                     )
                 w.finish(states, route)
 
-            t_write = _best(write)
+            t_write = _best_cpu(write)
+            t_derive = _best_cpu(lambda write=write: write(units=False))
             t_r1 = _best(lambda v1=v1: _read_points(v1))
             t_r2 = _best(lambda v2=v2: _read_points(v2))
             t_d1 = _once(lambda v1=v1: samples_from_recording(v1, cfg))
@@ -150,13 +169,15 @@ def main() -> str:
             print(family, "done", file=sys.stderr, flush=True)
             sizes.append(
                 f"| {family} | {frames} | {pts / frames:.0f} | {b1 / 1e6:.1f} | {b2 / 1e6:.2f} "
-                f"| {b1 / b2:.1f}x | {1e3 * t_write / frames:.2f} | {1e3 * t_r1 / frames:.2f} "
+                f"| {b1 / b2:.1f}x | {1e3 * t_write / frames:.2f} | {1e3 * t_derive / frames:.2f} "
+                f"| {1e3 * t_r1 / frames:.2f} "
                 f"| {1e3 * t_r2 / frames:.2f} | {t_r1 / t_r2:.2f} | {t_d1:.2f} | {t_d2:.2f} |"
             )
     load = " ".join(f"{v:.1f}" for v in os.getloadavg())
     return "\n".join([f"Load average at the end (1, 5, 15 min): {load} on {os.cpu_count()} CPUs.",
-                      "", "Size, write, read, dataset builder (same scans, v1 against v2):", "",
-                      *sizes, "", "Simulator with recording writes (one thread):", "",
+                      "", "Size, write (CPU time), read, dataset builder (same scans, v1 against "
+                      "v2):", "",
+                      *sizes, "", "Simulator with recording writes (one thread, CPU time):", "",
                       *speed, "", "zstd level of the chunks (same raw range images):", "",
                       *levels])  # fmt: skip
 
