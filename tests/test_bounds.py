@@ -162,6 +162,29 @@ def test_rrt_star_time_budget_covers_the_checker_set_up():
     assert result.expansions == 0
 
 
+def test_hybrid_astar_time_budget_covers_the_whole_set_up():
+    """Issue #17: with a budget far below its set-up, hybrid A* stops inside the set-up with the
+    budget's reason, and overruns the budget by a small fraction of that set-up. The overrun
+    used to be the set-up's uninterruptible passes (the distance transform's buffer fill, the
+    blocked map, the Dijkstra field's fill, the footprint tables): a tenth of the whole set-up,
+    now every pass asks the deadline. The budget and the bound are ratios of the unbudgeted
+    call's own set-up, measured here, so the test does not depend on the machine's speed."""
+    grid = np.zeros((4000, 4000), np.int8)
+    grid[1000:3000, 2000] = 100
+    full = op.HybridAStar(SCOUT, time_budget=60.0).plan(
+        grid, (0, 0), 0.1, (5.0, 5.0, 0.0), (8.0, 5.0, 0.0)
+    )
+    assert full, full.reason
+    budget = full.setup / 40
+    cut = op.HybridAStar(SCOUT, time_budget=budget).plan(
+        grid, (0, 0), 0.1, (5.0, 5.0, 0.0), (390.0, 390.0, 0.0)
+    )
+    assert not cut
+    assert cut.reason == "time_limit"
+    assert cut.expansions == 0 and cut.nodes == 0
+    assert cut.elapsed - budget < full.setup / 20, (cut.elapsed, budget, full.setup)
+
+
 def test_rrt_star_tiny_turning_radius_is_refused():
     planner = op.RRTStar(1e-12, footprint=(0.3, 0.3))
     with pytest.raises(ValueError, match="turning_radius"):

@@ -146,6 +146,28 @@ pub struct FootprintTable {
 impl FootprintTable {
     /// Precomputes the candidate cells for `config` at `resolution` (m).
     pub fn new(config: CollisionConfig, resolution: f64) -> Result<Self, PlannerError> {
+        // without a deadline the build always finishes
+        Self::build(config, resolution, None)?.ok_or_else(|| PlannerError::InvalidParameter {
+            name: "footprint",
+            reason: "the footprint table's build was interrupted".into(),
+        })
+    }
+
+    /// [`Self::new`] that gives up (`Ok(None)`) once `deadline` has passed, checked before each
+    /// heading bin: a fine footprint table is a noticeable part of a first call's set-up.
+    pub fn new_until(
+        config: CollisionConfig,
+        resolution: f64,
+        deadline: Instant,
+    ) -> Result<Option<Self>, PlannerError> {
+        Self::build(config, resolution, Some(deadline))
+    }
+
+    fn build(
+        config: CollisionConfig,
+        resolution: f64,
+        deadline: Option<Instant>,
+    ) -> Result<Option<Self>, PlannerError> {
         config.validate()?;
         check_positive("resolution", resolution)?;
         let [hx, hy] = config.half_extents();
@@ -181,6 +203,9 @@ impl FootprintTable {
         let [cx, cy] = config.footprint.center_offset;
         let mut offsets = Vec::with_capacity(n);
         for b in 0..n {
+            if deadline.is_some_and(|d| Instant::now() > d) {
+                return Ok(None);
+            }
             let th = b as f64 * bin;
             let (s, c) = th.sin_cos();
             // rotation centre at the centre of cell (0, 0), whose corner is the origin
@@ -211,12 +236,12 @@ impl FootprintTable {
             .map(|&(dr, dc)| i64::from(dr.abs().max(dc.abs())))
             .max()
             .unwrap_or(0);
-        Ok(Self {
+        Ok(Some(Self {
             config,
             resolution,
             offsets,
             reach,
-        })
+        }))
     }
 
     /// The configuration it was built for.
@@ -283,6 +308,10 @@ impl Discs {
     }
 }
 
+/// Cells of a pass of [`CollisionChecker`]'s build between two deadline checks (a fraction of
+/// a millisecond of work).
+const BUILD_CHUNK: usize = 1 << 16;
+
 impl CollisionChecker {
     /// A checker for `grid` with a footprint table built here.
     pub fn new(grid: OccupancyGrid, config: CollisionConfig) -> Result<Self, PlannerError> {
@@ -332,15 +361,19 @@ impl CollisionChecker {
             });
         }
         let cfg = table.config;
-        let blocked: Vec<bool> = grid
-            .cells()
-            .iter()
-            .map(|&c| match c {
+        // every pass over the cells asks `keep_going` between chunks, so a deadline bounds
+        // the whole build, not only the distance transform
+        let mut blocked: Vec<bool> = Vec::with_capacity(grid.cells().len());
+        for chunk in grid.cells().chunks(BUILD_CHUNK) {
+            if !keep_going() {
+                return Ok(None);
+            }
+            blocked.extend(chunk.iter().map(|&c| match c {
                 CellState::Free => false,
                 CellState::Occupied => true,
                 CellState::Unknown => cfg.unknown_is_occupied,
-            })
-            .collect();
+            }));
+        }
         let Some(dist) = distance_transform_until(
             &blocked,
             g.rows,
@@ -350,7 +383,13 @@ impl CollisionChecker {
         ) else {
             return Ok(None);
         };
-        let dist = dist.into_iter().map(|d| d * g.resolution as f32).collect();
+        let mut dist = dist;
+        for chunk in dist.chunks_mut(BUILD_CHUNK) {
+            if !keep_going() {
+                return Ok(None);
+            }
+            chunk.iter_mut().for_each(|d| *d *= g.resolution as f32);
+        }
         let half = cfg.half_extents();
         Ok(Some(Self {
             grid: Arc::new(grid),

@@ -330,9 +330,14 @@ pub(crate) fn distance_transform(
 /// time, which keeps the column pass cache-friendly on wide grids.
 const EDT_BLOCK: usize = 16;
 
-/// [`distance_transform`] that asks `keep_going` between blocks of columns and rows and gives
-/// up (`None`) when it answers `false`: the time-budgeted planners build their checker inside
-/// their budget this way.
+/// Rows of a row-wise pass (the buffer's fill, the row transforms, the output) between two
+/// questions to `keep_going`.
+const EDT_ROWS: usize = 64;
+
+/// [`distance_transform`] that asks `keep_going` before it writes each block of columns or
+/// rows, in every pass including the buffer's fill and the output, and gives up (`None`) when
+/// it answers `false`: the time-budgeted planners build their checker inside their budget this
+/// way, and no stretch of more than [`EDT_ROWS`] rows (or [`EDT_BLOCK`] columns) runs unasked.
 pub(crate) fn distance_transform_until(
     blocked: &[bool],
     rows: usize,
@@ -342,19 +347,22 @@ pub(crate) fn distance_transform_until(
 ) -> Option<Vec<f32>> {
     let p = usize::from(pad_blocked);
     let (pr, pc) = (rows + 2 * p, cols + 2 * p);
-    let mut g = vec![EDT_BIG; pr * pc];
+    // filled row by row (not `vec![EDT_BIG; …]` at once): on a big grid writing this buffer
+    // is itself a large part of the work, and a budget must be able to stop it
+    let mut g = Vec::with_capacity(pr * pc);
     for r in 0..pr {
-        for c in 0..pc {
-            let inside = r >= p && c >= p && r < rows + p && c < cols + p;
-            let b = if inside {
-                blocked[(r - p) * cols + (c - p)]
-            } else {
-                true
-            };
-            if b {
-                g[r * pc + c] = 0.0;
-            }
+        if r % EDT_ROWS == 0 && !keep_going() {
+            return None;
         }
+        let inside_row = r >= p && r < rows + p;
+        g.extend((0..pc).map(|c| {
+            let b = !inside_row || c < p || c >= cols + p || blocked[(r - p) * cols + (c - p)];
+            if b {
+                0.0
+            } else {
+                EDT_BIG
+            }
+        }));
     }
     let n = pr.max(pc);
     let (mut f, mut d, mut v, mut z) = (
@@ -387,7 +395,7 @@ pub(crate) fn distance_transform_until(
     }
     // rows
     for r in 0..pr {
-        if r % 64 == 0 && !keep_going() {
+        if r % EDT_ROWS == 0 && !keep_going() {
             return None;
         }
         let row = &mut f[..pc];
@@ -397,6 +405,9 @@ pub(crate) fn distance_transform_until(
     }
     let mut out = Vec::with_capacity(rows * cols);
     for r in 0..rows {
+        if r % EDT_ROWS == 0 && !keep_going() {
+            return None;
+        }
         for c in 0..cols {
             let v = g[(r + p) * pc + (c + p)];
             out.push(if v >= 0.5 * EDT_BIG {
@@ -456,6 +467,37 @@ mod tests {
         };
         assert!(distance_transform_until(&blocked, 40, 50, true, &mut twice).is_none());
         assert_eq!(calls, 2, "it stops at the first refusal");
+    }
+
+    /// Every pass asks: a refusal at any point stops the transform there, so a caller's
+    /// deadline bounds the buffer's fill and the output too, not only the 1-D transforms.
+    #[test]
+    fn edt_asks_in_every_pass() {
+        let (rows, cols) = (300, 200);
+        let blocked: Vec<bool> = (0..rows * cols).map(|i| i % 89 == 0).collect();
+        let mut total = 0;
+        assert!(
+            distance_transform_until(&blocked, rows, cols, true, &mut || {
+                total += 1;
+                true
+            })
+            .is_some()
+        );
+        // fill + rows + output each ask every EDT_ROWS rows, the columns every EDT_BLOCK
+        let pr = rows + 2;
+        let expected =
+            2 * pr.div_ceil(EDT_ROWS) + (cols + 2).div_ceil(EDT_BLOCK) + rows.div_ceil(EDT_ROWS);
+        assert_eq!(total, expected);
+        // a refusal on the very first question returns before anything is written
+        let mut first = 0;
+        assert!(
+            distance_transform_until(&blocked, rows, cols, true, &mut || {
+                first += 1;
+                false
+            })
+            .is_none()
+        );
+        assert_eq!(first, 1);
     }
 
     #[test]

@@ -28,9 +28,12 @@ pub struct ObstacleHeuristic {
     cols: usize,
     origin: [f64; 2],
     resolution: f64,
-    /// Tentative distances (m); final where `done`.
+    /// Tentative distances (m) where `state` is [`OPEN`] and final where [`DONE`]; zero (and
+    /// meaningless) where [`UNSEEN`]. Zero-filled rather than filled with infinity, so the
+    /// allocation is free (pages the OS zeroes when first touched) and a query pays only for
+    /// the cells it reaches: a field over a 6000² grid costs nothing until it is used.
     field: Vec<f32>,
-    done: Vec<bool>,
+    state: Vec<u8>,
     heap: BinaryHeap<Item>,
     /// The checker's blocked cells and distance transform (shared, not copied).
     blocked: Arc<Vec<bool>>,
@@ -54,6 +57,13 @@ impl PartialOrd for Item {
     }
 }
 
+/// Not reached yet (distance infinite so far).
+const UNSEEN: u8 = 0;
+/// Reached, with a tentative distance.
+const OPEN: u8 = 1;
+/// Settled: the distance is final.
+const DONE: u8 = 2;
+
 /// A query stopped at its deadline before the cell was settled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DeadlinePassed;
@@ -65,11 +75,12 @@ impl ObstacleHeuristic {
         let g = *checker.geometry();
         let (rows, cols, res) = (g.rows, g.cols, g.resolution);
         let r_in = checker.config().inscribed_radius_about_rotation_centre();
-        let mut field = vec![f32::INFINITY; rows * cols];
+        let field = vec![0.0f32; rows * cols];
+        let mut state = vec![UNSEEN; rows * cols];
         let mut heap = BinaryHeap::new();
         if let Some((r, c)) = g.cell_of(goal_xy[0], goal_xy[1]) {
             let i = r * cols + c;
-            field[i] = 0.0;
+            state[i] = OPEN;
             heap.push(Item(0.0, i as u32));
         }
         let (blocked, dist) = checker.shared_fields();
@@ -79,7 +90,7 @@ impl ObstacleHeuristic {
             origin: g.origin,
             resolution: res,
             field,
-            done: vec![false; rows * cols],
+            state,
             heap,
             blocked,
             dist,
@@ -106,15 +117,15 @@ impl ObstacleHeuristic {
         let diag = (self.resolution * std::f64::consts::SQRT_2) as f32;
         let straight = self.resolution as f32;
         let (rows, cols) = (self.rows as i64, self.cols as i64);
-        while target == usize::MAX || !self.done[target] {
+        while target == usize::MAX || self.state[target] != DONE {
             let Some(Item(d, i)) = self.heap.pop() else {
                 return Ok(());
             };
             let i = i as usize;
-            if self.done[i] || d > self.field[i] {
+            if self.state[i] == DONE || d > self.field[i] {
                 continue;
             }
-            self.done[i] = true;
+            self.state[i] = DONE;
             self.settled += 1;
             if self.settled.is_multiple_of(4096) {
                 if let Some(t) = deadline {
@@ -130,11 +141,12 @@ impl ObstacleHeuristic {
                     continue;
                 }
                 let j = nr as usize * self.cols + nc as usize;
-                if self.done[j] || self.is_inflated_blocked(j) {
+                if self.state[j] == DONE || self.is_inflated_blocked(j) {
                     continue;
                 }
                 let nd = d + if dr != 0 && dc != 0 { diag } else { straight };
-                if nd < self.field[j] {
+                if self.state[j] == UNSEEN || nd < self.field[j] {
+                    self.state[j] = OPEN;
                     self.field[j] = nd;
                     self.heap.push(Item(nd, j as u32));
                 }
@@ -165,6 +177,9 @@ impl ObstacleHeuristic {
             return Ok(f64::INFINITY);
         };
         self.settle(i, deadline)?;
+        if self.state[i] != DONE {
+            return Ok(f64::INFINITY);
+        }
         let v = self.field[i] as f64;
         Ok((v - self.resolution * std::f64::consts::SQRT_2).max(0.0))
     }
@@ -186,8 +201,12 @@ impl ObstacleHeuristic {
 
     /// The field (m), row-major like the grid: final where settled, an upper bound (or
     /// infinity) elsewhere; after [`Self::compute`] final everywhere.
-    pub fn field(&self) -> &[f32] {
-        &self.field
+    pub fn field(&self) -> Vec<f32> {
+        self.field
+            .iter()
+            .zip(&self.state)
+            .map(|(&d, &s)| if s == UNSEEN { f32::INFINITY } else { d })
+            .collect()
     }
 }
 

@@ -402,14 +402,8 @@ impl HybridAStar {
                 return Ok(Some(ch.clone()));
             }
         }
-        let cached = self.caches().table.clone();
-        let table = match cached {
-            Some(t) if t.resolution() == res && *t.config() == self.config.collision => t,
-            _ => {
-                let t = Arc::new(FootprintTable::new(self.config.collision, res)?);
-                self.caches().table = Some(t.clone());
-                t
-            }
+        let Some(table) = self.table_for(false, self.config.collision, res, deadline)? else {
+            return Ok(None);
         };
         let ch = match deadline {
             Some(d) => match CollisionChecker::with_table_until(grid, table, d)? {
@@ -420,6 +414,44 @@ impl HybridAStar {
         };
         self.caches().checker = Some((fp, ch.clone()));
         Ok(Some(ch))
+    }
+
+    /// The footprint table for `cfg` at `res`, from the cache (`sweep`: the motions' table,
+    /// else the nominal one) or built there; `None` when `deadline` passed while building it.
+    fn table_for(
+        &self,
+        sweep: bool,
+        cfg: CollisionConfig,
+        res: f64,
+        deadline: Option<Instant>,
+    ) -> Result<Option<Arc<FootprintTable>>, PlannerError> {
+        let cached = {
+            let c = self.caches();
+            if sweep {
+                c.sweep_table.clone()
+            } else {
+                c.table.clone()
+            }
+        };
+        if let Some(t) = cached {
+            if t.resolution() == res && *t.config() == cfg {
+                return Ok(Some(t));
+            }
+        }
+        let built = match deadline {
+            Some(d) => FootprintTable::new_until(cfg, res, d)?,
+            None => Some(FootprintTable::new(cfg, res)?),
+        };
+        let Some(t) = built.map(Arc::new) else {
+            return Ok(None);
+        };
+        let mut c = self.caches();
+        *(if sweep {
+            &mut c.sweep_table
+        } else {
+            &mut c.table
+        }) = Some(t.clone());
+        Ok(Some(t))
     }
 
     /// Plans from `start` to `goal` (`[x, y, θ]` of the rotation centre) on `grid`.
@@ -509,7 +541,10 @@ impl HybridAStar {
                 });
             }
         }
-        let motion = self.sweep_checker(checker)?;
+        let deadline = t0.checked_add(self.config.time_budget);
+        let Some(motion) = self.sweep_checker_until(checker, deadline)? else {
+            return Ok(out_of_time(t0, t0.elapsed()));
+        };
         if self.out_of_time(t0) {
             return Ok(out_of_time(t0, t0.elapsed()));
         }
@@ -612,19 +647,26 @@ impl HybridAStar {
         &self,
         checker: &CollisionChecker,
     ) -> Result<CollisionChecker, PlannerError> {
+        self.sweep_checker_until(checker, None)?
+            .ok_or_else(|| PlannerError::InvalidParameter {
+                name: "footprint",
+                reason: "the sweep table's build was interrupted".into(),
+            })
+    }
+
+    /// [`Self::sweep_checker`], or `None` when `deadline` passed while building its table.
+    fn sweep_checker_until(
+        &self,
+        checker: &CollisionChecker,
+        deadline: Option<Instant>,
+    ) -> Result<Option<CollisionChecker>, PlannerError> {
         let res = checker.geometry().resolution;
         let mut cfg = *checker.config();
         cfg.safety_margin += self.sweep_margin(res);
-        let cached = self.caches().sweep_table.clone();
-        let table = match cached {
-            Some(t) if t.resolution() == res && *t.config() == cfg => t,
-            _ => {
-                let t = Arc::new(FootprintTable::new(cfg, res)?);
-                self.caches().sweep_table = Some(t.clone());
-                t
-            }
-        };
-        checker.with_other_table(table)
+        match self.table_for(true, cfg, res, deadline)? {
+            Some(table) => checker.with_other_table(table).map(Some),
+            None => Ok(None),
+        }
     }
 
     /// Drops the per-map caches: the last grid's checker and Dijkstra field (for benchmarks
