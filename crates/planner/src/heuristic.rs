@@ -1,10 +1,21 @@
 //! The holonomic-with-obstacles heuristic: 2-D Dijkstra from the goal over the inflated grid.
 //!
-//! A cell is *inflated-blocked* when every pose whose rotation centre lies in it collides for
-//! every heading: its centre's obstacle distance plus half a cell diagonal is below the
-//! footprint's inscribed radius about the rotation centre (or it is blocked itself). The field
-//! therefore never blocks a cell the robot could use, so a start cell the field does not reach
-//! proves that no path exists (the dead-end verdict of hybrid A*).
+//! A cell is *inflated-blocked* when every point of it lies closer than `r` to a blocked cell,
+//! where `r` is the footprint's inscribed radius about the rotation centre (the reference point
+//! the search plans): a pose whose reference point is there has an obstacle inside the disc of
+//! radius `r` about it, which lies inside the footprint, so it collides for every heading. The
+//! field therefore never blocks a cell a collision-free pose can use: the 2-D distance stays a
+//! lower bound (up to the 8-connected grid's approximation, as before), `heuristic_weight = 1`
+//! stays admissible, and a start cell the field does not reach proves that no path exists (the
+//! dead-end verdict of hybrid A*).
+//!
+//! The test is exact where one obstacle decides it and conservative elsewhere:
+//! a cell whose centre is nearer than `r` to a blocked cell's centre `d` is covered whole (per
+//! axis a point of the cell is no farther from that cell's square than the centres are apart);
+//! one with `d ≥ r + ` half a diagonal has a free centre; in between, the cell is split into
+//! sub-squares and each must lie within `r` of some blocked square nearby (its centre's exact
+//! distance plus its half diagonal). The last case is what closes the one-cell gaps between
+//! obstacles that a robot as wide as two cells cannot use (Nav2's random-cell maps).
 //!
 //! The Dijkstra is **lazy**: [`ObstacleHeuristic::new`] only seeds the goal, and each query
 //! settles cells until the asked one is final (cells are final in the order of their distance,
@@ -38,8 +49,10 @@ pub struct ObstacleHeuristic {
     /// The checker's blocked cells and distance transform (shared, not copied).
     blocked: Arc<Vec<bool>>,
     dist: Arc<Vec<f32>>,
-    /// Inflation threshold: a cell whose clearance is below it is inflated-blocked.
-    inflate: f64,
+    /// The footprint's inscribed radius about the rotation centre (m).
+    r_in: f64,
+    /// Per cell: [`UNTESTED`], [`PASSABLE`] or [`COVERED`] (the inflation test, run once a cell).
+    inflated: Vec<u8>,
     settled: usize,
 }
 
@@ -63,6 +76,16 @@ const UNSEEN: u8 = 0;
 const OPEN: u8 = 1;
 /// Settled: the distance is final.
 const DONE: u8 = 2;
+
+/// The inflation test has not run on the cell.
+const UNTESTED: u8 = 0;
+/// A collision-free pose may have its reference point in the cell.
+const PASSABLE: u8 = 1;
+/// No collision-free pose has its reference point in the cell.
+const COVERED: u8 = 2;
+
+/// Sub-squares per cell side of the in-between case of the inflation test.
+const COVER_SPLIT: usize = 4;
 
 /// A query stopped at its deadline before the cell was settled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,7 +117,8 @@ impl ObstacleHeuristic {
             heap,
             blocked,
             dist,
-            inflate: r_in - 0.5 * res * std::f64::consts::SQRT_2,
+            r_in,
+            inflated: vec![UNTESTED; rows * cols],
             settled: 0,
         }
     }
@@ -106,9 +130,25 @@ impl ObstacleHeuristic {
         h
     }
 
+    /// Whether no collision-free pose has its reference point in cell `i` (tested once).
     #[inline]
-    fn is_inflated_blocked(&self, i: usize) -> bool {
-        self.blocked[i] || (self.dist[i] as f64) < self.inflate
+    fn is_inflated_blocked(&mut self, i: usize) -> bool {
+        match self.inflated[i] {
+            PASSABLE => false,
+            COVERED => true,
+            _ => {
+                let c = cover(
+                    &self.blocked,
+                    &self.dist,
+                    (self.rows, self.cols),
+                    self.resolution,
+                    self.r_in,
+                    i,
+                );
+                self.inflated[i] = if c { COVERED } else { PASSABLE };
+                c
+            }
+        }
     }
 
     /// Settles cells until `target` (a cell index, or `usize::MAX` for all) is final or the
@@ -210,10 +250,57 @@ impl ObstacleHeuristic {
     }
 }
 
+/// Whether every point of cell `i` lies closer than `r_in` to a blocked cell (see the module
+/// docs); `false` whenever that is not proved. `dist` is the distance (m) from each cell's
+/// centre to the nearest blocked cell's centre, the outside counted where it blocks.
+fn cover(
+    blocked: &[bool],
+    dist: &[f32],
+    (rows, cols): (usize, usize),
+    res: f64,
+    r_in: f64,
+    i: usize,
+) -> bool {
+    let half_diag = 0.5 * res * std::f64::consts::SQRT_2;
+    let d = dist[i] as f64;
+    if blocked[i] || d < r_in {
+        return true;
+    }
+    if d >= r_in + half_diag {
+        return false;
+    }
+    // the blocked cells that can be within r_in of this cell
+    let k = ((r_in + res) / res).ceil() as i64;
+    let (r, c) = ((i / cols) as i64, (i % cols) as i64);
+    let mut near = Vec::new();
+    for dr in -k..=k {
+        for dc in -k..=k {
+            let (nr, nc) = (r + dr, c + dc);
+            let inside = nr >= 0 && nc >= 0 && nr < rows as i64 && nc < cols as i64;
+            if inside && blocked[nr as usize * cols + nc as usize] {
+                near.push((dr as f64 * res, dc as f64 * res));
+            }
+        }
+    }
+    // each sub-square: its centre's distance to the nearest blocked square plus its half
+    // diagonal bounds the clearance of all its points
+    let sub = res / COVER_SPLIT as f64;
+    let rho = 0.5 * sub * std::f64::consts::SQRT_2;
+    (0..COVER_SPLIT * COVER_SPLIT).all(|k| {
+        let sy = -0.5 * res + (0.5 + (k / COVER_SPLIT) as f64) * sub;
+        let sx = -0.5 * res + (0.5 + (k % COVER_SPLIT) as f64) * sub;
+        near.iter().any(|&(qy, qx)| {
+            let ex = ((sx - qx).abs() - 0.5 * res).max(0.0);
+            let ey = ((sy - qy).abs() - 0.5 * res).max(0.0);
+            (ex * ex + ey * ey).sqrt() + rho < r_in
+        })
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{maps, CollisionConfig};
+    use crate::{maps, CellState, CollisionConfig};
 
     /// The lazy field answers every query with the distance of the whole Dijkstra run, in any
     /// query order, and settles no more than it must for a query near the goal.
@@ -234,6 +321,101 @@ mod tests {
                 f.value(x, y).to_bits(),
                 "{x} {y}"
             );
+        }
+    }
+
+    /// A Nav2-benchmark-like map: 100 x 100 cells at 0.05 m, random 2 x 2-cell obstacles.
+    fn nav2_like(frac: f64, seed: u64) -> CollisionChecker {
+        let g = crate::GridGeometry::new(100, 100, [0.0, 0.0], 0.05).unwrap();
+        let mut cells = vec![CellState::Free; 100 * 100];
+        let mut rng = crate::rng::Rng::new(seed);
+        let mut n = 0;
+        while (n as f64) < frac * 1e4 {
+            let (r, c) = (rng.range(0.0, 99.0) as usize, rng.range(0.0, 99.0) as usize);
+            for (dr, dc) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                let k = (r + dr) * 100 + c + dc;
+                if cells[k] == CellState::Free {
+                    cells[k] = CellState::Occupied;
+                    n += 1;
+                }
+            }
+        }
+        let cfg = CollisionConfig {
+            footprint: crate::Footprint {
+                length: 0.1,
+                width: 0.1,
+                center_offset: [0.0, 0.0],
+            },
+            safety_margin: 0.0,
+            ..CollisionConfig::default()
+        };
+        CollisionChecker::new(crate::OccupancyGrid::new(g, cells).unwrap(), cfg).unwrap()
+    }
+
+    /// Soundness against the checker: no collision-free pose (random, at any heading) has its
+    /// reference point in an inflated-blocked cell; and the test blocks more cells than the
+    /// old single-distance threshold (`d + half diagonal < r`), which it contains.
+    #[test]
+    fn inflated_cells_hold_no_free_pose() {
+        let mut rng = crate::rng::Rng::new(11);
+        for (frac, seed) in [(0.1, 1), (0.15, 2), (0.2, 3)] {
+            let ch = nav2_like(frac, seed);
+            let mut h = ObstacleHeuristic::new(&ch, [2.5, 2.5]);
+            let (mut free, n) = (0, 40_000);
+            for _ in 0..n {
+                let (x, y) = (rng.range(0.0, 5.0), rng.range(0.0, 5.0));
+                let th = rng.range(-3.2, 3.2);
+                if ch.collides(x, y, th) {
+                    continue;
+                }
+                free += 1;
+                let i = h.cell(x, y).unwrap();
+                assert!(
+                    !h.is_inflated_blocked(i),
+                    "free pose {x} {y} {th} in a covered cell"
+                );
+            }
+            assert!(free > n / 10);
+            let half_diag = 0.05 * 0.5_f64.sqrt();
+            let old: Vec<usize> = (0..10_000)
+                .filter(|&i| h.blocked[i] || (h.dist[i] as f64) + half_diag < 0.05)
+                .collect();
+            let new = (0..10_000).filter(|&i| h.is_inflated_blocked(i)).count();
+            let old_in_new = old.iter().all(|&i| h.is_inflated_blocked(i));
+            let old = old.len();
+            assert!(
+                old_in_new && new > old,
+                "{frac}: {new} covered, {old} before"
+            );
+        }
+    }
+
+    /// A one-cell gap in a wall is closed for a robot two cells wide (no point of the gap is
+    /// 0.05 m from both sides) and open for one a cell wide.
+    #[test]
+    fn one_cell_gap_is_closed_for_a_two_cell_robot() {
+        let g = crate::GridGeometry::new(20, 20, [0.0, 0.0], 0.05).unwrap();
+        let mut cells = vec![CellState::Free; 400];
+        for r in 0..20 {
+            if r != 10 {
+                cells[r * 20 + 10] = CellState::Occupied;
+            }
+        }
+        let grid = crate::OccupancyGrid::new(g, cells).unwrap();
+        for (width, open) in [(0.1, false), (0.04, true)] {
+            let cfg = CollisionConfig {
+                footprint: crate::Footprint {
+                    length: width,
+                    width,
+                    center_offset: [0.0, 0.0],
+                },
+                safety_margin: 0.0,
+                outside_is_occupied: false,
+                ..CollisionConfig::default()
+            };
+            let ch = CollisionChecker::new(grid.clone(), cfg).unwrap();
+            let mut h = ObstacleHeuristic::new(&ch, [0.2, 0.5]);
+            assert_eq!(h.value(0.8, 0.5).is_finite(), open, "width {width}");
         }
     }
 }
