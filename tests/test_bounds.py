@@ -183,6 +183,15 @@ def test_hybrid_astar_time_budget_covers_the_whole_set_up():
     assert cut.reason == "time_limit"
     assert cut.expansions == 0 and cut.nodes == 0
     assert cut.elapsed - budget < full.setup / 20, (cut.elapsed, budget, full.setup)
+    # the grid's conversion is budgeted too, but a pose off the grid is refused first, and a
+    # bad value is named at its index in the whole grid (the conversion goes by bands of rows)
+    tiny = op.HybridAStar(SCOUT, time_budget=1e-9)
+    with pytest.raises(op.StartOutsideMap, match="start"):
+        tiny.plan(grid, (0, 0), 0.1, (-5.0, 1.0, 0.0), (390.0, 390.0, 0.0))
+    bad = np.zeros((300, 200), np.float32)
+    bad[130, 7] = np.nan
+    with pytest.raises(ValueError, match=r"non-finite value at index \[130, 7\]"):
+        op.HybridAStar(SCOUT).plan(bad, (0, 0), 0.1, (5.0, 5.0, 0.0), (15.0, 5.0, 0.0))
 
 
 def test_rrt_star_tiny_turning_radius_is_refused():

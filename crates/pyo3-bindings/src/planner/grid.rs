@@ -8,13 +8,14 @@
 //! refused), int8 (`> 0` occupied, `0` free, `< 0` unknown: the projection's 1 / 0 / −1), uint8
 //! (`0` free, `255` unknown, anything else occupied) and bool (`True` occupied).
 
-use numpy::ndarray::{ArrayView2, ArrayViewD, Ix2};
+use numpy::ndarray::{s, ArrayView2, ArrayViewD, Ix2};
 use numpy::{
     PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArray, PyUntypedArrayMethods,
 };
 use octopath_planner::{CellState, GridGeometry, OccupancyGrid};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use std::time::Instant;
 
 use crate::arrays::vector;
 use crate::errors::CoreError;
@@ -115,14 +116,17 @@ impl<'py> GridArray<'py> {
     }
 }
 
+/// `v`'s cell states; `row0` is `v`'s first row in the whole grid (for the error's index).
 fn float_cells<T: Copy + Into<f64>>(
     v: &ArrayView2<'_, T>,
     threshold: f64,
+    row0: usize,
 ) -> Result<Vec<CellState>, String> {
     let mut cells = Vec::with_capacity(v.len());
     for ((r, c), &x) in v.indexed_iter() {
         let x: f64 = x.into();
         if !x.is_finite() {
+            let r = r + row0;
             return Err(format!("`grid` has a non-finite value at index [{r}, {c}]"));
         }
         cells.push(if x < 0.0 {
@@ -140,8 +144,8 @@ impl GridView<'_> {
     /// Cell states in row-major order (any strides).
     fn cells(&self, threshold: f64) -> Result<Vec<CellState>, String> {
         Ok(match self {
-            Self::F32(v) => float_cells(v, threshold)?,
-            Self::F64(v) => float_cells(v, threshold)?,
+            Self::F32(v) => float_cells(v, threshold, 0)?,
+            Self::F64(v) => float_cells(v, threshold, 0)?,
             Self::I8(v) => v
                 .iter()
                 .map(|&x| match x {
@@ -176,7 +180,40 @@ impl GridView<'_> {
         let cells = self.cells(threshold).map_err(PyValueError::new_err)?;
         Ok(OccupancyGrid::new(geometry, cells).map_err(CoreError::from)?)
     }
+
+    /// [`Self::grid`] converted a band of rows at a time, `None` once `deadline` has passed:
+    /// on a big grid the conversion is part of a time-budgeted call's set-up.
+    pub(crate) fn grid_until(
+        &self,
+        geometry: GridGeometry,
+        threshold: f64,
+        deadline: Option<Instant>,
+    ) -> PyResult<Option<OccupancyGrid>> {
+        let rows = geometry.rows;
+        let mut cells = Vec::with_capacity(geometry.rows * geometry.cols);
+        for r0 in (0..rows).step_by(GRID_BAND) {
+            if deadline.is_some_and(|d| Instant::now() > d) {
+                return Ok(None);
+            }
+            let band = r0..(r0 + GRID_BAND).min(rows);
+            let part = match self {
+                Self::F32(v) => float_cells(&v.slice(s![band, ..]), threshold, r0),
+                Self::F64(v) => float_cells(&v.slice(s![band, ..]), threshold, r0),
+                Self::I8(v) => GridView::I8(v.slice(s![band, ..])).cells(threshold),
+                Self::U8(v) => GridView::U8(v.slice(s![band, ..])).cells(threshold),
+                Self::Bool(v) => GridView::Bool(v.slice(s![band, ..])).cells(threshold),
+            }
+            .map_err(PyValueError::new_err)?;
+            cells.extend(part);
+        }
+        Ok(Some(
+            OccupancyGrid::new(geometry, cells).map_err(CoreError::from)?,
+        ))
+    }
 }
+
+/// Rows converted between two deadline checks in [`GridView::grid_until`].
+const GRID_BAND: usize = 64;
 
 /// A checked grid input: the borrowed array and its geometry.
 pub(crate) struct GridInput<'py> {

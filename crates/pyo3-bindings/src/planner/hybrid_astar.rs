@@ -5,7 +5,10 @@ use std::time::Instant;
 use octopath_kinematics::SkidSteer;
 use octopath_planner::local::{plan_local, LocalConfig};
 use octopath_planner::timing::VelocityLimits;
-use octopath_planner::{CollisionConfig, CostWeights, HybridAStar, HybridAStarConfig, MotionModel};
+use octopath_planner::{
+    CollisionConfig, CostWeights, HybridAStar, HybridAStarConfig, MotionModel, NoPath,
+    NoPathReason, PlannerError, SearchStats,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat};
@@ -123,8 +126,30 @@ impl PyHybridAStar {
         let (start, goal) = (pose3(start, "start")?, pose3(goal, "goal")?);
         let view = input.array.view()?;
         let (geometry, threshold, planner) = (input.geometry, self.threshold, &self.inner);
+        // a pose off the grid is refused whatever the budget, before the budgeted conversion
+        for (name, p) in [("start", start), ("goal", goal)] {
+            if p.iter().all(|v| v.is_finite()) && !geometry.contains(p[0], p[1]) {
+                let e = PlannerError::OutsideGrid {
+                    name,
+                    x: p[0],
+                    y: p[1],
+                };
+                return Err(CoreError::from(e).into());
+            }
+        }
+        let deadline = started.checked_add(planner.config().time_budget);
         let result = py.detach(|| -> PyResult<_> {
-            let g = view.grid(geometry, threshold)?;
+            // the conversion is part of the budgeted set-up
+            let Some(g) = view.grid_until(geometry, threshold, deadline)? else {
+                return Ok(Err(NoPath {
+                    reason: NoPathReason::TimeLimit,
+                    stats: SearchStats {
+                        elapsed: started.elapsed(),
+                        setup: started.elapsed(),
+                        ..SearchStats::default()
+                    },
+                }));
+            };
             Ok(planner
                 .plan_since(g, start, goal, started)
                 .map_err(CoreError::from)?)
