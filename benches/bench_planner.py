@@ -29,7 +29,10 @@ from __future__ import annotations
 
 import math
 import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from ompl import base as ob
@@ -60,6 +63,9 @@ GOAL_XY, GOAL_YAW = 0.1, math.radians(5.0)
 SUITES = set(filter(None, os.environ.get("OCTOPATH_BENCH_SUITES", "").split(","))) or {
     "boxes", "swall", "corridor", "closed", "local", "nav2", "setup"}  # fmt: skip
 SEEDS = range(int(os.environ.get("OCTOPATH_BENCH_SEEDS", "10")))
+# OCTOPATH_BENCH_BEFORE=/work/main/.venv/bin/python: first runs the same suites with that
+# interpreter's octopath build (before a change) and puts its tables beside this build's
+BEFORE = os.environ.get("OCTOPATH_BENCH_BEFORE", "")
 
 
 def length_of(path: np.ndarray) -> float:
@@ -328,7 +334,19 @@ def setup_rows() -> list[str]:
     return rows
 
 
+def before_tables() -> str:
+    """The same suites, run first in a subprocess with the ``BEFORE`` interpreter's build."""
+    here = str(Path(__file__).parent)
+    code = (f"import sys; sys.path.insert(0, {here!r}); import bench_planner as b; "
+            "print(b.main())")  # fmt: skip
+    env = {k: v for k, v in os.environ.items() if k != "OCTOPATH_BENCH_BEFORE"}
+    out = subprocess.run([BEFORE, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return (f"## Before: the same suites with `{BEFORE}`'s build, run first in this run\n\n"
+            f"{out.stdout.strip()}\n\n## After: this build ({sys.executable})\n\n")  # fmt: skip
+
+
 def main() -> str:
+    before = before_tables() if BEFORE else ""
     ou.setLogLevel(ou.LogLevel.LOG_ERROR)
     ou.RNG.setSeed(1)  # once, before OMPL draws anything
     t_all = time.perf_counter()
@@ -416,7 +434,7 @@ def main() -> str:
                  f"{load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end, on "
                  f"{os.cpu_count()} logical CPUs; suites: {', '.join(sorted(SUITES))}, "
                  f"{len(SEEDS)} seeds")  # fmt: skip
-    return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes)
+    return before + "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes)
 
 
 if __name__ == "__main__":
