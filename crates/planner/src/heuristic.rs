@@ -123,6 +123,25 @@ impl ObstacleHeuristic {
         }
     }
 
+    /// A fresh field for another goal on the same grid and footprint, keeping the inflation
+    /// tests already run (they depend on the grid and the radius only, not on the goal).
+    pub fn retarget(self, goal_xy: [f64; 2]) -> Self {
+        let n = self.rows * self.cols;
+        let mut heap = BinaryHeap::new();
+        let mut state = vec![UNSEEN; n];
+        if let Some(i) = self.cell(goal_xy[0], goal_xy[1]) {
+            state[i] = OPEN;
+            heap.push(Item(0.0, i as u32));
+        }
+        Self {
+            field: vec![0.0; n],
+            state,
+            heap,
+            settled: 0,
+            ..self
+        }
+    }
+
     /// The whole field at once (every reachable cell settled).
     pub fn compute(checker: &CollisionChecker, goal_xy: [f64; 2]) -> Self {
         let mut h = Self::new(checker, goal_xy);
@@ -416,6 +435,21 @@ mod tests {
             let ch = CollisionChecker::new(grid.clone(), cfg).unwrap();
             let mut h = ObstacleHeuristic::new(&ch, [0.2, 0.5]);
             assert_eq!(h.value(0.8, 0.5).is_finite(), open, "width {width}");
+        }
+    }
+
+    /// A retargeted field answers as a new one for that goal.
+    #[test]
+    fn retargeted_field_equals_a_new_one() {
+        let ch = nav2_like(0.15, 4);
+        let mut a = ObstacleHeuristic::new(&ch, [1.0, 1.0]);
+        let _ = a.value(4.0, 4.0);
+        let mut b = a.retarget([3.9, 0.6]);
+        let mut c = ObstacleHeuristic::new(&ch, [3.9, 0.6]);
+        let mut rng = crate::rng::Rng::new(9);
+        for _ in 0..300 {
+            let (x, y) = (rng.range(0.0, 5.0), rng.range(0.0, 5.0));
+            assert_eq!(b.value(x, y).to_bits(), c.value(x, y).to_bits(), "{x} {y}");
         }
     }
 }

@@ -552,6 +552,7 @@ impl HybridAStar {
         let cached = self.caches().heuristic.take();
         let mut heur = match cached {
             Some((f, c, h)) if f == key && c == cell => h,
+            Some((f, _, h)) if f == key => h.retarget([goal[0], goal[1]]),
             _ => ObstacleHeuristic::new(checker, [goal[0], goal[1]]),
         };
         let result = self.search((&motion, checker), &mut heur, start, goal, t0);
