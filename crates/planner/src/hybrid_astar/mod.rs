@@ -29,7 +29,7 @@ use octopath_kinematics::SkidSteer;
 
 use crate::collision::{CollisionChecker, CollisionConfig, Footprint, FootprintTable};
 use crate::error::{check_finite, check_non_negative, check_positive, PlannerError};
-use crate::grid::OccupancyGrid;
+use crate::grid::{GridGeometry, OccupancyGrid};
 use crate::heuristic::ObstacleHeuristic;
 use search::Search;
 
@@ -478,18 +478,7 @@ impl HybridAStar {
         goal: [f64; 3],
         started: Instant,
     ) -> Result<PlanResult, PlannerError> {
-        check_finite("start", &start)?;
-        check_finite("goal", &goal)?;
-        let geom = *grid.geometry();
-        for (name, p) in [("start", start), ("goal", goal)] {
-            if !geom.contains(p[0], p[1]) {
-                return Err(PlannerError::OutsideGrid {
-                    name,
-                    x: p[0],
-                    y: p[1],
-                });
-            }
-        }
+        check_endpoints(grid.geometry(), start, goal)?;
         if self.out_of_time(started) {
             return Ok(out_of_time(started, started.elapsed()));
         }
@@ -521,17 +510,8 @@ impl HybridAStar {
         goal: [f64; 3],
         t0: Instant,
     ) -> Result<PlanResult, PlannerError> {
-        check_finite("start", &start)?;
-        check_finite("goal", &goal)?;
-        let geom = *checker.geometry();
+        check_endpoints(checker.geometry(), start, goal)?;
         for (name, p) in [("start", start), ("goal", goal)] {
-            if !geom.contains(p[0], p[1]) {
-                return Err(PlannerError::OutsideGrid {
-                    name,
-                    x: p[0],
-                    y: p[1],
-                });
-            }
             if checker.collides(p[0], p[1], p[2]) {
                 return Err(PlannerError::InCollision {
                     name,
@@ -705,4 +685,25 @@ impl HybridAStar {
     ) -> ObstacleHeuristic {
         ObstacleHeuristic::compute(checker, [goal[0], goal[1]])
     }
+}
+
+/// Refuses a start or goal that is not finite or lies outside the grid (in that order, start
+/// first), before any work is done for the query.
+fn check_endpoints(
+    geom: &GridGeometry,
+    start: [f64; 3],
+    goal: [f64; 3],
+) -> Result<(), PlannerError> {
+    check_finite("start", &start)?;
+    check_finite("goal", &goal)?;
+    for (name, p) in [("start", start), ("goal", goal)] {
+        if !geom.contains(p[0], p[1]) {
+            return Err(PlannerError::OutsideGrid {
+                name,
+                x: p[0],
+                y: p[1],
+            });
+        }
+    }
+    Ok(())
 }
