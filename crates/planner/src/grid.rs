@@ -125,6 +125,27 @@ impl GridGeometry {
         ]
     }
 
+    /// Refuses a planning query's start or goal that is not finite or lies off the grid
+    /// (start first), before any work is done for it.
+    pub(crate) fn check_endpoints(
+        &self,
+        start: [f64; 3],
+        goal: [f64; 3],
+    ) -> Result<(), PlannerError> {
+        crate::error::check_finite("start", &start)?;
+        crate::error::check_finite("goal", &goal)?;
+        for (name, p) in [("start", start), ("goal", goal)] {
+            if !self.contains(p[0], p[1]) {
+                return Err(PlannerError::OutsideGrid {
+                    name,
+                    x: p[0],
+                    y: p[1],
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Whether world point `(x, y)` lies on the grid.
     pub fn contains(&self, x: f64, y: f64) -> bool {
         self.cell_of(x, y).is_some()

@@ -238,22 +238,6 @@ fn check_edge_sizes(cfg: &RrtConfig, check_step: f64, resolution: f64) -> Result
     Ok(())
 }
 
-/// Refuses a non-finite start or goal, or one off the grid.
-fn check_poses(g: &GridGeometry, start: [f64; 3], goal: [f64; 3]) -> Result<(), PlannerError> {
-    crate::error::check_finite("start", &start)?;
-    crate::error::check_finite("goal", &goal)?;
-    for (name, p) in [("start", start), ("goal", goal)] {
-        if !g.contains(p[0], p[1]) {
-            return Err(PlannerError::OutsideGrid {
-                name,
-                x: p[0],
-                y: p[1],
-            });
-        }
-    }
-    Ok(())
-}
-
 struct TreeNode {
     pose: [f64; 3],
     parent: usize,
@@ -309,7 +293,7 @@ impl Rrt {
         sampler: &mut dyn Sampler,
         t0: Instant,
     ) -> Result<PlanResult, PlannerError> {
-        check_poses(grid.geometry(), start, goal)?;
+        grid.geometry().check_endpoints(start, goal)?;
         let out_of_time = || {
             Ok(Err(NoPath {
                 reason: NoPathReason::TimeLimit,
@@ -349,7 +333,7 @@ impl Rrt {
     ) -> Result<PlanResult, PlannerError> {
         let cfg = &self.config;
         let g = *checker.geometry();
-        check_poses(&g, start, goal)?;
+        g.check_endpoints(start, goal)?;
         for (name, p) in [("start", start), ("goal", goal)] {
             if checker.collides(p[0], p[1], p[2]) {
                 return Err(PlannerError::InCollision {

@@ -28,8 +28,8 @@ use std::time::{Duration, Instant};
 use octopath_kinematics::SkidSteer;
 
 use crate::collision::{CollisionChecker, CollisionConfig, Footprint, FootprintTable};
-use crate::error::{check_finite, check_non_negative, check_positive, PlannerError};
-use crate::grid::{GridGeometry, OccupancyGrid};
+use crate::error::{check_non_negative, check_positive, PlannerError};
+use crate::grid::OccupancyGrid;
 use crate::heuristic::ObstacleHeuristic;
 use search::Search;
 
@@ -478,7 +478,7 @@ impl HybridAStar {
         goal: [f64; 3],
         started: Instant,
     ) -> Result<PlanResult, PlannerError> {
-        check_endpoints(grid.geometry(), start, goal)?;
+        grid.geometry().check_endpoints(start, goal)?;
         if self.out_of_time(started) {
             return Ok(out_of_time(started, started.elapsed()));
         }
@@ -510,7 +510,7 @@ impl HybridAStar {
         goal: [f64; 3],
         t0: Instant,
     ) -> Result<PlanResult, PlannerError> {
-        check_endpoints(checker.geometry(), start, goal)?;
+        checker.geometry().check_endpoints(start, goal)?;
         for (name, p) in [("start", start), ("goal", goal)] {
             if checker.collides(p[0], p[1], p[2]) {
                 return Err(PlannerError::InCollision {
@@ -685,25 +685,4 @@ impl HybridAStar {
     ) -> ObstacleHeuristic {
         ObstacleHeuristic::compute(checker, [goal[0], goal[1]])
     }
-}
-
-/// Refuses a start or goal that is not finite or lies outside the grid (in that order, start
-/// first), before any work is done for the query.
-fn check_endpoints(
-    geom: &GridGeometry,
-    start: [f64; 3],
-    goal: [f64; 3],
-) -> Result<(), PlannerError> {
-    check_finite("start", &start)?;
-    check_finite("goal", &goal)?;
-    for (name, p) in [("start", start), ("goal", goal)] {
-        if !geom.contains(p[0], p[1]) {
-            return Err(PlannerError::OutsideGrid {
-                name,
-                x: p[0],
-                y: p[1],
-            });
-        }
-    }
-    Ok(())
 }
