@@ -7,8 +7,11 @@ The Ray tests start a local cluster of 2 CPUs on loopback (module fixture) and s
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +46,25 @@ def _same_tree(a: Path, b: Path) -> None:
         assert (a / f).read_bytes() == (b / f).read_bytes(), f
 
 
+def _wait_forever(folder: str) -> None:
+    """A task that says which process runs it, then never ends."""
+    Path(folder, f"{os.getpid()}.pid").touch()
+    time.sleep(600)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie nobody has reaped yet does not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    stat = Path(f"/proc/{pid}/stat")
+    try:
+        return stat.read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return not stat.parent.parent.is_dir()  # no /proc: signal 0 is all there is
+
+
 def _job(out: Path, seed: int) -> dict:
     return {"family": "indoor", "calibration": str(CAL), "seed": seed, "out": str(out),
             "params": {"duration": 1.0, "azimuth_step": 1.0}}  # fmt: skip
@@ -57,6 +79,31 @@ def test_results_come_back_in_job_order_and_errors_as_themselves(ex):
     assert sorted(seen) == [(i, i * i) for i in range(7)]
     with pytest.raises(ValueError, match="bad job"):
         ex.map(_fail, [1, 2])
+
+
+def test_pool_workers_end_when_the_run_is_killed(tmp_path):
+    """A run killed with SIGKILL (no clean-up runs) leaves no pool worker behind: an orphan
+    would go on writing into the folder a rerun resumes from."""
+    code = ("import sys; from octopath.executor import LocalExecutor; "
+            "from tests.test_cluster import _wait_forever; "
+            "LocalExecutor(2).map(_wait_forever, [sys.argv[1]] * 2)")  # fmt: skip
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.Popen([sys.executable, "-c", code, str(tmp_path)], cwd=root)
+    deadline = time.monotonic() + 120
+    while len(list(tmp_path.glob("*.pid"))) < 2 and time.monotonic() < deadline:
+        assert proc.poll() is None, "the run ended before its workers started"
+        time.sleep(0.05)
+    workers = [int(p.stem) for p in tmp_path.glob("*.pid")]
+    assert len(workers) == 2 and all(_alive(w) for w in workers)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 30
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = [w for w in workers if _alive(w)]
+    for w in left:  # do not leave them to the rest of the suite
+        os.kill(w, signal.SIGKILL)
+    assert not left, f"workers {left} outlived the killed run"
 
 
 def test_bad_executor_arguments_are_refused():

@@ -9,7 +9,9 @@ machines that folder must be on storage every node sees (NFS or similar); finish
 skipped on a rerun, on any executor.
 
 - :class:`LocalExecutor` is today's pool: spawned processes (polars' and rayon's thread pools
-  do not survive a fork), or the calling process for one worker or one job.
+  do not survive a fork), or the calling process for one worker or one job. Its workers end
+  with the process that started them: a run killed (``SIGKILL``, a closed terminal) leaves no
+  orphan still writing into the run folder that a rerun resumes.
 - :class:`RayExecutor` submits Ray tasks (``pip install 'octopath[cluster]'``): to a running
   cluster at ``address``, or to a local one started on first use. A task whose worker process
   dies is retried (``max_retries``); an exception raised by the task itself is not, and is
@@ -23,6 +25,9 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
@@ -54,6 +59,37 @@ class Executor:
         return out
 
 
+PARENT_POLL_S = 0.2
+"""How often a pool worker checks that the process that started it is alive (where the
+kernel cannot be asked to tell it)."""
+
+
+def _end_with_parent(parent: int) -> None:
+    """A pool worker's initializer: the worker ends when process ``parent`` does.
+
+    On Linux the kernel kills it at once (``prctl(PR_SET_PDEATHSIG, SIGKILL)``; the parent is
+    checked again afterwards, as it may have died before). Elsewhere, and as a fallback, a
+    daemon thread exits the worker once it has been re-parented."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="octopath-parent-watch", daemon=True).start()
+
+
 class LocalExecutor(Executor):
     """A pool of ``workers`` spawned processes on this machine (default: one per CPU)."""
 
@@ -75,7 +111,8 @@ class LocalExecutor(Executor):
             return super().map(fn, jobs, on_result)
         out: list[Any] = [None] * len(jobs)
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_end_with_parent,
+                                 initargs=(os.getpid(),)) as pool:  # fmt: skip
             futures = {pool.submit(fn, job): i for i, job in enumerate(jobs)}
             for fut in as_completed(futures):
                 i = futures[fut]
