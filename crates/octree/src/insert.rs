@@ -45,11 +45,11 @@ pub struct InsertStats {
 }
 
 /// A validated beam: origin -> `end`, with the end cell occupied if `hit`.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 pub(crate) struct Beam {
-    end: [f32; 3],
-    key: OcTreeKey,
-    hit: bool,
+    pub end: [f32; 3],
+    pub key: OcTreeKey,
+    pub hit: bool,
 }
 
 fn check_origin(coder: &KeyCoder, origin: [f32; 3]) -> Result<OcTreeKey, OctreeError> {
@@ -114,11 +114,20 @@ impl Octree {
         }
         let coder = self.coder;
         let ko = check_origin(&coder, origin)?;
-        let beams = self.make_beams(points, origin, max_range, discretize)?;
-        let bricks = self.trace(&beams, origin, ko);
+        let (bricks, rays) = if discretize {
+            let beams = self.discrete_beams(points, origin, max_range)?;
+            (self.trace(&beams, |_, b| Ok(*b), origin, ko)?, beams.len())
+        } else {
+            // each point's beam is made where it is traced (no list of beams)
+            let beam = |index, p: &[f32; 3]| {
+                beam_for(&coder, origin, *p, max_range)
+                    .map_err(|reason| OctreeError::InvalidPoint { index, reason })
+            };
+            (self.trace(points, beam, origin, ko)?, points.len())
+        };
         let mut stats = InsertStats {
             points: points.len(),
-            rays: beams.len(),
+            rays,
             ..Default::default()
         };
         for b in &bricks {
@@ -135,87 +144,85 @@ impl Octree {
         Ok(stats)
     }
 
-    fn make_beams(
+    /// `computeDiscreteUpdate`'s beams: one per distinct endpoint cell, to
+    /// its centre, in Morton order of the cells.
+    fn discrete_beams(
         &self,
         points: &[[f32; 3]],
         origin: [f32; 3],
         max_range: f64,
-        discretize: bool,
     ) -> Result<Vec<Beam>, OctreeError> {
         let coder = self.coder;
-        if discretize {
-            // computeDiscreteUpdate: unique endpoint keys, replaced by cell centres
-            let mut keys = Vec::with_capacity(points.len());
-            for (index, p) in points.iter().enumerate() {
-                if !p.iter().all(|c| c.is_finite()) {
-                    return Err(OctreeError::InvalidPoint {
-                        index,
-                        reason: "non-finite coordinate",
-                    });
-                }
-                let k = coder.point_to_key(*p).ok_or(OctreeError::InvalidPoint {
+        // computeDiscreteUpdate: unique endpoint keys, replaced by cell centres
+        let mut keys = Vec::with_capacity(points.len());
+        for (index, p) in points.iter().enumerate() {
+            if !p.iter().all(|c| c.is_finite()) {
+                return Err(OctreeError::InvalidPoint {
                     index,
-                    reason: "outside the key range of the tree",
-                })?;
-                keys.push((k.morton(), index));
+                    reason: "non-finite coordinate",
+                });
             }
-            keys.sort_unstable();
-            keys.dedup_by_key(|e| e.0);
-            let mut beams = Vec::with_capacity(keys.len());
-            let mut first_err: Option<(usize, &'static str)> = None;
-            for (m, index) in keys {
-                let c = coder.key_to_point(OcTreeKey::from_morton(m));
-                match beam_for(&coder, origin, c, max_range) {
-                    Ok(b) => beams.push(b),
-                    Err(reason) => {
-                        if first_err.is_none_or(|(i, _)| index < i) {
-                            first_err = Some((index, reason));
-                        }
+            let k = coder.point_to_key(*p).ok_or(OctreeError::InvalidPoint {
+                index,
+                reason: "outside the key range of the tree",
+            })?;
+            keys.push((k.morton(), index));
+        }
+        keys.sort_unstable();
+        keys.dedup_by_key(|e| e.0);
+        let mut beams = Vec::with_capacity(keys.len());
+        let mut first_err: Option<(usize, &'static str)> = None;
+        for (m, index) in keys {
+            let c = coder.key_to_point(OcTreeKey::from_morton(m));
+            match beam_for(&coder, origin, c, max_range) {
+                Ok(b) => beams.push(b),
+                Err(reason) => {
+                    if first_err.is_none_or(|(i, _)| index < i) {
+                        first_err = Some((index, reason));
                     }
                 }
             }
-            match first_err {
-                Some((index, reason)) => Err(OctreeError::InvalidPoint { index, reason }),
-                None => Ok(beams),
-            }
-        } else {
-            let f = |(index, p): (usize, &[f32; 3])| {
-                beam_for(&coder, origin, *p, max_range)
-                    .map_err(|reason| OctreeError::InvalidPoint { index, reason })
-            };
-            match &self.pool {
-                Some(pool) if points.len() > 8192 => {
-                    // collect() on an indexed parallel iterator reports the first error in order
-                    let r: Result<Vec<Beam>, OctreeError> =
-                        pool.install(|| points.par_iter().enumerate().map(f).collect());
-                    match r {
-                        Ok(v) => Ok(v),
-                        // rayon may report any failing index: find the first serially
-                        Err(_) => points.iter().enumerate().map(f).collect(),
-                    }
-                }
-                _ => points.iter().enumerate().map(f).collect(),
-            }
+        }
+        match first_err {
+            Some((index, reason)) => Err(OctreeError::InvalidPoint { index, reason }),
+            None => Ok(beams),
         }
     }
 
-    fn trace(&self, beams: &[Beam], origin: [f32; 3], ko: OcTreeKey) -> Vec<Brick> {
+    /// Trace the beams of `items` (`beam` makes item `i`'s beam or the error
+    /// naming it), on the pool's threads in chunks; the error of the first
+    /// failing item in order, if any (the tree is not touched here).
+    fn trace<T: Sync>(
+        &self,
+        items: &[T],
+        beam: impl Fn(usize, &T) -> Result<Beam, OctreeError> + Sync,
+        origin: [f32; 3],
+        ko: OcTreeKey,
+    ) -> Result<Vec<Brick>, OctreeError> {
         let coder = self.coder;
-        let run = |chunk: &[Beam]| -> Part {
+        let run = |base: usize, chunk: &[T]| -> Result<Part, OctreeError> {
             let mut map = BrickMap::new(1024.max(chunk.len() / 4));
-            for b in chunk {
+            for (i, item) in chunk.iter().enumerate() {
+                let b = beam(base + i, item)?;
                 mark_beam(&mut map, &coder, origin, b.end, ko, b.key, b.hit);
             }
-            Part::new(map.bricks)
+            Ok(Part::new(map.bricks))
         };
-        let parts = match &self.pool {
-            Some(pool) if beams.len() >= 256 => {
-                let chunk = beams.len().div_ceil(self.threads * 4).max(64);
-                pool.install(|| beams.par_chunks(chunk).map(run).collect::<Vec<_>>())
+        let parts: Vec<Result<Part, OctreeError>> = match &self.pool {
+            Some(pool) if items.len() >= 256 => {
+                let chunk = items.len().div_ceil(self.threads * 4).max(64);
+                pool.install(|| {
+                    items
+                        .par_chunks(chunk)
+                        .enumerate()
+                        .map(|(c, part)| run(c * chunk, part))
+                        .collect()
+                })
             }
-            _ => vec![run(beams)],
+            _ => vec![run(0, items)],
         };
-        merge_parts(parts)
+        // chunks are in order and each stops at its first error
+        Ok(merge_parts(parts.into_iter().collect::<Result<_, _>>()?))
     }
 
     /// OctoMap `insertRay(origin, end, maxrange, lazy_eval)`: misses along the

@@ -40,6 +40,61 @@ pub(crate) fn clipped_end(origin: [f32; 3], p: [f32; 3], maxrange: f64) -> [f32;
     ]
 }
 
+/// The set-up of `computeRayKeys` for the beam `origin -> end` from the
+/// origin's key `ko`: per axis the step, `tMax` and `tDelta`, and the
+/// beam's length (float, then widened), all with OctoMap's arithmetic.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Walk {
+    pub step: [i32; 3],
+    pub t_max: [f64; 3],
+    pub t_delta: [f64; 3],
+    pub length: f64,
+}
+
+impl Walk {
+    #[inline(always)]
+    pub(crate) fn new(coder: &KeyCoder, origin: [f32; 3], end: [f32; 3], ko: OcTreeKey) -> Self {
+        let mut dir = sub(end, origin);
+        let length = norm_f32(dir) as f32;
+        dir = [dir[0] / length, dir[1] / length, dir[2] / length];
+        let res = coder.resolution;
+        let mut step = [0i32; 3];
+        let mut t_max = [f64::MAX; 3];
+        let mut t_delta = [f64::MAX; 3];
+        for i in 0..3 {
+            step[i] = if dir[i] > 0.0 {
+                1
+            } else if dir[i] < 0.0 {
+                -1
+            } else {
+                0
+            };
+            if step[i] != 0 {
+                let mut border = coder.key_to_coord(ko.0[i]);
+                border += (step[i] as f64 * res * 0.5) as f32 as f64;
+                t_max[i] = (border - origin[i] as f64) / dir[i] as f64;
+                t_delta[i] = res / (dir[i].abs() as f64);
+            }
+        }
+        Walk {
+            step,
+            t_max,
+            t_delta,
+            length: length as f64,
+        }
+    }
+
+    /// Whether every `tMax` and `tDelta` is finite (only absurd resolutions
+    /// or coordinates make one infinite or NaN).
+    #[inline(always)]
+    pub(crate) fn finite(&self) -> bool {
+        self.t_max
+            .iter()
+            .chain(self.t_delta.iter())
+            .all(|t| t.is_finite())
+    }
+}
+
 /// Upper bound on traversal steps; a valid ray inside the key space needs
 /// far fewer, so this only guards against pathological float input.
 const MAX_STEPS: usize = 3 * 65536 + 8;
@@ -60,29 +115,12 @@ pub(crate) fn for_each_ray_key<F: FnMut(OcTreeKey)>(
         return;
     }
     f(ko);
-    let mut dir = sub(end, origin);
-    let length = norm_f32(dir) as f32;
-    dir = [dir[0] / length, dir[1] / length, dir[2] / length];
-    let res = coder.resolution;
-    let mut step = [0i32; 3];
-    let mut t_max = [f64::MAX; 3];
-    let mut t_delta = [f64::MAX; 3];
-    for i in 0..3 {
-        step[i] = if dir[i] > 0.0 {
-            1
-        } else if dir[i] < 0.0 {
-            -1
-        } else {
-            0
-        };
-        if step[i] != 0 {
-            let mut border = coder.key_to_coord(ko.0[i]);
-            border += (step[i] as f64 * res * 0.5) as f32 as f64;
-            t_max[i] = (border - origin[i] as f64) / dir[i] as f64;
-            t_delta[i] = res / (dir[i].abs() as f64);
-        }
-    }
-    let length = length as f64;
+    let Walk {
+        step,
+        mut t_max,
+        t_delta,
+        length,
+    } = Walk::new(coder, origin, end, ko);
     let mut cur = ko;
     for _ in 0..MAX_STEPS {
         let dim = if t_max[0] < t_max[1] {
@@ -158,14 +196,16 @@ pub(crate) fn mark_beam(
     ke: OcTreeKey,
     hit: bool,
 ) {
-    if !mark_ray_free(map, coder, origin, end, ko, ke, hit) && hit {
+    let w = Walk::new(coder, origin, end, ko);
+    if !mark_ray_free(map, coder, origin, end, ko, ke, hit, &w) && hit {
         map.set_uncached(ke, true);
     }
 }
 
-/// The walk of [`mark_beam`]; returns whether it marked `ke` (only when
-/// `hit` and the walk stopped on `ke`).
+/// The walk of [`mark_beam`] (set up as `w`); returns whether it marked
+/// `ke` (only when `hit` and the walk stopped on `ke`).
 #[inline(never)]
+#[allow(clippy::too_many_arguments)]
 fn mark_ray_free(
     map: &mut BrickMap,
     coder: &KeyCoder,
@@ -174,37 +214,21 @@ fn mark_ray_free(
     ko: OcTreeKey,
     ke: OcTreeKey,
     hit: bool,
+    w: &Walk,
 ) -> bool {
     if ko == ke {
         return false;
     }
-    let mut dir = sub(end, origin);
-    let length = norm_f32(dir) as f32;
-    dir = [dir[0] / length, dir[1] / length, dir[2] / length];
-    let res = coder.resolution;
-    let mut step = [0i32; 3];
-    let mut t_max = [f64::MAX; 3];
-    let mut t_delta = [f64::MAX; 3];
-    for i in 0..3 {
-        step[i] = if dir[i] > 0.0 {
-            1
-        } else if dir[i] < 0.0 {
-            -1
-        } else {
-            0
-        };
-        if step[i] != 0 {
-            let mut border = coder.key_to_coord(ko.0[i]);
-            border += (step[i] as f64 * res * 0.5) as f32 as f64;
-            t_max[i] = (border - origin[i] as f64) / dir[i] as f64;
-            t_delta[i] = res / (dir[i].abs() as f64);
-        }
-    }
-    if !t_max.iter().chain(t_delta.iter()).all(|t| t.is_finite()) {
+    if !w.finite() {
         for_each_ray_key(coder, origin, end, ko, ke, |k| map.set(k, false));
         return false;
     }
-    let length = length as f64;
+    let Walk {
+        step,
+        t_max,
+        t_delta,
+        length,
+    } = *w;
     let [mut t0, mut t1, mut t2] = t_max;
     let [d0, d1, d2] = t_delta;
     // per axis: packed increment, lane value after a brick crossing (8: never)
