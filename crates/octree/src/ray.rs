@@ -185,6 +185,13 @@ fn unpack(k: u64) -> OcTreeKey {
 /// Per beam no brick is looked up by hash in the common case: the origin's
 /// brick stays the map's cached one (the end cell never replaces it), and
 /// a walk that stops on `ke` marks it in the brick it stepped into.
+///
+/// Measured on a 2 GHz Zen 1 core: about 10 cycles per step, set by the
+/// compare-and-branch chain of the axis choice, not by the marking (a walk
+/// that marks nothing is no faster). No faster were: four beams in AVX2
+/// lanes (Zen 1 splits 256-bit operations), a branch-free brick crossing
+/// through the links, a step count in place of the test against `ke`, an
+/// exit test on the stepped axis only, and set-ups done a block ahead.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mark_beam(
