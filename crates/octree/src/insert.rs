@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 use crate::brick::{finish_bricks, merge_parts, Brick, BrickMap, Part};
 use crate::key::{KeyCoder, OcTreeKey};
-use crate::ray::{clipped_end, for_each_ray_key, mark_beam, norm_f32, sub};
+use crate::ray::{clipped_end, for_each_ray_key, mark_beam, norm_f32, sub, Start};
 use crate::tree::Octree;
 use crate::OctreeError;
 
@@ -200,11 +200,12 @@ impl Octree {
         ko: OcTreeKey,
     ) -> Result<Vec<Brick>, OctreeError> {
         let coder = self.coder;
+        let start = Start::new(&coder, origin, ko);
         let run = |base: usize, chunk: &[T]| -> Result<Part, OctreeError> {
             let mut map = BrickMap::new(1024.max(chunk.len() / 4));
             for (i, item) in chunk.iter().enumerate() {
                 let b = beam(base + i, item)?;
-                mark_beam(&mut map, &coder, origin, b.end, ko, b.key, b.hit);
+                mark_beam(&mut map, &coder, &start, b.end, b.key, b.hit);
             }
             Ok(Part::new(map.bricks))
         };
@@ -247,7 +248,8 @@ impl Octree {
         let beam = beam_for(&coder, origin, end, mr)
             .map_err(|reason| OctreeError::InvalidPoint { index: 0, reason })?;
         let mut map = BrickMap::new(16);
-        mark_beam(&mut map, &coder, origin, beam.end, ko, beam.key, beam.hit);
+        let start = Start::new(&coder, origin, ko);
+        mark_beam(&mut map, &coder, &start, beam.end, beam.key, beam.hit);
         let bricks = finish_bricks(vec![map.bricks]);
         self.apply_bricks(&bricks, lazy)
     }

@@ -40,9 +40,34 @@ pub(crate) fn clipped_end(origin: [f32; 3], p: [f32; 3], maxrange: f64) -> [f32;
     ]
 }
 
-/// The set-up of `computeRayKeys` for the beam `origin -> end` from the
-/// origin's key `ko`: per axis the step, `tMax` and `tDelta`, and the
-/// beam's length (float, then widened), all with OctoMap's arithmetic.
+/// What the set-up of a walk needs of its origin, the same for every beam
+/// of a scan: the origin, its key, and per axis the distance (double) from
+/// the origin to its cell's border on the side of a step -1 or +1.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Start {
+    pub origin: [f32; 3],
+    pub ko: OcTreeKey,
+    gap: [[f64; 2]; 3],
+}
+
+impl Start {
+    /// `ko` must be the key of `origin`.
+    pub(crate) fn new(coder: &KeyCoder, origin: [f32; 3], ko: OcTreeKey) -> Self {
+        let res = coder.resolution;
+        let gap = std::array::from_fn(|i| {
+            [-1.0, 1.0].map(|s: f64| {
+                let mut border = coder.key_to_coord(ko.0[i]);
+                border += (s * res * 0.5) as f32 as f64;
+                border - origin[i] as f64
+            })
+        });
+        Start { origin, ko, gap }
+    }
+}
+
+/// The set-up of `computeRayKeys` for the beam from `start` to `end`: per
+/// axis the step, `tMax` and `tDelta`, and the beam's length (float, then
+/// widened), all with OctoMap's arithmetic.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Walk {
     pub step: [i32; 3],
@@ -53,8 +78,8 @@ pub(crate) struct Walk {
 
 impl Walk {
     #[inline(always)]
-    pub(crate) fn new(coder: &KeyCoder, origin: [f32; 3], end: [f32; 3], ko: OcTreeKey) -> Self {
-        let mut dir = sub(end, origin);
+    pub(crate) fn new(coder: &KeyCoder, start: &Start, end: [f32; 3]) -> Self {
+        let mut dir = sub(end, start.origin);
         let length = norm_f32(dir) as f32;
         dir = [dir[0] / length, dir[1] / length, dir[2] / length];
         let res = coder.resolution;
@@ -70,9 +95,8 @@ impl Walk {
                 0
             };
             if step[i] != 0 {
-                let mut border = coder.key_to_coord(ko.0[i]);
-                border += (step[i] as f64 * res * 0.5) as f32 as f64;
-                t_max[i] = (border - origin[i] as f64) / dir[i] as f64;
+                // (border - origin) / dir, the border's terms taken from `start`
+                t_max[i] = start.gap[i][usize::from(step[i] > 0)] / dir[i] as f64;
                 t_delta[i] = res / (dir[i].abs() as f64);
             }
         }
@@ -120,7 +144,7 @@ pub(crate) fn for_each_ray_key<F: FnMut(OcTreeKey)>(
         mut t_max,
         t_delta,
         length,
-    } = Walk::new(coder, origin, end, ko);
+    } = Walk::new(coder, &Start::new(coder, origin, ko), end);
     let mut cur = ko;
     for _ in 0..MAX_STEPS {
         let dim = if t_max[0] < t_max[1] {
@@ -171,7 +195,7 @@ fn unpack(k: u64) -> OcTreeKey {
 }
 
 /// [`for_each_ray_key`] fused with marking the keys free in `map`, and the
-/// end cell `ke` occupied if `hit`.
+/// end cell `ke` occupied if `hit` (from `start`, key `start.ko`).
 ///
 /// The traversal is the same (identical float/double arithmetic, choice of
 /// axis and exit tests); it is only reorganised: the `tMax` values live in
@@ -197,13 +221,13 @@ fn unpack(k: u64) -> OcTreeKey {
 pub(crate) fn mark_beam(
     map: &mut BrickMap,
     coder: &KeyCoder,
-    origin: [f32; 3],
+    start: &Start,
     end: [f32; 3],
-    ko: OcTreeKey,
     ke: OcTreeKey,
     hit: bool,
 ) {
-    let w = Walk::new(coder, origin, end, ko);
+    let w = Walk::new(coder, start, end);
+    let (origin, ko) = (start.origin, start.ko);
     if !mark_ray_free(map, coder, origin, end, ko, ke, hit, &w) && hit {
         map.set_uncached(ke, true);
     }
@@ -321,7 +345,7 @@ mod tests {
     fn both(coder: &KeyCoder, o: [f32; 3], e: [f32; 3], ko: OcTreeKey, ke: OcTreeKey) {
         let hit = (ke.0[0] ^ ke.0[1]) & 1 == 0;
         let mut fused = BrickMap::new(8);
-        mark_beam(&mut fused, coder, o, e, ko, ke, hit);
+        mark_beam(&mut fused, coder, &Start::new(coder, o, ko), e, ke, hit);
         let mut plain = BrickMap::new(8);
         for_each_ray_key(coder, o, e, ko, ke, |k| plain.set(k, false));
         if hit {
