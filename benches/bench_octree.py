@@ -3,9 +3,9 @@
 Insert, two scans: the Pandar40P-like street scan of the planning cycle
 (``octopath.scans.street_scan``, sensor at 1.8 m) and a dense close-range scan (a frame of
 the simulator's indoor family with the real Pandar40P calibration, sensor frame, median range
-about 3 m), at 0.2 m and 0.1 m, on one and two threads; interleaved runs, best CPU (process) and
-wall time; the trees are checked equal first. Memory: bytes per node (our allocation vs
-OctoMap's ``memoryUsage``). The planning-cycle figure: the street scan at 0.1 m with
+about 3 m), at 0.2 m and 0.1 m, on one and two threads; five interleaved runs, best CPU
+(process) and wall time; the trees are checked equal first. Memory: bytes per node (our
+allocation vs OctoMap's ``memoryUsage``). The planning-cycle figure: the street scan at 0.1 m with
 ``max_range = 20`` on two threads, into a fresh tree and into a map holding ten earlier scans
 from nearby poses. Queries: classes of 1 M points (OctoMap's batched ``getLabels``). Dense
 export: a 256 x 256 x 32 window vs filling the same grid from OctoMap's bounding-box leaf
@@ -174,7 +174,7 @@ def main() -> str:
     street = street_scan()
     scans = [("street", street, STREET_ORIGIN), ("dense indoor", dense_scan(), (0.0, 0.0, 0.0))]
     for label, points, origin in scans:
-        for res, repeats in ((0.2, 3), (0.1, 3)):
+        for res, repeats in ((0.2, 5), (0.1, 5)):
             rows, scaling, (ours_b, om_b), ours, om = insert_rows(
                 label, points, origin, res, repeats
             )
