@@ -7,7 +7,7 @@ Forms (each a self-contained ``.onnx`` with the weights inside):
   can be masked (for example the occupied ones).
 * ``greedy.onnx`` and ``beam5.onnx``: the whole decoding unrolled into one graph (fastest, and
   friendly to TensorRT), with each step fused (:class:`_Decoder`) and beam search's top-k taken
-  without the log-softmax over all classes (:class:`_Beam`).
+  in two stages (:class:`_Beam`).
 * ``greedy_int8.onnx`` and ``beam5_int8.onnx``: the same graphs with the output layer
   dynamically quantised to int8 (onnxruntime's ``MatMulInteger``; :func:`quantize`), for
   onnxruntime on the CPU only.
@@ -239,11 +239,11 @@ class _Beam(nn.Module):
     """:func:`octopath.nn.model.beam_search`, to the same classes, with less work per step:
 
     * a two-stage top-k: the ``width`` best extensions overall are among each beam's own
-      ``width`` best classes, and within a beam the order of ``logit − logsumexp`` is the order
-      of the logits; so each step takes a top-k of each row's logits and scores only those
-      ``width²`` candidates (the normaliser is the row's max, from that top-k, plus
-      ``log Σ exp(z − max)``; onnxruntime's ``ReduceLogSumExp`` and ``LogSoftmax`` measured
-      slower);
+      ``width`` best classes, so each step ranks only those ``width²`` candidates
+      (:meth:`ranked`);
+    * each beam's log-probabilities in one ``LogSoftmax``, then its top-k: measured faster
+      than the top-k of the logits with the normaliser ``max + log Σ exp(z − max)`` written
+      out in five operators (``benches/bench_network.py``, "decoder step");
     * the first step runs once per sample, not once per beam: every beam starts from the same
       state, and the reference's extra beams (score −1e9) can never win it;
     * the history is one ``(B·K, t)`` tensor, reordered by one gather per step.
@@ -254,6 +254,11 @@ class _Beam(nn.Module):
         super().__init__()
         self.m, self.width, self.dec = m, width, _Decoder(m, fold)
 
+    def ranked(self, z: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Each row's ``k`` best log-probabilities ``(R, k)``, best first, and their classes,
+        from the logits ``z`` ``(R, N)``."""
+        return torch.log_softmax(z, dim=1).topk(k, dim=1)
+
     def forward(self, windows, route):
         m, k = self.m, self.width
         b, kk = windows.shape[0], min(self.width, m.cfg.num_classes)
@@ -261,8 +266,8 @@ class _Beam(nn.Module):
         hs, cs = _layers(state)
         fixed = self.dec.fixed(context)
         z, hs, cs = self.dec(m.start(b), fixed, hs, cs)
-        top, cls = z.topk(k, dim=1)  # needs width <= N, as the reference's first step does
-        scores = _log_probs(z, top).reshape(-1, 1)  # (B*K, 1); -1, not b: no shape ops
+        top, cls = self.ranked(z, k)  # needs width <= N, as the reference's first step does
+        scores = top.reshape(-1, 1)  # (B*K, 1); -1, not b: no shape ops
         prev = cls.reshape(-1)
         hs = [t.repeat_interleave(k, dim=0) for t in hs]
         cs = [t.repeat_interleave(k, dim=0) for t in cs]
@@ -271,8 +276,8 @@ class _Beam(nn.Module):
         history = prev[:, None]
         for _ in range(m.cfg.tau_out - 1):
             z, hs, cs = self.dec(prev, fixed, hs, cs)
-            top, cls = z.topk(kk, dim=1)  # (B*K, kk), each row best first
-            total = (scores + _log_probs(z, top)).reshape(-1, k * kk)
+            top, cls = self.ranked(z, kk)  # (B*K, kk), each row best first
+            total = (scores + top).reshape(-1, k * kk)
             best, idx = total.topk(k, dim=1)
             scores = best.reshape(-1, 1)
             parent = torch.div(idx, kk, rounding_mode="trunc")  # idx >= 0: trunc is floor
@@ -282,12 +287,6 @@ class _Beam(nn.Module):
             cs = [t.index_select(0, rows) for t in cs]
             history = torch.cat([history.index_select(0, rows), prev[:, None]], dim=1)
         return history.reshape(-1, k, m.cfg.tau_out), scores.reshape(-1, k)
-
-
-def _log_probs(z: torch.Tensor, top: torch.Tensor) -> torch.Tensor:
-    """The log-softmax of logits ``z`` at their row's top-k values ``top`` (best first)."""
-    best = top[:, :1]
-    return (top - best) - torch.log(torch.exp(z - best).sum(dim=1, keepdim=True))
 
 
 def metadata(
