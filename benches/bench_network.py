@@ -35,7 +35,7 @@ import torch
 
 from octopath.data.dataset import DatasetConfig, build_dataset, load_split
 from octopath.nn import export as onnx_export
-from octopath.nn.export import export
+from octopath.nn.export import IR_VERSION, export
 from octopath.nn.model import ModelConfig, OctoPathNet, beam_search
 from octopath.nn.train import TrainConfig, load_model, train
 from octopath.serve import Predictor
@@ -53,9 +53,11 @@ def best_ms(fn, repeats: int = 30) -> float:
     return 1e3 * float(np.median(times))
 
 
-def round_robin(fns: dict[str, object], repeats: int = 40) -> dict[str, tuple[float, float]]:
-    """Median wall and CPU (process) time in ms of each callable, calling them in turn so that
-    a changing machine load falls on all of them alike."""
+def round_robin(fns: dict[str, object],
+                repeats: int = 40) -> dict[str, tuple[float, float, float]]:  # fmt: skip
+    """Median wall and CPU (process) time and minimum wall time in ms of each callable, calling
+    them in turn so that a changing machine load falls on all of them alike (the minimum, a
+    call that no other process interrupted, is the closer to the idle machine's cost)."""
     for fn in fns.values():
         fn()
     wall: dict[str, list[float]] = {k: [] for k in fns}
@@ -66,7 +68,8 @@ def round_robin(fns: dict[str, object], repeats: int = 40) -> dict[str, tuple[fl
             fn()
             wall[k].append(time.perf_counter() - t0)
             cpu[k].append(time.process_time() - c0)
-    return {k: (1e3 * float(np.median(wall[k])), 1e3 * float(np.median(cpu[k]))) for k in fns}
+    return {k: (1e3 * float(np.median(wall[k])), 1e3 * float(np.median(cpu[k])),
+                1e3 * min(wall[k])) for k in fns}  # fmt: skip
 
 
 class _FirstGreedy(torch.nn.Module):
@@ -153,8 +156,10 @@ def latency(model: OctoPathNet, onnx: Path, first: dict[str, Path], w, r) -> lis
     """The latency table: every decoding, 1 and 2 threads, round-robin."""
     tw, tr = torch.from_numpy(w[None]), torch.from_numpy(r[None])
     feeds = {"windows": w[None], "route": r[None]}
-    rows = ["| decoding, threads | first export (ms) | float32 (ms) | int8 (ms) | eager torch (ms) "
-            "| float32 vs torch | int8 vs torch |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    rows = ["Each cell: median / minimum of 60 calls, round-robin (ms).", "",
+            "| decoding, threads | first export | float32 | int8 | eager torch "
+            "| float32 vs torch (medians) | int8 vs torch |",
+            "|---|---|---|---|---|---|---|"]  # fmt: skip
     for threads in (1, 2):
         torch.set_num_threads(threads)
         f32 = Predictor(onnx, threads=threads)
@@ -167,10 +172,11 @@ def latency(model: OctoPathNet, onnx: Path, first: dict[str, Path], w, r) -> lis
                 "int8": lambda p=i8, k=k: p.predict(w, r, beam_width=k),
                 "torch": (lambda: model.greedy(tw, tr)) if k == 1 else
                          (lambda: model.beam(tw, tr, 5)),
-            })  # fmt: skip
+            }, repeats=60)  # fmt: skip
             ms = {key: v[0] for key, v in t.items()}
-            rows.append(f"| {name}, {threads} | {ms['first']:.2f} | {ms['f32']:.2f} | "
-                        f"{ms['int8']:.2f} | {ms['torch']:.2f} | {ms['torch'] / ms['f32']:.1f}x | "
+            cell = {key: f"{v[0]:.2f} / {v[2]:.2f}" for key, v in t.items()}
+            rows.append(f"| {name}, {threads} | {cell['first']} | {cell['f32']} | "
+                        f"{cell['int8']} | {cell['torch']} | {ms['torch'] / ms['f32']:.1f}x | "
                         f"{ms['torch'] / ms['int8']:.1f}x |")  # fmt: skip
     return rows
 
@@ -203,7 +209,7 @@ def options(onnx: Path, feeds: dict) -> list[str]:
     base = t["Predictor's: level all, no spinning, arena on"]
     rows = ["| session option (beam 5 float32, 2 threads) | wall (ms) | CPU, all threads (ms) "
             "| wall vs Predictor's |", "|---|---|---|---|"]  # fmt: skip
-    for k, (wall, cpu) in t.items():
+    for k, (wall, cpu, _) in t.items():
         rows.append(f"| {k} | {wall:.2f} | {cpu:.2f} | {wall / base[0]:.2f}x |")
     return rows
 
@@ -226,9 +232,148 @@ def threads_spinning(onnx: Path, feeds: dict) -> list[str]:
             "| wall, spinning (ms) | CPU, spinning (ms) |", "|---|---|---|---|---|"]  # fmt: skip
     for name in graphs:
         for threads in (1, 2):
-            (w0, c0), (w1, c1) = t[name, threads, False], t[name, threads, True]
+            (w0, c0, _), (w1, c1, _) = t[name, threads, False], t[name, threads, True]
             rows.append(f"| {name}, {threads} | {w0:.2f} | {c0:.2f} | {w1:.2f} | {c1:.2f} |")
     return rows
+
+
+def paired_cpu(paths: dict[str, Path], feeds: dict, repeats: int = 150) -> dict[str, tuple]:
+    """Each graph's CPU time on one intra-op thread (the calling thread's own, so that the time
+    other processes take the core from it is not counted), the graphs run back to back in
+    alternating order; returns each graph's median (ms) and the median of its per-round ratio
+    to the first graph's (the pairs see the same cache and load)."""
+    sessions = {k: session(p, 1) for k, p in paths.items()}
+    for s in sessions.values():
+        s.run(None, feeds)
+    names = list(sessions)
+    cpu = np.zeros((repeats, len(names)))
+    for i in range(repeats):
+        for j in range(len(names)) if i % 2 == 0 else reversed(range(len(names))):
+            c0 = time.thread_time()
+            sessions[names[j]].run(None, feeds)
+            cpu[i, j] = 1e3 * (time.thread_time() - c0)
+    return {k: (float(np.median(cpu[:, j])), float(np.median(cpu[:, j] / cpu[:, 0])))
+            for j, k in enumerate(names)}  # fmt: skip
+
+
+class _MaxBeam(onnx_export._Beam):
+    """The beam graph as the previous export ranked: top-k of the logits, and the normaliser
+    ``max + log Σ exp(z − max)`` written out in five operators."""
+
+    def ranked(self, z, k):
+        top, cls = z.topk(k, dim=1)
+        best = top[:, :1]
+        return (top - best) - torch.log(torch.exp(z - best).sum(dim=1, keepdim=True)), cls
+
+
+class _BlockBeam(onnx_export._Beam):
+    """Top-k by blocks (the grid's rows), exact: each of the k best classes lies in a block
+    whose maximum is among the k best blocks' maxima, so a top-k of the 64 maxima, those blocks
+    gathered in index order (ties stay lower first) and a top-k of their k * 64 classes."""
+
+    def ranked(self, z, k):
+        rows, cols = self.m.cfg.rows, self.m.cfg.cols
+        blocks = torch.log_softmax(z, dim=1).reshape(-1, rows, cols)
+        _, which = blocks.amax(dim=2).topk(k, dim=1)
+        which = which.float().topk(k, dim=1, largest=False)[0].long()  # index order
+        cand = blocks.gather(1, which[:, :, None].expand(-1, -1, cols)).reshape(-1, k * cols)
+        top, j = cand.topk(k, dim=1)
+        return top, which.gather(1, torch.div(j, cols, rounding_mode="trunc")) * cols + j % cols
+
+
+def decoder_step(model: OctoPathNet, meta: dict, onnx: Path, root: Path, feeds: dict) -> list[str]:
+    """Ways to rank each beam step, each exported and checked against today's graph, in
+    paired CPU time."""
+    cfg = model.cfg
+    args = (torch.zeros(1, cfg.tau_in, cfg.rows, cfg.cols),
+            torch.zeros(1, cfg.tau_in + cfg.tau_out, 2))  # fmt: skip
+    props = onnx_export.metadata(meta, "beam5", {"beam_width": 5})
+    paths = {"top-k of the logits, normaliser in five operators (the previous export)":
+             root / "beam5_max.onnx"}  # fmt: skip
+    onnx_export._export(_MaxBeam(model, 5).eval(), args, paths[next(iter(paths))],
+                        ["windows", "route"], ["classes", "scores"], {}, props)  # fmt: skip
+    paths["LogSoftmax, then top-k (today's beam5.onnx)"] = onnx / "beam5.onnx"
+    paths["LogSoftmax, top-k by blocks of a grid row"] = root / "beam5_blocks.onnx"
+    onnx_export._export(_BlockBeam(model, 5).eval(), args, root / "beam5_blocks.onnx",
+                        ["windows", "route"], ["classes", "scores"], {}, props)  # fmt: skip
+    paths["today's beam5_int8.onnx"] = onnx / "beam5_int8.onnx"
+    want = session(onnx / "beam5.onnx", 1).run(None, feeds)
+    for p in paths.values():  # every variant decodes the same beams
+        got = session(p, 1).run(None, feeds)
+        assert p.name.endswith("_int8.onnx") or np.array_equal(got[0], want[0]), p
+    t = paired_cpu(paths, feeds)
+    rows = ["| beam 5 step, ranked by (1 intra-op thread) | CPU time, median (ms) "
+            "| vs the previous export (median of paired ratios) |", "|---|---|---|"]  # fmt: skip
+    rows += [f"| {k} | {ms:.2f} | {ratio:.3f} |" for k, (ms, ratio) in t.items()]
+    return rows
+
+
+def head_alone(steps: int = 10) -> list[str]:
+    """The output layer's product alone (256 x 4096, as the unrolled graphs run it ten times):
+    float32 and onnxruntime's int8 kernels, for greedy's one row and beam search's five."""
+    import onnxruntime as ort
+    from onnx import TensorProto, helper, numpy_helper
+
+    rng = np.random.default_rng(0)
+    hidden, classes = 256, 4096
+    weight = (rng.standard_normal((hidden, classes)) * 0.05).astype(np.float32)
+
+    def graph(rows: int, precision: str) -> bytes:
+        inits = [numpy_helper.from_array(np.array(v, np.int64), n)
+                 for n, v in (("start", [0]), ("end", [hidden]), ("axis", [1]))]  # fmt: skip
+        if precision == "float32":
+            inits.append(numpy_helper.from_array(weight, "w"))
+        else:  # per class, as quantize() does: uint8 about 128, or 7-bit int8 about 0
+            top = 63 if precision == "int8 (7-bit)" else 127
+            scale = np.abs(weight).max(0) / top
+            q = np.round(weight / scale)
+            q, zero = ((q + 128).astype(np.uint8), np.full(classes, 128, np.uint8)) if top == 127 \
+                else (q.astype(np.int8), np.zeros(classes, np.int8))  # fmt: skip
+            inits += [numpy_helper.from_array(q, "wq"),
+                      numpy_helper.from_array(scale.astype(np.float32), "ws"),
+                      numpy_helper.from_array(zero, "wz")]  # fmt: skip
+        nodes, x = [], "x"
+        for i in range(steps):  # each product's input is the previous one's first columns
+            if precision == "float32":
+                nodes.append(helper.make_node("MatMul", [x, "w"], [f"z{i}"]))
+            else:
+                nodes.append(helper.make_node("DynamicQuantizeMatMul", [x, "wq", "ws", "wz"],
+                                              [f"z{i}"], domain="com.microsoft"))  # fmt: skip
+            nodes.append(helper.make_node("Slice", [f"z{i}", "start", "end", "axis"], [f"x{i}"]))
+            x = f"x{i}"
+        value = helper.make_tensor_value_info
+        g = helper.make_graph(nodes, "head", [value("x", TensorProto.FLOAT, [rows, hidden])],
+                              [value(x, TensorProto.FLOAT, None)], inits)  # fmt: skip
+        opsets = [helper.make_opsetid("", 17), helper.make_opsetid("com.microsoft", 1)]
+        m = helper.make_model(g, opset_imports=opsets)
+        m.ir_version = IR_VERSION
+        return m.SerializeToString()
+
+    o = ort.SessionOptions()
+    o.intra_op_num_threads = o.inter_op_num_threads = 1
+    o.add_session_config_entry("session.intra_op.allow_spinning", "0")
+    precisions = ("float32", "uint8", "int8 (7-bit)")
+    runs = {}
+    for rows in (1, 5):
+        x = rng.standard_normal((rows, hidden)).astype(np.float32)
+        for precision in precisions:
+            s = ort.InferenceSession(graph(rows, precision), o, providers=["CPUExecutionProvider"])
+            runs[rows, precision] = lambda s=s, x=x: s.run(None, {"x": x})
+    cpu: dict = {k: [] for k in runs}
+    for fn in runs.values():
+        fn()
+    for _ in range(60):
+        for k, fn in runs.items():
+            c0 = time.thread_time()
+            fn()
+            cpu[k].append(1e6 * (time.thread_time() - c0) / steps)
+    rows_ = ["| output layer product alone, 1 thread (CPU µs per step, median / minimum) "
+             "| float32 | uint8 weights | int8 (7-bit) weights |", "|---|---|---|---|"]  # fmt: skip
+    for rows, what in ((1, "greedy: 1 row"), (5, "beam 5: 5 rows")):
+        cells = " | ".join(f"{np.median(cpu[rows, p]):.0f} / {min(cpu[rows, p]):.0f}"
+                           for p in precisions)  # fmt: skip
+        rows_.append(f"| {what} | {cells} |")
+    return rows_
 
 
 def breakdown(onnx: Path, first: dict[str, Path], feeds: dict) -> list[str]:
@@ -314,6 +459,16 @@ def what_to_quantise(model, meta, root: Path, test, f32: Predictor) -> list[str]
     return rows
 
 
+WINDOW = [
+    "The decoder scores all 64 x 64 classes at every step: neither OctoPathNet.step nor beam "
+    "search masks cells outside a kinematic window (only the caller's `blocked` cells, on the "
+    "host), so a head restricted to a window would change each step's log-softmax normaliser "
+    "and could change the beams; it was not built. The product's cost is the floor: the head "
+    "is ten of these products per decoding."
+]
+"""Why the output layer still computes every class (the windowed head of issue 19's ideas)."""
+
+
 def progress(rows: list[str]) -> None:
     """The tables so far, on stderr (the whole run takes minutes)."""
     print("\n".join(rows), file=sys.stderr, flush=True)
@@ -339,6 +494,9 @@ def main() -> str:
         rows = latency(model, d / "onnx", first, w, r)
         progress(rows)
         rows += ["", *breakdown(d / "onnx", first, feeds)]
+        progress(rows)
+        rows += ["", *decoder_step(model, meta, d / "onnx", d, feeds), "",
+                 *head_alone(), "", *WINDOW]  # fmt: skip
         progress(rows)
         rows += ["", *options(d / "onnx", feeds)]
         progress(rows)
