@@ -2,9 +2,13 @@
 
 * Latency: onnxruntime (the graphs as first exported, today's fused float32 graphs, and their
   int8 forms) against eager torch (``OctoPathNet.greedy`` / ``OctoPathNet.beam``) in the same
-  run, 1 and 2 threads, measured round-robin so that every variant sees the same load.
+  run, 1 and 2 threads, measured round-robin so that every variant sees the same load; medians
+  and minimums (on this shared machine the minimum is the closer to the idle cost).
 * Where the time goes: onnxruntime's profiler, per graph and per operator, and how many
   operators each graph runs (each costs microseconds of its own, however small its tensors).
+* The decoder's step: ways to rank a beam step, in paired CPU time on one thread (the
+  calling thread's own time, which the other processes' load does not inflate), and the
+  output layer's product alone in float32 and int8, the floor of each step.
 * Session options, chosen by measurement: optimisation level, the memory arena, IO binding
   with pre-allocated outputs, beam search on the host over the one-step graph; then intra-op
   threads 1 and 2, with and without spinning, in wall and CPU time (a planner sharing two
