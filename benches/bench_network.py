@@ -185,6 +185,36 @@ def latency(model: OctoPathNet, onnx: Path, first: dict[str, Path], w, r) -> lis
     return rows
 
 
+def load_share(onnx: Path, feeds: dict, rounds: int = 3, calls: int = 40) -> list[str]:
+    """How much of the latency is the machine's load: the graphs as the Predictor runs them, in
+    a few rounds of round-robin calls, each round's median wall time, the minimum over all, and
+    on one thread the calling thread's own CPU time (which the time other processes take the
+    core does not inflate)."""
+    graphs = {"greedy float32": "greedy", "beam 5 float32": "beam5", "greedy int8": "greedy_int8",
+              "beam 5 int8": "beam5_int8"}  # fmt: skip
+    sessions = {(name, threads): session(onnx / f"{form}.onnx", threads)
+                for name, form in graphs.items() for threads in (1, 2)}  # fmt: skip
+    for s in sessions.values():
+        s.run(None, feeds)
+    wall: dict = {k: [[] for _ in range(rounds)] for k in sessions}
+    cpu: dict = {k: [] for k in sessions}
+    for r in range(rounds):
+        for _ in range(calls):
+            for k, s in sessions.items():
+                c0, t0 = time.thread_time(), time.perf_counter()
+                s.run(None, feeds)
+                wall[k][r].append(1e3 * (time.perf_counter() - t0))
+                cpu[k].append(1e3 * (time.thread_time() - c0))
+    rows = [f"| graph, intra-op threads | wall, median of each of {rounds} rounds (ms) "
+            "| wall, minimum (ms) | CPU of the calling thread, median (ms) |",
+            "|---|---|---|---|"]  # fmt: skip
+    for (name, threads), rs in wall.items():
+        medians = " / ".join(f"{np.median(x):.2f}" for x in rs)
+        own = f"{np.median(cpu[name, threads]):.2f}" if threads == 1 else "-"
+        rows.append(f"| {name}, {threads} | {medians} | {min(min(x) for x in rs):.2f} | {own} |")
+    return rows
+
+
 def options(onnx: Path, feeds: dict) -> list[str]:
     """Session options on the beam-5 float32 graph, 2 threads, round-robin."""
     import onnxruntime as ort
@@ -496,6 +526,7 @@ def main() -> str:
         r = rng.normal(0, 3, (cfg.tau_in + cfg.tau_out, 2)).astype(np.float32)
         feeds = {"windows": w[None], "route": r[None]}
         rows = latency(model, d / "onnx", first, w, r)
+        rows += ["", *load_share(d / "onnx", feeds)]
         progress(rows)
         rows += ["", *breakdown(d / "onnx", first, feeds)]
         progress(rows)
