@@ -46,17 +46,6 @@ from octopath.serve import Predictor
 from octopath.testing.drives import write_drive
 
 
-def best_ms(fn, repeats: int = 30) -> float:
-    """Median wall time (ms) after one warm-up call."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(times))
-
-
 def round_robin(fns: dict[str, object],
                 repeats: int = 40) -> dict[str, tuple[float, float, float]]:  # fmt: skip
     """Median wall and CPU (process) time and minimum wall time in ms of each callable, calling
@@ -479,17 +468,23 @@ def what_to_quantise(model, meta, root: Path, test, f32: Predictor) -> list[str]
     feeds = {"windows": test.windows[:1], "route": test.route[:1]}
     ref = f32.predict(test.windows, test.route, beam_width=5)
     rows = ["| int8 parts (beam 5) | weights | same best trajectory as float32 "
-            "| latency, batch 1, 2 threads (ms) |", "|---|---|---|---|"]  # fmt: skip
+            "| CPU time, 1 thread, median (ms) | vs float32 (paired) |",
+            "|---|---|---|---|---|"]  # fmt: skip
     variants = [(("head",), {}), (("head",), {"unsigned": False, "reduce_range": True}),
                 (("head", "cells"), {}), (("head", "cells", "encoder"), {})]  # fmt: skip
+    paths, found = {"float32": root / "onnx" / "beam5.onnx"}, []
     for i, (parts, how) in enumerate(variants):
         dst = root / f"beam5_{i}_int8.onnx"
         onnx_export.quantize(src, dst, parts=parts, **how)
         q = Predictor(dst, threads=2)
         same = np.all(q.predict(test.windows, test.route, beam_width=5) == ref, axis=(1, 2)).mean()
-        ms = best_ms(lambda q=q: q.sessions["beam5_int8"].run(None, feeds))
         weights = q.sessions["beam5_int8"].get_modelmeta().custom_metadata_map["weights"]
-        rows.append(f"| {' + '.join(parts)} | {weights} | {100 * same:.1f} % | {ms:.2f} |")
+        paths[str(i)] = dst
+        found.append((" + ".join(parts), weights, same))
+    t = paired_cpu(paths, feeds)
+    for i, (parts, weights, same) in enumerate(found):
+        ms, ratio = t[str(i)]
+        rows.append(f"| {parts} | {weights} | {100 * same:.1f} % | {ms:.2f} | {ratio:.2f}x |")
     return rows
 
 
