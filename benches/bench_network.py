@@ -315,6 +315,9 @@ def decoder_step(model: OctoPathNet, meta: dict, onnx: Path, root: Path, feeds: 
              root / "beam5_max.onnx"}  # fmt: skip
     onnx_export._export(_MaxBeam(model, 5).eval(), args, paths[next(iter(paths))],
                         ["windows", "route"], ["classes", "scores"], {}, props)  # fmt: skip
+    paths["the previous export again, a second session (the noise of this table)"] = (
+        root / "beam5_max.onnx"
+    )
     paths["LogSoftmax, then top-k (today's beam5.onnx)"] = onnx / "beam5.onnx"
     paths["LogSoftmax, top-k by blocks of a grid row"] = root / "beam5_blocks.onnx"
     onnx_export._export(_BlockBeam(model, 5).eval(), args, root / "beam5_blocks.onnx",
@@ -324,7 +327,7 @@ def decoder_step(model: OctoPathNet, meta: dict, onnx: Path, root: Path, feeds: 
     for p in paths.values():  # every variant decodes the same beams
         got = session(p, 1).run(None, feeds)
         assert p.name.endswith("_int8.onnx") or np.array_equal(got[0], want[0]), p
-    t = paired_cpu(paths, feeds)
+    t = paired_cpu(paths, feeds, repeats=250)
     rows = ["| beam 5 step, ranked by (1 intra-op thread) | CPU time, median (ms) "
             "| vs the previous export (median of paired ratios) |", "|---|---|---|"]  # fmt: skip
     rows += [f"| {k} | {ms:.2f} | {ratio:.3f} |" for k, (ms, ratio) in t.items()]
