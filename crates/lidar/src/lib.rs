@@ -12,6 +12,9 @@
 //!   queued with host receive stamps, lost / late / malformed datagrams counted.
 //! * [`RangeCodec`] — revolutions as range images (rings × columns of 4 mm ranges), lossless:
 //!   points rebuilt from one are the decoder's or the simulator's to the bit.
+//! * [`GridBeams`] — a grid of beam directions (the simulator's, a grid range image's), kept
+//!   compact: per-laser elevations times per-column azimuths, the same bits as
+//!   [`grid_direction`].
 //! * [`timing`] — per-point firing times from the Pandar40P manual's tables.
 //!
 //! Geometry and frame follow the independent decoder whose output is this crate's ground truth
@@ -37,6 +40,7 @@
 
 #![deny(missing_docs)]
 
+mod beams;
 mod calibration;
 pub mod chunk;
 mod decode;
@@ -47,6 +51,7 @@ mod receiver;
 mod scan;
 pub mod timing;
 
+pub use beams::{ColumnBeams, GridBeams};
 pub use calibration::{Calibration, LaserAngles, LASER_COUNT};
 pub use decode::{Decoder, DecoderConfig, PointCloud, PointCounts};
 pub use error::{CalibrationError, ConfigError, PacketError, RangeImageError};

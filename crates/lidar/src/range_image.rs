@@ -14,6 +14,7 @@
 //! `None` and the caller keeps the points as they are. So a stored image is lossless by
 //! construction. The point order is column by column, rings ascending within a column.
 
+use crate::beams::GridBeams;
 use crate::calibration::{Calibration, LASER_COUNT};
 use crate::decode::firing_point;
 use crate::error::RangeImageError;
@@ -85,15 +86,9 @@ impl RangeCodec {
             return Err(RangeImageError::Step(azimuth_step_deg));
         }
         let columns = columns_f.round() as usize;
-        let mut dirs = Vec::with_capacity(columns * LASER_COUNT);
-        for k in 0..columns {
-            for laser in calibration.lasers() {
-                dirs.push(grid_direction(
-                    laser.elevation_deg,
-                    k as f64 * azimuth_step_deg + laser.azimuth_offset_deg,
-                ));
-            }
-        }
+        // The same bits as `grid_direction` cell by cell, with 40 × fewer sines and cosines
+        // (a reader makes a codec per recording it opens).
+        let dirs = GridBeams::new(&calibration, azimuth_step_deg, columns).table();
         Ok(Self {
             calibration,
             model: ColumnModel::Grid {
@@ -188,13 +183,27 @@ impl RangeCodec {
                 "a grid image has 40 × the grid's columns and no azimuths",
             ));
         }
-        // Every cell is written to the next free slot, which advances only for a return: an
-        // empty cell's write is overwritten by the next return, and those after the last
-        // return go to a spare slot.
+        // A full column (the common case) is computed straight into the output, rings
+        // ascending; in any other, every cell is written to the next free slot, which advances
+        // only for a return: an empty cell's write is overwritten by the next return, and those
+        // after the last return go to a spare slot.
         let (mut spare_p, mut spare_r) = ([0.0f32; 3], 0u16);
         let mut i = 0usize;
         for_each_column(range, c, |k, col| {
             let dirs = &self.dirs[k * LASER_COUNT..(k + 1) * LASER_COUNT];
+            let end = i + LASER_COUNT;
+            if let (true, Some(out_p), Some(out_r)) = (
+                col.iter().all(|&u| u != 0),
+                xyz.get_mut(i..end),
+                ring.get_mut(i..end),
+            ) {
+                for ((p, d), &u) in out_p.iter_mut().zip(dirs).zip(col) {
+                    *p = grid_point(d, u);
+                }
+                out_r.copy_from_slice(&RINGS);
+                i = end;
+                return;
+            }
             for (l, (&u, d)) in col.iter().zip(dirs).enumerate() {
                 let p = grid_point(d, u);
                 let (slot_p, slot_r) = match (xyz.get_mut(i), ring.get_mut(i)) {
@@ -425,6 +434,17 @@ impl RangeCodec {
     }
 }
 
+/// Ring numbers 0..40, as a full column lists them.
+const RINGS: [u16; LASER_COUNT] = {
+    let mut r = [0u16; LASER_COUNT];
+    let mut l = 0;
+    while l < LASER_COUNT {
+        r[l] = l as u16;
+        l += 1;
+    }
+    r
+};
+
 /// Calls `f(k, ranges of column k)` for every column of a ring-major image of `c` columns,
 /// transposing blocks of columns first so that the image is read sequentially.
 fn for_each_column(range: &[u16], c: usize, mut f: impl FnMut(usize, &[u16; LASER_COUNT])) {
@@ -511,6 +531,36 @@ mod tests {
             assert_eq!(back, xyz);
             assert_eq!(back_ring, ring);
         }
+    }
+
+    #[test]
+    fn decode_into_gives_decode_for_full_and_partial_columns() {
+        let codec = RangeCodec::grid(calibration(), 2.0).expect("valid step");
+        // Columns 0..90 full, the rest with a few lasers (sky beams) missing.
+        let range: Vec<u16> = (0..LASER_COUNT * 180)
+            .map(|i| {
+                let (l, k) = (i / 180, i % 180);
+                if k >= 90 && (l + k) % 7 == 0 {
+                    0
+                } else {
+                    (250 + 31 * k + 7 * l) as u16
+                }
+            })
+            .collect();
+        let (mut want, mut want_ring) = (Vec::new(), Vec::new());
+        codec
+            .decode_slices(180, &range, &[], &mut want, &mut want_ring)
+            .expect("decodes");
+        let n = want.len();
+        let (mut xyz, mut ring) = (vec![[0.0f32; 3]; n], vec![0u16; n]);
+        codec
+            .decode_into(180, &range, &[], &mut xyz, &mut ring)
+            .expect("decodes");
+        assert_eq!((xyz, ring), (want, want_ring));
+        let (mut short, mut short_ring) = (vec![[0.0f32; 3]; n - 1], vec![0u16; n - 1]);
+        assert!(codec
+            .decode_into(180, &range, &[], &mut short, &mut short_ring)
+            .is_err());
     }
 
     #[test]

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 use std::time::Duration;
 
-use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::ndarray::IxDyn;
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use octopath_lidar::chunk::{self, ChunkCodec, ChunkStore};
 use octopath_lidar::{
     AssemblerConfig, Calibration, ColumnModel, DecodeStats, Decoder, DecoderConfig, Next,
@@ -610,8 +611,17 @@ impl PyRangeCodec {
         let kind = ChunkCodec::from_id(codec).map_err(CoreError::from)?;
         let this = &self.codec;
         let firing = matches!(this.model(), ColumnModel::Firing);
-        let (xyz, ring, inten) = py
-            .detach(|| {
+        // The points go straight into fresh NumPy arrays: no Rust-side buffer, no zeroing.
+        // SAFETY: the arrays are not yet visible to Python; `decode_into` writes every element
+        // when it succeeds (it never reads them), and when it fails they are dropped unread.
+        let xyz = unsafe { PyArrayDyn::<f32>::new(py, IxDyn(&[count, 3]), false) };
+        let ring = unsafe { PyArrayDyn::<u16>::new(py, IxDyn(&[count]), false) };
+        let inten = {
+            let (mut xyz_w, mut ring_w) = (xyz.readwrite(), ring.readwrite());
+            let contiguous = |_| value_error("internal: a fresh array is not contiguous");
+            let xyz_s = xyz_w.as_slice_mut().map_err(contiguous)?;
+            let ring_s = ring_w.as_slice_mut().map_err(contiguous)?;
+            py.detach(|| {
                 CHUNKS.with_borrow_mut(|st| {
                     let (range, azimuth, plane) = st.load_image(
                         stored,
@@ -622,18 +632,19 @@ impl PyRangeCodec {
                         firing,
                         has_intensity,
                     )?;
-                    let (mut xyz, mut ring) = (vec![[0.0f32; 3]; count], vec![0u16; count]);
-                    this.decode_into(columns, range, &azimuth, &mut xyz, &mut ring)?;
+                    let xyz_s = xyz_s.as_chunks_mut::<3>().0;
+                    this.decode_into(columns, range, &azimuth, xyz_s, ring_s)?;
                     let inten =
                         has_intensity.then(|| chunk::return_intensity(range, columns, plane));
-                    Ok::<_, RangeImageError>((xyz, ring, inten))
+                    Ok::<_, RangeImageError>(inten)
                 })
             })
-            .map_err(CoreError::from)?;
-        let n = xyz.len();
+            .map_err(CoreError::from)?
+        };
+        let n = count;
         Ok((
-            into_numpy(py, xyz.into_flattened(), vec![n, 3])?,
-            into_numpy(py, ring, vec![n])?,
+            xyz,
+            ring,
             inten.map(|v| into_numpy(py, v, vec![n])).transpose()?,
         ))
     }

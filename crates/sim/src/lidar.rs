@@ -45,7 +45,7 @@
 
 use octopath_kinematics::Pose2;
 use octopath_lidar::{
-    grid_direction, round_half_away, timing::LASER_FIRING_OFFSET_US, Calibration, LASER_COUNT,
+    round_half_away, timing::LASER_FIRING_OFFSET_US, Calibration, GridBeams, LASER_COUNT,
     RANGE_UNIT_M,
 };
 use rand::{Rng, SeedableRng};
@@ -245,9 +245,10 @@ impl PoseAt for PoseTrack {
 pub struct Lidar {
     config: LidarConfig,
     columns: usize,
-    /// Sensor-frame unit directions, column-major: `dirs[k * 40 + l]`.
-    dirs_sensor: Vec<[f64; 3]>,
-    /// The same directions in the base frame's orientation.
+    /// Sensor-frame unit directions (compact: they are read for every return).
+    beams: GridBeams,
+    /// The same directions in the base frame's orientation, column-major `[k * 40 + l]`, for a
+    /// tilted mount only (a level one casts by azimuth groups).
     dirs_base: Vec<[f64; 3]>,
     mount_t: [f64; 3],
     /// Lasers sharing an azimuth offset: (offset in deg, lasers, their (cos e, sin e)).
@@ -294,16 +295,13 @@ impl Lidar {
         }
         let columns = columns_f.round() as usize;
         let r = m.rotation();
-        let mut dirs_sensor = Vec::with_capacity(columns * LASER_COUNT);
-        let mut dirs_base = Vec::with_capacity(columns * LASER_COUNT);
-        let lasers = config.calibration.lasers();
-        for k in 0..columns {
-            for laser in lasers.iter() {
-                let d = grid_direction(
-                    laser.elevation_deg,
-                    k as f64 * config.azimuth_step_deg + laser.azimuth_offset_deg,
-                );
-                dirs_sensor.push(d);
+        let beams = GridBeams::new(&config.calibration, config.azimuth_step_deg, columns);
+        let tilted = m.rpy[0] != 0.0 || m.rpy[1] != 0.0;
+        let mut dirs_base = Vec::new();
+        for k in (0..columns).filter(|_| tilted) {
+            let col = beams.column(k);
+            for l in 0..LASER_COUNT {
+                let d = col.direction(l);
                 dirs_base.push([
                     r[0][0] * d[0] + r[0][1] * d[1] + r[0][2] * d[2],
                     r[1][0] * d[0] + r[1][1] * d[1] + r[1][2] * d[2],
@@ -311,6 +309,7 @@ impl Lidar {
                 ]);
             }
         }
+        let lasers = config.calibration.lasers();
         let mut groups: Vec<LaserGroup> = Vec::new();
         for (l, laser) in lasers.iter().enumerate() {
             let (se, ce) = laser.elevation_deg.to_radians().sin_cos();
@@ -327,7 +326,7 @@ impl Lidar {
             mount_t: m.translation,
             config,
             columns,
-            dirs_sensor,
+            beams,
             dirs_base,
         })
     }
@@ -355,8 +354,7 @@ impl Lidar {
     /// Unit direction of laser `laser` in column `column`, sensor frame (REP-103); `None` out of
     /// range.
     pub fn beam_direction(&self, column: usize, laser: usize) -> Option<[f64; 3]> {
-        (column < self.columns && laser < LASER_COUNT)
-            .then(|| self.dirs_sensor[column * LASER_COUNT + laser])
+        self.beams.get(column, laser)
     }
 
     /// The sensor's world position and the rotation base→world for a robot pose (planar).
@@ -457,6 +455,7 @@ impl Lidar {
                 r.set_stream(k as u64);
                 r
             });
+            let beams = self.beams.column(k);
             let mut hits = [None; LASER_COUNT];
             if tilted {
                 for (l, hit) in hits.iter_mut().enumerate() {
@@ -485,7 +484,6 @@ impl Lidar {
                 }
             }
             for (l, firing_offset) in LASER_FIRING_OFFSET_US.iter().enumerate() {
-                let idx = k * LASER_COUNT + l;
                 let hit = hits[l];
                 let (noise, dropped) = match rng.as_mut() {
                     Some(r) => {
@@ -511,7 +509,7 @@ impl Lidar {
                 } else {
                     range
                 };
-                let ds = self.dirs_sensor[idx];
+                let ds = beams.direction(l);
                 out.points.push([
                     (range * ds[0]) as f32,
                     (range * ds[1]) as f32,

@@ -114,12 +114,15 @@ def points_chunk(points: np.ndarray, intensity: np.ndarray | None, ring: np.ndar
                  zlib.crc32(data))  # fmt: skip
 
 
-def expected_raw_bytes(layout: int, count: int, columns: int, firing: bool,
-                       has_intensity: bool, has_ring: bool) -> int:  # fmt: skip
-    """The size a chunk must have once decompressed."""
-    if layout == IMAGE:
-        return RINGS * columns * (2 + has_intensity) + 2 * columns * firing
-    return count * (12 + 4 * has_intensity + 2 * has_ring)
+def expected_raw_bytes(layout: Any, count: Any, columns: Any, firing: bool,
+                       has_intensity: Any, has_ring: Any) -> np.ndarray:  # fmt: skip
+    """The size a chunk must have once decompressed: of one frame, or frame by frame of
+    arrays (int64: the caller keeps the sizes small enough not to overflow)."""
+    has_intensity = np.asarray(has_intensity, np.int64)
+    has_ring = np.asarray(has_ring, np.int64)
+    image = RINGS * np.asarray(columns, np.int64) * (2 + has_intensity) + 2 * columns * firing
+    points = np.asarray(count, np.int64) * (12 + 4 * has_intensity + 2 * has_ring)
+    return np.where(np.asarray(layout) == IMAGE, image, points)
 
 
 def unpack(stored: memoryview, row: dict[str, Any], where: str) -> memoryview | bytes:

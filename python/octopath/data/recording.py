@@ -402,25 +402,36 @@ class Recording:
 
     def _check_chunks(self, df: Any, where: Path) -> None:
         a = {k: df[k].to_numpy() for k in _CHUNK}
+        n, layout, cols = df["count"].to_numpy(), a["layout"], a["columns"]
+        # Checked for all frames at once; the first bad one is then described on its own.
+        # Sizes beyond 2^40 are refused before any product could overflow int64.
+        huge = (cols > 2**40) | (n > 2**40) | (a["raw_bytes"] > 2**40)
         end = a["chunk_offset"] + a["chunk_bytes"]
+        bad = huge | ~np.isin(layout, (frame_store.POINTS, frame_store.IMAGE))
+        bad |= (layout == frame_store.IMAGE) & ((self.lidar is None) | (cols < 0)
+                                                | (n > frame_store.RINGS * cols))  # fmt: skip
+        bad |= (a["chunk_offset"] < 0) | (a["chunk_bytes"] < 0) | (end > len(self._bin))
         firing = self.lidar is not None and self.lidar.azimuth_step is None
-        for i in range(len(df)):
-            layout, cols = int(a["layout"][i]), int(a["columns"][i])
-            n = int(df["count"][i])
-            bad = None
-            if layout not in (frame_store.POINTS, frame_store.IMAGE):
-                bad = f"layout {layout}"
-            elif layout == frame_store.IMAGE and (self.lidar is None or cols < 0
-                                                  or n > frame_store.RINGS * cols):  # fmt: skip
-                bad = f"a range image of {cols} columns for {n} points"
-            elif a["chunk_offset"][i] < 0 or a["chunk_bytes"][i] < 0 or end[i] > len(self._bin):
-                bad = "chunk outside scans.bin"
-            elif a["raw_bytes"][i] != frame_store.expected_raw_bytes(
-                layout, n, cols, firing, bool(a["has_intensity"][i]), bool(a["has_ring"][i])
-            ):
-                bad = f"raw size {a['raw_bytes'][i]} does not fit its points"
-            if bad:
-                raise FormatError(f"{where}, frame {i}: {bad}")
+        raw = np.where(huge, -1, frame_store.expected_raw_bytes(
+            layout, n, cols, firing, a["has_intensity"], a["has_ring"]))  # fmt: skip
+        bad |= a["raw_bytes"] != raw
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise FormatError(f"{where}, frame {i}: {self._chunk_problem(df, a, i)}")
+
+    def _chunk_problem(self, df: Any, a: dict[str, np.ndarray], i: int) -> str:
+        """What is wrong with frame ``i``'s chunk (found bad by :meth:`_check_chunks`)."""
+        layout, cols, n = int(a["layout"][i]), int(a["columns"][i]), int(df["count"][i])
+        firing = self.lidar is not None and self.lidar.azimuth_step is None
+        if layout not in (frame_store.POINTS, frame_store.IMAGE):
+            return f"layout {layout}"
+        if layout == frame_store.IMAGE and (self.lidar is None or cols < 0
+                                            or n > frame_store.RINGS * cols):  # fmt: skip
+            return f"a range image of {cols} columns for {n} points"
+        lo, size = int(a["chunk_offset"][i]), int(a["chunk_bytes"][i])
+        if lo < 0 or size < 0 or lo + size > len(self._bin):
+            return "chunk outside scans.bin"
+        return f"raw size {a['raw_bytes'][i]} does not fit its points"
 
     # ---- reading -----------------------------------------------------------------------------
 
