@@ -342,6 +342,22 @@ impl Shape {
     /// This shape as seen from the ray origin `o`.
     #[inline]
     pub fn from_origin(&self, o: [f64; 3]) -> ShapeFrom<'_> {
+        self.from_origin_with(o, self.yaw_sin_cos())
+    }
+
+    /// `(sin, cos)` of a box's yaw (what [`Self::from_origin`] needs of it; `(0, 1)` for the
+    /// other shapes), to be computed once for a static shape.
+    #[inline]
+    pub fn yaw_sin_cos(&self) -> (f64, f64) {
+        match self {
+            Shape::Box(b) => b.yaw.sin_cos(),
+            _ => (0.0, 1.0),
+        }
+    }
+
+    /// [`Self::from_origin`] given the shape's [`Self::yaw_sin_cos`].
+    #[inline]
+    pub fn from_origin_with(&self, o: [f64; 3], (s, c): (f64, f64)) -> ShapeFrom<'_> {
         match self {
             Shape::Wall(w) => {
                 let e = [w.b[0] - w.a[0], w.b[1] - w.a[1]];
@@ -355,7 +371,6 @@ impl Shape {
                 }
             }
             Shape::Box(b) => {
-                let (s, c) = b.yaw.sin_cos();
                 let px = o[0] - b.center[0];
                 let py = o[1] - b.center[1];
                 ShapeFrom::Box {

@@ -26,6 +26,8 @@ pub struct Grid {
     offsets: Vec<u32>,
     items: Vec<u32>,
     skip: Vec<u8>,
+    /// Each shape's [`Shape::yaw_sin_cos`], computed once (not once per ray group).
+    trig: Vec<(f64, f64)>,
 }
 
 impl Grid {
@@ -72,6 +74,7 @@ impl Grid {
         }
         let skip = chebyshev_skip(&counts, nx, ny);
         Self {
+            trig: shapes.iter().map(Shape::yaw_sin_cos).collect(),
             origin,
             cell,
             inv_cell: 1.0 / cell,
@@ -182,7 +185,8 @@ impl Grid {
                 mailbox[slot] = k;
                 slot = (slot + 1) & (MAILBOX - 1);
                 // Shared by the group's rays: the shape as seen from their common origin.
-                let shape = shapes[k as usize].from_origin(o);
+                let k = k as usize;
+                let shape = shapes[k].from_origin_with(o, self.trig[k]);
                 for i in 0..n {
                     if r_lim[i] <= r_in {
                         continue;

@@ -382,7 +382,8 @@ impl Lidar {
         // column tests only those it can hit. Sweep mode widens by the motion in a revolution.
         let mid = if sweep { t0 + 0.5 * period } else { t0 };
         let pose0 = trajectory.pose_at(mid);
-        let (o0, _, _) = self.origin(pose0);
+        let origin0 = self.origin(pose0);
+        let o0 = origin0.0;
         let slack = if sweep {
             0.5 * period * (scene.max_actor_speed() + 3.0)
         } else {
@@ -433,7 +434,7 @@ impl Lidar {
         let column = |k: usize, out: &mut Scan, actors: &mut Vec<Shape>| {
             let tk = t0 + k as f64 * period / n as f64;
             let pose = if sweep { trajectory.pose_at(tk) } else { pose0 };
-            let (o, s, c) = self.origin(pose);
+            let (o, s, c) = if sweep { self.origin(pose) } else { origin0 };
             // World azimuth of the column's centre beam (REP yaw = −Hesai azimuth).
             let yaw = pose.theta + self.config.mount.rpy[2]
                 - (k as f64 * self.config.azimuth_step_deg + mid_off).to_radians();
