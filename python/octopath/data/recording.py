@@ -328,6 +328,7 @@ class Recording:
         checks.check_manifest(self.meta, manifest)
         self.version = int(self.meta["version"])
         self.lidar: LidarModel | None = None
+        self._zeros = np.zeros(0, np.float32)
         if self.version == 1:
             self._open_v1()
         else:
@@ -363,7 +364,8 @@ class Recording:
             self.lidar = LidarModel.from_json(self.meta["lidar"], manifest)
         self._bin_path = self.path / "scans.bin"
         size = self._bin_path.stat().st_size
-        self._bin: Any = (np.memmap(self._bin_path, np.uint8, "r") if size
+        # A plain ndarray view of the mapping: slicing a np.memmap costs 10x more per frame.
+        self._bin: Any = (np.memmap(self._bin_path, np.uint8, "r").view(np.ndarray) if size
                           else np.zeros(0, np.uint8))  # fmt: skip
 
     def _read_frames(self) -> Any:
@@ -494,7 +496,7 @@ class Recording:
             raw = frame_store.unpack(stored, row, where)
             pts, inten, ring = frame_store.points_arrays(raw, n, row["has_intensity"],
                                                          row["has_ring"])  # fmt: skip
-            return (pts, np.zeros(n, np.float32) if inten is None else inten,
+            return (pts, self._no_intensity(n) if inten is None else inten,
                     np.zeros(n, np.uint16) if ring is None else ring)  # fmt: skip
         assert self.lidar is not None  # checked on open
         try:
@@ -505,7 +507,15 @@ class Recording:
             )  # fmt: skip
         except (ValueError, OverflowError) as e:  # OverflowError: a size or CRC out of range
             raise FormatError(f"{where}: {e}") from None
-        return pts, np.zeros(n, np.float32) if inten is None else inten, ring
+        return pts, self._no_intensity(n) if inten is None else inten, ring
+
+    def _no_intensity(self, n: int) -> np.ndarray:
+        """``n`` zero intensities: a read-only view of one buffer kept for the recording (as
+        version 1's mapped arrays are read-only), not a fresh ~0.3 MB array per frame."""
+        if len(self._zeros) < n:
+            self._zeros = np.zeros(n, np.float32)
+            self._zeros.flags.writeable = False
+        return self._zeros[:n]
 
     def scan(self, i: int) -> Scan:
         """Frame ``i``. Version 1 points are views of the memory-mapped files; version 2
