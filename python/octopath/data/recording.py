@@ -424,7 +424,6 @@ class Recording:
     def _chunk_problem(self, df: Any, a: dict[str, np.ndarray], i: int) -> str:
         """What is wrong with frame ``i``'s chunk (found bad by :meth:`_check_chunks`)."""
         layout, cols, n = int(a["layout"][i]), int(a["columns"][i]), int(df["count"][i])
-        firing = self.lidar is not None and self.lidar.azimuth_step is None
         if layout not in (frame_store.POINTS, frame_store.IMAGE):
             return f"layout {layout}"
         if layout == frame_store.IMAGE and (self.lidar is None or cols < 0
