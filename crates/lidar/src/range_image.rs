@@ -152,8 +152,9 @@ impl RangeCodec {
 
     /// Decodes a grid or firing image of exactly `xyz.len()` returns into `xyz` and `ring`
     /// (of equal lengths), overwriting them: the fast path of a recording's reader, with no
-    /// allocation and no branch per cell for grids. Fails (leaving the outputs unspecified) on
-    /// an image that does not fit the model or holds another number of returns.
+    /// allocation and no branch per cell for grids; it only writes the outputs, and on success
+    /// has written every element. Fails (leaving the outputs unspecified) on an image that does
+    /// not fit the model or holds another number of returns.
     pub fn decode_into(
         &self,
         c: usize,
@@ -166,11 +167,11 @@ impl RangeCodec {
         if ring.len() != n {
             return Err(RangeImageError::Shape("one ring per point"));
         }
-        let found = Self::count(range);
-        if found != n {
-            return Err(RangeImageError::Count { found, expected: n });
-        }
         let ColumnModel::Grid { columns, .. } = self.model else {
+            let found = Self::count(range);
+            if found != n {
+                return Err(RangeImageError::Count { found, expected: n });
+            }
             let mut out = xyz.iter_mut().zip(ring.iter_mut());
             return self.decode_each(c, range, azimuth, |p, l| {
                 if let Some((a, b)) = out.next() {
@@ -186,7 +187,9 @@ impl RangeCodec {
         // A full column (the common case) is computed straight into the output, rings
         // ascending; in any other, every cell is written to the next free slot, which advances
         // only for a return: an empty cell's write is overwritten by the next return, and those
-        // after the last return go to a spare slot.
+        // after the last return go to a spare slot. `i` counts the returns as it goes (no
+        // counting pass first): writes past the output are skipped, and a count other than
+        // its length is an error at the end, so success means every slot was written.
         let (mut spare_p, mut spare_r) = ([0.0f32; 3], 0u16);
         let mut i = 0usize;
         for_each_column(range, c, |k, col| {
@@ -215,6 +218,12 @@ impl RangeCodec {
                 i += usize::from(u != 0);
             }
         });
+        if i != n {
+            return Err(RangeImageError::Count {
+                found: i,
+                expected: n,
+            });
+        }
         Ok(())
     }
 
