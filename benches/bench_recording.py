@@ -9,6 +9,10 @@ The simulator hands its 4 mm range units to the writer, which then only checks e
 against its cell; the write table times that path against deriving the cells from the points
 (the units left out), on the same frames in the same run.
 
+Reads (open the recording, then every frame's points, touched by a sum) are timed in CPU time
+too: both readers run on one thread, and on a shared machine wall time mostly measures the
+neighbours.
+
 Version 1 is written by the independent old-layout writer of ``octopath.testing.recordings_v1``.
 Best of ``REPEATS`` runs where timed (the machine is shared). The zstd level table compresses
 the same raw range-image chunks with the ``zstandard`` package (the same C library the Rust
@@ -35,7 +39,7 @@ from octopath.sim import default_calibration, record_episode
 from octopath.testing.recordings_v1 import write_v1
 
 DURATION = 5.0
-REPEATS = 2
+REPEATS = 3
 FAMILIES = ("indoor", "streets", "outdoor")
 _RUN = itertools.count()  # a fresh folder name per timed run
 
@@ -101,7 +105,7 @@ def main() -> str:
         return "skipped: no Pandar40P calibration next to the repository"
     cal = default_calibration()
     sizes = ["| family | frames | points/frame | v1 MB | v2 MB | smaller | v2 write ms/frame "
-             "| v2 write ms/frame, cells derived | v1 read ms/frame | v2 read ms/frame "
+             "| v2 write ms/frame, cells derived | v1 read ms/frame (CPU) | v2 read ms/frame (CPU) "
              "| read v1/v2 | dataset v1 s | dataset v2 s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     speed = ["| family | threads | simulated s | no writes x real time "
@@ -159,8 +163,8 @@ def main() -> str:
 
             t_write = _best_cpu(write)
             t_derive = _best_cpu(lambda write=write: write(units=False))
-            t_r1 = _best(lambda v1=v1: _read_points(v1))
-            t_r2 = _best(lambda v2=v2: _read_points(v2))
+            t_r1 = _best_cpu(lambda v1=v1: _read_points(v1))
+            t_r2 = _best_cpu(lambda v2=v2: _read_points(v2))
             t_d1 = _once(lambda v1=v1: samples_from_recording(v1, cfg))
             t_d2 = _once(lambda v2=v2: samples_from_recording(v2, cfg))
             b1, b2 = folder_bytes(v1), folder_bytes(v2)
