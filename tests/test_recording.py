@@ -196,11 +196,19 @@ def test_rust_chunks_are_the_documented_layout(tmp_path: Path):
     kw = dict(codec=rust.codec, raw_bytes=rust.raw_bytes, crc32=rust.crc32,
               columns=rust.columns, has_intensity=True)  # fmt: skip
     with pytest.raises(ValueError, match=r"holds \d+ points, not"):
-        codec.decode_chunk(stored, count=len(pts) + 1, **kw)
+        codec.decode_chunk(stored, count=len(pts) - 1, **kw)
     with pytest.raises(ValueError, match="checksum"):
         codec.decode_chunk(stored[:-1], count=len(pts), **kw)
     with pytest.raises(ValueError, match="codec"):
         codec.decode_chunk(stored, count=len(pts), **{**kw, "codec": 7})
+    # Sizes nothing could hold are refused before anything is allocated or decompressed.
+    huge = 2**62
+    with pytest.raises(ValueError, match="cannot hold"):
+        codec.decode_chunk(stored, count=huge, **kw)
+    with pytest.raises(ValueError, match="cannot hold"):
+        codec.decode_chunk(stored, count=len(pts), **{**kw, "columns": huge})
+    with pytest.raises(ValueError, match=r"has \d+ bytes, not"):
+        codec.decode_chunk(stored, count=len(pts), **{**kw, "raw_bytes": huge})
     # Points off the grid are no image: the writer keeps them as points.
     moved = pts.copy()
     moved[0, 0] = np.nextafter(moved[0, 0], np.float32(np.inf))

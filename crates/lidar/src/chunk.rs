@@ -14,6 +14,26 @@ use crate::error::RangeImageError;
 /// The zstd level chunks are written at.
 pub const ZSTD_LEVEL: i32 = 1;
 
+/// The most columns a stored image may have: a 0.01° grid has 36,000. It bounds what a chunk
+/// read may allocate (at most 40 × 65,536 × 3 bytes, about 8 MB) before anything is read.
+pub const MAX_COLUMNS: usize = 1 << 16;
+
+/// The most raw bytes one chunk may hold (256 MiB): checked before a read allocates them.
+pub const MAX_RAW_BYTES: usize = 1 << 28;
+
+/// The size of a chunk's raw bytes: an image of `columns` columns in the layout above.
+pub fn image_size(
+    columns: usize,
+    firing: bool,
+    has_intensity: bool,
+) -> Result<usize, RangeImageError> {
+    if columns > MAX_COLUMNS {
+        return Err(RangeImageError::Shape("more than 65,536 columns"));
+    }
+    let cells = columns * LASER_COUNT;
+    Ok(cells * (2 + usize::from(has_intensity)) + 2 * columns * usize::from(firing))
+}
+
 /// How a chunk's bytes are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ChunkCodec {
@@ -161,6 +181,12 @@ impl ChunkStore {
         firing: bool,
         has_intensity: bool,
     ) -> Result<ImageParts<'a, &'a [u16]>, RangeImageError> {
+        let want = image_size(columns, firing, has_intensity)?;
+        if raw_bytes != want {
+            return Err(RangeImageError::Chunk(format!(
+                "an image of {columns} columns has {want} bytes, not {raw_bytes}"
+            )));
+        }
         let mut range = std::mem::take(&mut self.range);
         let raw = self.load(stored, codec, raw_bytes, crc)?;
         let parts = split_image(raw, columns, firing, has_intensity, &mut range);
@@ -189,6 +215,11 @@ impl ChunkStore {
         raw_bytes: usize,
         crc: u32,
     ) -> Result<&'a [u8], RangeImageError> {
+        if raw_bytes > MAX_RAW_BYTES {
+            return Err(RangeImageError::Chunk(format!(
+                "a chunk of {raw_bytes} raw bytes (at most {MAX_RAW_BYTES})"
+            )));
+        }
         if crc32(stored) != crc {
             return Err(RangeImageError::Chunk(
                 "checksum mismatch (corrupt or truncated)".into(),
@@ -243,10 +274,8 @@ fn split_image(
     has_intensity: bool,
     range: &mut Vec<u16>,
 ) -> Result<(Vec<u16>, usize), RangeImageError> {
-    let cells = columns
-        .checked_mul(LASER_COUNT)
-        .ok_or(RangeImageError::Shape("columns overflow"))?;
-    let want = cells * (2 + usize::from(has_intensity)) + 2 * columns * usize::from(firing);
+    let want = image_size(columns, firing, has_intensity)?;
+    let cells = columns * LASER_COUNT;
     if raw.len() != want {
         return Err(RangeImageError::Chunk(format!(
             "an image of {columns} columns has {want} bytes, not {}",
@@ -319,5 +348,12 @@ mod tests {
         assert!(ChunkCodec::from_id(2).is_err());
         let raw = st.load(&chunk.data, c, n, crc).expect("loads");
         assert!(image_parts(raw, 99, false, false).is_err());
+        // Sizes no chunk can have are refused before a buffer is reserved for them.
+        assert!(st.load(&chunk.data, c, usize::MAX, crc).is_err());
+        assert!(st
+            .load_image(&chunk.data, c, usize::MAX, crc, 100, false, false)
+            .is_err());
+        assert!(image_size(usize::MAX, true, true).is_err());
+        assert_eq!(image_size(100, false, false).ok(), Some(n));
     }
 }

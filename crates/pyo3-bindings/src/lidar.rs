@@ -611,6 +611,14 @@ impl PyRangeCodec {
         let kind = ChunkCodec::from_id(codec).map_err(CoreError::from)?;
         let this = &self.codec;
         let firing = matches!(this.model(), ColumnModel::Firing);
+        // Bounded before anything is allocated: an image holds at most one point per cell.
+        if columns > chunk::MAX_COLUMNS || count > columns * LASER_COUNT {
+            return Err(value_error(format!(
+                "a chunk of {columns} columns cannot hold {count} points \
+                 (at most {} columns of {LASER_COUNT} cells)",
+                chunk::MAX_COLUMNS
+            )));
+        }
         // The points go straight into fresh NumPy arrays: no Rust-side buffer, no zeroing.
         // SAFETY: the arrays are not yet visible to Python; `decode_into` writes every element
         // when it succeeds (it never reads them), and when it fails they are dropped unread.
