@@ -28,6 +28,7 @@ use parry2d::shape::Cuboid;
 
 use crate::error::{check_finite, check_non_negative, check_positive, PlannerError};
 use crate::grid::{distance_transform_until, CellState, GridGeometry, OccupancyGrid};
+use crate::num::{round_usize, wrap_tau};
 
 /// The robot's footprint rectangle, in the body frame of the rotation centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -544,7 +545,7 @@ impl CollisionChecker {
         }
         // Stage 2: exact test of the blocked candidate cells.
         let n = self.table.offsets.len();
-        let bin = ((theta.rem_euclid(TAU) / TAU) * n as f64).round() as usize % n;
+        let bin = round_usize((wrap_tau(theta) / TAU) * n as f64) % n;
         let (r0, c0) = g.cell_signed(x, y);
         let reach = self.table.reach;
         // every candidate on the grid: index the blocked cells without bounds checks

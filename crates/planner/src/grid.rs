@@ -21,6 +21,7 @@
 //! [`crate::CollisionChecker`], not of the grid.
 
 use crate::error::{check_positive, PlannerError};
+use crate::num::floor_i64;
 
 /// The 8-connected neighbourhood as `(d_row, d_col)` steps: the four sides, then the diagonals.
 pub(crate) const NEIGHBOURS_8: [(i64, i64); 8] = [
@@ -98,8 +99,8 @@ impl GridGeometry {
     #[inline]
     pub fn cell_signed(&self, x: f64, y: f64) -> (i64, i64) {
         (
-            ((y - self.origin[1]) / self.resolution).floor() as i64,
-            ((x - self.origin[0]) / self.resolution).floor() as i64,
+            floor_i64((y - self.origin[1]) / self.resolution),
+            floor_i64((x - self.origin[0]) / self.resolution),
         )
     }
 

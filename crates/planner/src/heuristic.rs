@@ -215,8 +215,9 @@ impl ObstacleHeuristic {
     }
 
     fn cell(&self, x: f64, y: f64) -> Option<usize> {
-        let r = ((y - self.origin[1]) / self.resolution).floor();
-        let c = ((x - self.origin[0]) / self.resolution).floor();
+        // unfloored: the range test is the same, and truncation floors non-negative values
+        let r = (y - self.origin[1]) / self.resolution;
+        let c = (x - self.origin[0]) / self.resolution;
         if !(r >= 0.0 && c >= 0.0 && r < self.rows as f64 && c < self.cols as f64) {
             return None;
         }

@@ -34,6 +34,7 @@ mod hybrid_astar;
 pub mod local;
 pub mod lut;
 pub mod maps;
+mod num;
 pub mod rng;
 pub mod rrt;
 pub mod smooth;

@@ -17,6 +17,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::OnceLock;
 
 use crate::curves::{unit_dubins_length, unit_rs_length};
+use crate::num::wrap_tau;
 
 /// Half-width of the tabulated square, in turning radii.
 pub const EXTENT: f64 = 8.0;
@@ -105,15 +106,12 @@ impl LengthTable {
         }
         let fx = (x + EXTENT) / STEP;
         let fy = y / STEP;
-        let ft = th.rem_euclid(TAU) / TAU * HEADINGS as f64;
-        let (ix, iy, it) = (
-            fx.floor() as usize,
-            fy.floor() as usize,
-            ft.floor() as usize,
-        );
+        let ft = wrap_tau(th) / TAU * HEADINGS as f64;
+        // all three are non-negative here, so truncation is the floor (no libm call)
+        let (ix, iy, it) = (fx as usize, fy as usize, ft as usize);
         let (ix, iy) = (ix.min(self.nx - 2), iy.min(self.ny - 2));
+        let (ax, ay, at) = (fx - ix as f64, fy - iy as f64, ft - it as f64);
         let it = it % HEADINGS;
-        let (ax, ay, at) = (fx - ix as f64, fy - iy as f64, ft - ft.floor());
         let it1 = (it + 1) % HEADINGS;
         let v = |i: usize, j: usize, k: usize| self.entry(i, j, k);
         let mut acc = 0.0;

@@ -11,6 +11,7 @@ use super::{HybridAStarConfig, NoPath, NoPathReason, PlanResult, SearchStats};
 use crate::collision::CollisionChecker;
 use crate::heuristic::{DeadlinePassed, ObstacleHeuristic};
 use crate::lut::{CurveKind, LengthTable};
+use crate::num::wrap_tau;
 // -------------------------------------------------------------------------------------------------
 
 /// One motion primitive in the body frame.
@@ -167,14 +168,15 @@ impl<'a> Search<'a> {
 
     fn bin_key(&self, p: [f64; 3]) -> Option<u64> {
         let g = self.checker.geometry();
-        let r = ((p[1] - g.origin[1]) / self.bin_cell).floor();
-        let c = ((p[0] - g.origin[0]) / self.bin_cell).floor();
+        // unfloored: `⌊v⌋ ≥ 0` iff `v ≥ 0`, `⌊v⌋ < n` iff `v < n`, and truncation floors v ≥ 0
+        let r = (p[1] - g.origin[1]) / self.bin_cell;
+        let c = (p[0] - g.origin[0]) / self.bin_cell;
         let (rows, cols) = ((g.rows * self.sub) as f64, (g.cols * self.sub) as f64);
         if !(r >= 0.0 && c >= 0.0 && r < rows && c < cols) {
             return None;
         }
         let nb = self.heading_bins;
-        let hb = ((p[2].rem_euclid(TAU) / TAU) * nb as f64).floor() as usize % nb;
+        let hb = ((wrap_tau(p[2]) / TAU) * nb as f64) as usize % nb;
         Some(((r as u64 * cols as u64) + c as u64) * nb as u64 + hb as u64)
     }
 
