@@ -583,6 +583,40 @@ impl CollisionChecker {
         false
     }
 
+    /// The discs covering the grown rectangle (see [`Discs`]): their centres in the body frame
+    /// of the rotation centre, and their common radius (m). A motion can be cleared at once by
+    /// bounding where each centre goes and asking [`Self::clear_beyond`] about the bound.
+    pub(crate) fn cover_discs(&self) -> (Vec<[f64; 2]>, f64) {
+        let k = self.discs;
+        let [ox, oy] = self.table.config.footprint.center_offset;
+        let centres = (0..k.count)
+            .map(|i| {
+                let t = k.first + k.step * i as f64;
+                if k.along_x {
+                    [ox + t, oy]
+                } else {
+                    [ox, oy + t]
+                }
+            })
+            .collect();
+        (centres, k.radius)
+    }
+
+    /// Whether every point within `radius` metres of `(x, y)` is clear of blocked cells, judged
+    /// from the distance transform at its cell: a point of a cell is at most half a diagonal
+    /// from its centre, and so is a blocked cell's nearest point from that cell's centre, so
+    /// a distance above `radius` plus a diagonal is enough. `false` off the grid.
+    #[inline]
+    pub(crate) fn clear_beyond(&self, x: f64, y: f64, radius: f64) -> bool {
+        let g = self.grid.geometry();
+        match g.cell_of(x, y) {
+            Some((r, c)) => {
+                self.dist[r * g.cols + c] as f64 > radius + g.resolution * std::f64::consts::SQRT_2
+            }
+            None => false,
+        }
+    }
+
     /// Whether every disc of [`Discs`] about the rectangle's centre `(pcx, pcy)` (heading
     /// `(s, c)`) clears the nearest blocked cell, judged from the distance transform.
     #[inline]

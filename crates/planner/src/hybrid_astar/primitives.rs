@@ -19,6 +19,90 @@ pub(super) struct Primitive {
     pub(super) out: Vec<[f64; 3]>,
     /// Base cost (length, reverse, steering, turn); switch and steering change are added later.
     pub(super) cost: f64,
+    /// Runs of `sub`, in order and tiling it, each with discs that hold the footprint's cover
+    /// discs at every pose of the run ([`Cover`]); empty for a single-pose primitive.
+    pub(super) covers: Vec<Cover>,
+}
+
+/// The cover discs of a checker's footprint ([`crate::CollisionChecker::cover_discs`]):
+/// centres in the body frame and their radius (m).
+#[derive(Debug, Clone)]
+pub(super) struct DiscSet {
+    pub(super) centres: Vec<[f64; 2]>,
+    pub(super) radius: f64,
+}
+
+/// A run of a primitive's checked poses, `sub[..end]` after the previous run, and per cover
+/// disc `[x, y, reach]` in the primitive's start frame: at every pose of the run that disc lies
+/// within `reach` of `(x, y)`. When the grid is clear within `reach` of every such point, every
+/// pose of the run is free, decided from a few distance-transform look-ups instead of a check
+/// per pose.
+#[derive(Debug, Clone)]
+pub(super) struct Cover {
+    pub(super) end: usize,
+    pub(super) discs: Vec<[f64; 3]>,
+}
+
+/// Largest spread (m) of one disc's centres over a run, as a multiple of the disc radius:
+/// longer runs need more clearance to pass, shorter ones more look-ups.
+const RUN_SPREAD: f64 = 1.0;
+
+/// Splits the poses `sub` into runs whose cover discs each stay within [`RUN_SPREAD`] radii of
+/// a point, and bounds them ([`Cover`]).
+pub(super) fn covers(sub: &[[f64; 3]], discs: &DiscSet) -> Vec<Cover> {
+    if sub.len() < 2 {
+        return Vec::new();
+    }
+    // where disc `i` is at pose `k`, in the primitive's start frame
+    let at = |k: usize, i: usize| {
+        let [x, y, th] = sub[k];
+        let (s, c) = th.sin_cos();
+        let [bx, by] = discs.centres[i];
+        [x + c * bx - s * by, y + s * bx + c * by]
+    };
+    // per disc, the centre of the run's bounding box and the farthest centre from it
+    let bound = |k0: usize, k1: usize| -> Vec<[f64; 3]> {
+        (0..discs.centres.len())
+            .map(|i| {
+                let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+                for k in k0..k1 {
+                    let p = at(k, i);
+                    for a in 0..2 {
+                        lo[a] = lo[a].min(p[a]);
+                        hi[a] = hi[a].max(p[a]);
+                    }
+                }
+                let m = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+                let spread = (k0..k1)
+                    .map(|k| {
+                        let p = at(k, i);
+                        (p[0] - m[0]).hypot(p[1] - m[1])
+                    })
+                    .fold(0.0, f64::max);
+                // a little slack for the rounding of the transform at run time
+                [m[0], m[1], discs.radius + spread + 1e-9]
+            })
+            .collect()
+    };
+    let limit = RUN_SPREAD * discs.radius;
+    let mut out = Vec::new();
+    let mut k0 = 0;
+    while k0 < sub.len() {
+        let mut k1 = k0 + 1;
+        while k1 < sub.len()
+            && bound(k0, k1 + 1)
+                .iter()
+                .all(|d| d[2] - discs.radius <= limit)
+        {
+            k1 += 1;
+        }
+        out.push(Cover {
+            end: k1,
+            discs: bound(k0, k1),
+        });
+        k0 = k1;
+    }
+    out
 }
 
 /// `p ⊕ d`: a relative pose applied to a world pose.
@@ -44,11 +128,14 @@ const LENGTH_SCALES: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 /// Every motion's primitives: per motion (direction and curvature, or a turn on the spot) one
 /// family of [`LENGTH_SCALES`] × `step` long primitives, shortest first (those shorter than the
 /// check spacing left out); returns the primitives and the families' indices into them.
+/// `swept` and `straight`: the cover discs of the checkers that check turning and straight
+/// motions.
 pub(super) fn primitive_set(
     cfg: &HybridAStarConfig,
     step: f64,
     check_step: f64,
     spacing: &Spacing,
+    (swept, straight): (&DiscSet, &DiscSet),
 ) -> (Vec<Primitive>, Vec<Vec<usize>>) {
     let kappa_max = cfg.model.max_curvature();
     let mut prims = Vec::new();
@@ -65,7 +152,10 @@ pub(super) fn primitive_set(
                     continue;
                 }
                 family.push(prims.len());
-                prims.push(Primitive::arc(cfg, dir, kappa, kappa_max, len, spacing));
+                let discs = if kappa == 0.0 { straight } else { swept };
+                let mut p = Primitive::arc(cfg, dir, kappa, kappa_max, len, spacing);
+                p.covers = covers(&p.sub, discs);
+                prims.push(p);
             }
             families.push(family);
         }
@@ -86,6 +176,7 @@ pub(super) fn primitive_set(
                     length: 0.0,
                     out: sub.clone(),
                     sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
+                    covers: covers(&sub, swept),
                     sub,
                     cost: cfg.costs.turn_in_place * turn.abs(),
                 });
@@ -172,6 +263,7 @@ impl Primitive {
             sub,
             out,
             cost,
+            covers: Vec::new(),
         }
     }
 }

@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 use std::time::Instant;
 
 use super::bins::{BinTable, Slot};
-use super::primitives::{compose_sc, primitive_set, Primitive, Spacing};
+use super::primitives::{compose_sc, primitive_set, Cover, DiscSet, Primitive, Spacing};
 use super::{HybridAStarConfig, NoPath, NoPathReason, PlanResult, SearchStats};
 use crate::collision::CollisionChecker;
 use crate::heuristic::{DeadlinePassed, ObstacleHeuristic};
@@ -111,7 +111,17 @@ impl<'a> Search<'a> {
             1.5 * res * std::f64::consts::SQRT_2
         } / sub as f64;
         let spacing = Self::spacing(cfg, nominal, check_step);
-        let (prims, families) = primitive_set(cfg, step, check_step, &spacing);
+        let discs = |ch: &CollisionChecker| {
+            let (centres, radius) = ch.cover_discs();
+            DiscSet { centres, radius }
+        };
+        let (prims, families) = primitive_set(
+            cfg,
+            step,
+            check_step,
+            &spacing,
+            (&discs(checker), &discs(nominal)),
+        );
         let g = checker.geometry();
         let bin_count =
             (g.rows * sub) as u64 * (g.cols * sub) as u64 * (cfg.heading_bins * sub) as u64;
@@ -292,7 +302,22 @@ impl<'a> Search<'a> {
         self.no_path(NoPathReason::SearchExhausted)
     }
 
-    /// Whether every sub-pose of `prim` from `base` (with `(sin, cos)` of its heading) is free.
+    /// Whether `cover`'s run of poses from `base` (with `(sin, cos)` of its heading) is
+    /// certainly free: the grid is clear around each of its discs' bounds.
+    fn run_clear(
+        checker: &CollisionChecker,
+        base: [f64; 3],
+        (s, c): (f64, f64),
+        cover: &Cover,
+    ) -> bool {
+        cover.discs.iter().all(|&[x, y, reach]| {
+            checker.clear_beyond(base[0] + c * x - s * y, base[1] + s * x + c * y, reach)
+        })
+    }
+
+    /// Whether every sub-pose of `prim` from `base` (with `(sin, cos)` of its heading) is free:
+    /// the runs that their covers clear are free; the poses of the others are checked one by
+    /// one, the end pose first (the one most likely to collide).
     fn motion_free(&self, base: [f64; 3], (s, c): (f64, f64), prim: &Primitive) -> bool {
         let n = prim.sub.len();
         let checker = if prim.dir != 0 && prim.kappa == 0.0 {
@@ -300,6 +325,16 @@ impl<'a> Search<'a> {
         } else {
             self.checker
         };
+        // runs not cleared by their covers (past the 64th: never cleared)
+        let mut open = 0u64;
+        for (j, cover) in prim.covers.iter().enumerate().take(64) {
+            if !Self::run_clear(checker, base, (s, c), cover) {
+                open |= 1 << j;
+            }
+        }
+        if open == 0 && prim.covers.len() <= 64 && !prim.covers.is_empty() {
+            return true;
+        }
         let at = |k: usize| {
             let d = prim.sub[k];
             let (ds, dc) = prim.sub_sc[k];
@@ -312,7 +347,17 @@ impl<'a> Search<'a> {
         if n == 0 || at(n - 1) {
             return n == 0;
         }
-        !(0..n - 1).any(at)
+        if prim.covers.is_empty() {
+            return !(0..n - 1).any(at);
+        }
+        let mut k0 = 0;
+        for (j, cover) in prim.covers.iter().enumerate() {
+            if (j >= 64 || open & (1 << j) != 0) && (k0..cover.end.min(n - 1)).any(at) {
+                return false;
+            }
+            k0 = cover.end;
+        }
+        true
     }
 
     /// Creates the successors of node `ni`. Per motion, the longest primitive that is free is
