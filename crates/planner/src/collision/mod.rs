@@ -12,7 +12,9 @@
 //!    (certainly in collision) and the circumscribed circle (certainly free), O(1);
 //! 2. otherwise the blocked cells among the footprint's precomputed candidate cells for the
 //!    pose's heading bin (a superset valid for every position in the cell and heading in the
-//!    bin) are tested exactly against the rotated rectangle (separating axes).
+//!    bin) are tested exactly against the rotated rectangle (separating axes); away from the
+//!    grid's edges the candidates are read a row at a time from the blocked cells packed as
+//!    bits, so only the blocked ones cost a test.
 //!
 //! The candidate cells are computed once per footprint and resolution with parry2d's `Cuboid`
 //! distance query and are shared through [`FootprintTable`], so building a checker for a new
@@ -21,6 +23,7 @@
 //! Modules: [`table`] builds the candidate cells; `queries` holds the whole-path check and the
 //! nearest free pose, both built on the pose check.
 
+mod bits;
 mod queries;
 mod table;
 #[cfg(test)]
@@ -34,6 +37,7 @@ use crate::error::{check_finite, check_non_negative, check_positive, PlannerErro
 use crate::grid::{distance_transform_until, CellState, GridGeometry, OccupancyGrid};
 use crate::num::{round_usize, wrap_tau};
 
+use bits::BlockedBits;
 pub use table::FootprintTable;
 
 /// The robot's footprint rectangle, in the body frame of the rotation centre.
@@ -138,6 +142,8 @@ pub struct CollisionChecker {
     grid: Arc<OccupancyGrid>,
     table: Arc<FootprintTable>,
     blocked: Arc<Vec<bool>>,
+    /// The same cells as bits, for the exact test.
+    bits: Arc<BlockedBits>,
     /// Distance (m) from each cell centre to the nearest blocked cell centre.
     dist: Arc<Vec<f32>>,
     half: [f64; 2],
@@ -245,6 +251,9 @@ impl CollisionChecker {
                 CellState::Unknown => cfg.unknown_is_occupied,
             }));
         }
+        let Some(bits) = BlockedBits::pack(&blocked, BUILD_CHUNK, keep_going) else {
+            return Ok(None);
+        };
         let Some(dist) = distance_transform_until(
             &blocked,
             g.rows,
@@ -266,6 +275,7 @@ impl CollisionChecker {
             grid: Arc::new(grid),
             table,
             blocked: Arc::new(blocked),
+            bits: Arc::new(bits),
             dist: Arc::new(dist),
             half,
             r_in: half[0].min(half[1]),
@@ -296,6 +306,7 @@ impl CollisionChecker {
             grid: self.grid.clone(),
             table,
             blocked: self.blocked.clone(),
+            bits: self.bits.clone(),
             dist: self.dist.clone(),
             half,
             r_in: half[0].min(half[1]),
@@ -429,28 +440,37 @@ impl CollisionChecker {
         let ext_y = hx * as_ + hy * ac;
         let hc = 0.5 * res;
         let proj = hc * (ac + as_);
-        for &(dr, dc) in &self.table.offsets[bin] {
-            let (r, col) = (r0 + dr as i64, c0 + dc as i64);
-            let blocked = if inside {
-                self.blocked[(base + dr as i64 * cols + dc as i64) as usize]
-            } else {
-                self.is_blocked(r, col)
-            };
-            if !blocked {
-                continue;
-            }
+        // separating axes: the rectangle against blocked cell (r, col)
+        let overlaps = |r: i64, col: i64| {
             let qx = g.origin[0] + (col as f64 + 0.5) * res;
             let qy = g.origin[1] + (r as f64 + 0.5) * res;
             let (dx, dy) = (pcx - qx, pcy - qy);
-            if dx.abs() < ext_x + hc
+            dx.abs() < ext_x + hc
                 && dy.abs() < ext_y + hc
                 && (dx * c + dy * s).abs() < hx + proj
                 && (-dx * s + dy * c).abs() < hy + proj
-            {
-                return true;
+        };
+        if inside {
+            // a row of candidates per load, only its blocked cells tested
+            for sp in &self.table.spans[bin] {
+                let (r, col) = (r0 + i64::from(sp.d_row), c0 + i64::from(sp.d_col));
+                let mut bits = self
+                    .bits
+                    .span((base + (r - r0) * cols + (col - c0)) as usize, sp.len);
+                while bits != 0 {
+                    let k = i64::from(bits.trailing_zeros());
+                    bits &= bits - 1;
+                    if overlaps(r, col + k) {
+                        return true;
+                    }
+                }
             }
+            return false;
         }
-        false
+        self.table.offsets[bin].iter().any(|&(dr, dc)| {
+            let (r, col) = (r0 + i64::from(dr), c0 + i64::from(dc));
+            self.is_blocked(r, col) && overlaps(r, col)
+        })
     }
 
     /// The discs covering the grown rectangle (see [`Discs`]): their centres in the body frame

@@ -25,8 +25,35 @@ pub struct FootprintTable {
     pub(super) resolution: f64,
     /// Per heading bin, candidate `(d_row, d_col)` offsets.
     pub(super) offsets: Vec<Vec<(i32, i32)>>,
+    /// The same offsets per heading bin as runs of consecutive columns in one row.
+    pub(super) spans: Vec<Vec<Span>>,
     /// Largest `|d_row|` or `|d_col|` among the offsets.
     pub(super) reach: i64,
+}
+
+/// Candidate cells `(d_row, d_col + k)` for `k < len` (`len ≤ 64`: one word of
+/// [`super::bits::BlockedBits`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct Span {
+    pub(super) d_row: i32,
+    pub(super) d_col: i32,
+    pub(super) len: u32,
+}
+
+/// `offsets` (sorted by row, then column) as runs of consecutive columns.
+fn spans(offsets: &[(i32, i32)]) -> Vec<Span> {
+    let mut out: Vec<Span> = Vec::new();
+    for &(dr, dc) in offsets {
+        match out.last_mut() {
+            Some(s) if s.d_row == dr && s.d_col + s.len as i32 == dc && s.len < 64 => s.len += 1,
+            _ => out.push(Span {
+                d_row: dr,
+                d_col: dc,
+                len: 1,
+            }),
+        }
+    }
+    out
 }
 
 impl FootprintTable {
@@ -125,6 +152,7 @@ impl FootprintTable {
         Ok(Some(Self {
             config,
             resolution,
+            spans: offsets.iter().map(|o| spans(o)).collect(),
             offsets,
             reach,
         }))
