@@ -18,6 +18,7 @@
 
 mod analytic;
 mod bins;
+mod open;
 mod primitives;
 mod reconstruct;
 mod search;

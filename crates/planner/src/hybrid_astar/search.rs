@@ -1,11 +1,11 @@
 //! The search itself: bins, the open list, expansion with the adaptive primitive lengths.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
 use std::time::Instant;
 
 use super::bins::{BinTable, Slot};
+use super::open::QItem;
 use super::primitives::{compose_sc, primitive_set, Cover, DiscSet, Primitive, Spacing};
 use super::{HybridAStarConfig, NoPath, NoPathReason, PlanResult, SearchStats};
 use crate::collision::CollisionChecker;
@@ -27,28 +27,6 @@ pub(super) struct Node {
     pub(super) run: f32,
     /// Its bin.
     pub(super) key: u64,
-}
-
-#[derive(Clone, Copy, PartialEq)]
-/// An open-list entry, 16 bytes (the heap is the search's largest array): `f`, then the
-/// heuristic in single precision for ties (nearer the goal first), then the node.
-pub(super) struct QItem {
-    pub(super) f: f64,
-    pub(super) h: f32,
-    pub(super) node: u32,
-}
-impl Eq for QItem {}
-impl Ord for QItem {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.f.total_cmp(&self.f)
-            .then_with(|| o.h.total_cmp(&self.h))
-            .then_with(|| o.node.cmp(&self.node))
-    }
-}
-impl PartialOrd for QItem {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
 }
 
 pub(super) const NO_PARENT: u32 = u32::MAX;
@@ -251,17 +229,13 @@ impl<'a> Search<'a> {
         let Ok(h0) = self.heuristic(self.start) else {
             return self.no_path(NoPathReason::TimeLimit);
         };
-        self.open.push(QItem {
-            f: h0,
-            h: h0 as f32,
-            node: 0,
-        });
+        self.open.push(QItem::new(h0, h0 as f32, 0));
         let mut since_shot = usize::MAX / 2;
         while let Some(item) = self.open.pop() {
-            let ni = item.node as usize;
+            let ni = item.node() as usize;
             let key = self.nodes[ni].key;
             let slot = self.bins.get(key);
-            if slot.closed() || slot.node() != Some(item.node) {
+            if slot.closed() || slot.node() != Some(item.node()) {
                 continue; // expanded, or replaced by a cheaper node
             }
             self.bins.set(key, slot.close());
@@ -283,7 +257,7 @@ impl<'a> Search<'a> {
                 return Ok(self.reconstruct(ni, None));
             }
             // analytic expansion
-            let h_raw = f64::from(item.h) / self.cfg.heuristic_weight;
+            let h_raw = f64::from(item.h()) / self.cfg.heuristic_weight;
             let interval = 1 + (h_raw / self.cfg.analytic_scale).floor() as usize;
             since_shot += 1;
             if since_shot >= interval {
@@ -473,11 +447,7 @@ impl<'a> Search<'a> {
                 });
                 // a replaced node stays in the heap and is skipped when popped
                 self.bins.set(key, Slot::open(idx, g));
-                self.open.push(QItem {
-                    f: g + h,
-                    h: h as f32,
-                    node: idx,
-                });
+                self.open.push(QItem::new(g + h, h as f32, idx));
                 break;
             }
         }
