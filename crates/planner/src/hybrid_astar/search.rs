@@ -164,7 +164,9 @@ impl<'a> Search<'a> {
             return None;
         }
         let nb = self.heading_bins;
-        let hb = ((wrap_tau(p[2]) / TAU) * nb as f64) as usize % nb;
+        // at most `nb` (for a heading of exactly 2π after wrapping): `% nb` without a division
+        let hb = ((wrap_tau(p[2]) / TAU) * nb as f64) as usize;
+        let hb = if hb >= nb { hb - nb } else { hb };
         Some(((r as u64 * cols as u64) + c as u64) * nb as u64 + hb as u64)
     }
 
@@ -358,12 +360,16 @@ impl<'a> Search<'a> {
         for family in families {
             // the nominal primitive, or the first longer one that leaves the node's bin
             let nominal = family.len().saturating_sub(3);
+            // the end pose and bin the search below starts with, computed here once
+            let mut found = None;
             let Some(mut v) = (nominal..family.len()).find(|&v| {
-                let end = prims[family[v]]
-                    .sub
-                    .last()
-                    .map(|d| compose_sc(node.pose, base_sc, *d));
-                end.is_none_or(|e| self.bin_key(e) != parent_key)
+                let Some(d) = prims[family[v]].sub.last() else {
+                    return true;
+                };
+                let end = compose_sc(node.pose, base_sc, *d);
+                let key = self.bin_key(end);
+                found = Some((v, end, key));
+                key != parent_key
             }) else {
                 continue;
             };
@@ -381,8 +387,13 @@ impl<'a> Search<'a> {
                 let Some(last) = prim.sub.last() else {
                     break;
                 };
-                let end = compose_sc(node.pose, base_sc, *last);
-                let key = self.bin_key(end);
+                let (end, key) = match found.take() {
+                    Some((w, end, key)) if w == v => (end, key),
+                    _ => {
+                        let end = compose_sc(node.pose, base_sc, *last);
+                        (end, self.bin_key(end))
+                    }
+                };
                 if key == parent_key {
                     break; // shorter ones stay in the bin too
                 }
@@ -410,8 +421,11 @@ impl<'a> Search<'a> {
                     g += self.cfg.costs.steering_change * (prim.kappa - node.kappa).abs()
                         / self.kappa_max;
                 }
-                if existing.node().is_some() && existing.g() <= g {
-                    break;
+                if let Some(holder) = existing.node() {
+                    let nodes = &self.nodes;
+                    if existing.g_at_most(g, || nodes[holder as usize].g) {
+                        break;
+                    }
                 }
                 // collision: the end pose first (most likely to collide), then the rest
                 if !self.motion_free(node.pose, base_sc, prim) {
