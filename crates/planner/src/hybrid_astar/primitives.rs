@@ -48,57 +48,69 @@ pub(super) struct Cover {
 const RUN_SPREAD: f64 = 1.0;
 
 /// Splits the poses `sub` into runs whose cover discs each stay within [`RUN_SPREAD`] radii of
-/// a point, and bounds them ([`Cover`]).
+/// a point, and bounds them ([`Cover`]): per disc, the centre of the run's bounding box and its
+/// half diagonal (every centre of the run lies that close). Linear in the poses: the search
+/// builds its primitives afresh, so a replan pays for this.
 pub(super) fn covers(sub: &[[f64; 3]], discs: &DiscSet) -> Vec<Cover> {
     if sub.len() < 2 {
         return Vec::new();
     }
-    // where disc `i` is at pose `k`, in the primitive's start frame
-    let at = |k: usize, i: usize| {
-        let [x, y, th] = sub[k];
-        let (s, c) = th.sin_cos();
-        let [bx, by] = discs.centres[i];
-        [x + c * bx - s * by, y + s * bx + c * by]
+    // where each disc is at each pose, in the primitive's start frame
+    let at: Vec<Vec<[f64; 2]>> = sub
+        .iter()
+        .map(|&[x, y, th]| {
+            let (s, c) = th.sin_cos();
+            discs
+                .centres
+                .iter()
+                .map(|&[bx, by]| [x + c * bx - s * by, y + s * bx + c * by])
+                .collect()
+        })
+        .collect();
+    let half_diag = |b: &[[f64; 4]]| {
+        b.iter()
+            .map(|&[x0, y0, x1, y1]| 0.5 * (x1 - x0).hypot(y1 - y0))
+            .fold(0.0, f64::max)
     };
-    // per disc, the centre of the run's bounding box and the farthest centre from it
-    let bound = |k0: usize, k1: usize| -> Vec<[f64; 3]> {
-        (0..discs.centres.len())
-            .map(|i| {
-                let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-                for k in k0..k1 {
-                    let p = at(k, i);
-                    for a in 0..2 {
-                        lo[a] = lo[a].min(p[a]);
-                        hi[a] = hi[a].max(p[a]);
-                    }
-                }
-                let m = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
-                let spread = (k0..k1)
-                    .map(|k| {
-                        let p = at(k, i);
-                        (p[0] - m[0]).hypot(p[1] - m[1])
-                    })
-                    .fold(0.0, f64::max);
-                // a little slack for the rounding of the transform at run time
-                [m[0], m[1], discs.radius + spread + 1e-9]
-            })
-            .collect()
+    let grow = |b: &mut [[f64; 4]], k: usize| {
+        for (bb, p) in b.iter_mut().zip(&at[k]) {
+            *bb = [
+                bb[0].min(p[0]),
+                bb[1].min(p[1]),
+                bb[2].max(p[0]),
+                bb[3].max(p[1]),
+            ];
+        }
     };
     let limit = RUN_SPREAD * discs.radius;
     let mut out = Vec::new();
     let mut k0 = 0;
     while k0 < sub.len() {
+        let mut boxes: Vec<[f64; 4]> = at[k0].iter().map(|p| [p[0], p[1], p[0], p[1]]).collect();
         let mut k1 = k0 + 1;
-        while k1 < sub.len()
-            && bound(k0, k1 + 1)
-                .iter()
-                .all(|d| d[2] - discs.radius <= limit)
-        {
+        while k1 < sub.len() {
+            let mut wider = boxes.clone();
+            grow(&mut wider, k1);
+            if half_diag(&wider) > limit {
+                break;
+            }
+            boxes = wider;
             k1 += 1;
         }
         out.push(Cover {
             end: k1,
-            discs: bound(k0, k1),
+            discs: boxes
+                .iter()
+                .map(|&[x0, y0, x1, y1]| {
+                    let spread = 0.5 * (x1 - x0).hypot(y1 - y0);
+                    // a little slack for the rounding of the transform at run time
+                    [
+                        0.5 * (x0 + x1),
+                        0.5 * (y0 + y1),
+                        discs.radius + spread + 1e-9,
+                    ]
+                })
+                .collect(),
         });
         k0 = k1;
     }
