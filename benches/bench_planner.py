@@ -98,6 +98,7 @@ class PathPlanning:
     name = "pathplanning"
     # its own goal tolerance (the defaults REFERENCES measured with): looser than ours
     goal_xy = 0.5
+    goal_yaw = 0.35
 
     def __init__(self, car: dict):
         self.car = car
@@ -249,16 +250,31 @@ def nav2_maps(frac: float, seed: int = 0) -> list[BenchMap]:
     return pairs[:NAV2_QUERIES]
 
 
+def nav2_planner(weight: float = 1.5, budget: float = 1.0, goal_xy: float = GOAL_XY,
+                 goal_yaw: float = GOAL_YAW) -> op.HybridAStar:  # fmt: skip
+    """Ours for the Nav2 maps' tiny car."""
+    return op.HybridAStar(
+        car_min_turning_radius=NAV2_TINY["radius"], footprint=(0.1, 0.1), safety_margin=0.0,
+        time_budget=budget, analytic_scale=0.5, heuristic_weight=weight, goal_tolerance_xy=goal_xy,
+        goal_tolerance_theta=goal_yaw,
+    )  # fmt: skip
+
+
+def ours_again(m: BenchMap, planner: op.HybridAStar) -> str:
+    """Ours on one pair with other settings: CPU time if found, else the reason."""
+    t = time.process_time()
+    r = planner.plan(*m.args())
+    cpu = time.process_time() - t
+    return (f"found in {cpu * 1e3:.0f} CPU-ms ({r.expansions} expansions)"
+            if r.poses is not None else f"{r.reason} after {cpu:.1f} CPU-s")  # fmt: skip
+
+
 def nav2_suite() -> list[str]:
     tiny_fp = (NAV2_TINY["length"], NAV2_TINY["width"])
     contenders = [Ours(NAV2_TINY), Ours(NAV2_TINY, weight=1.0), PathPlanning(NAV2_TINY),
                   Ompl(NAV2_TINY)]  # fmt: skip
     for c, weight in zip(contenders[:2], (1.5, 1.0)):
-        c.planner = op.HybridAStar(
-            car_min_turning_radius=NAV2_TINY["radius"], footprint=(0.1, 0.1),
-            safety_margin=0.0, time_budget=1.0, analytic_scale=0.5, heuristic_weight=weight,
-            goal_tolerance_xy=GOAL_XY, goal_tolerance_theta=GOAL_YAW,
-        )  # fmt: skip
+        c.planner = nav2_planner(weight)
     lines = [
         "| map | planner | success | median ms | p95 ms | median length m | "
         "median CPU ms | median expansions | expansions/ms | expansions/CPU-ms |",
@@ -293,13 +309,21 @@ def nav2_suite() -> list[str]:
             verdict = (f"OMPL finds a path in {took:.1f} s: **ours misses it**" if r["ok"]
                        else f"OMPL finds none in {NAV2_LONG:g} s")  # fmt: skip
             if results[2]["found"][i]:
-                verdict += ("; `pathplanning` found one in 1 s, to within its 0.5 m goal "
-                            "tolerance: **ours may miss it**")  # fmt: skip
+                # is it the loose goal, or the budget? ours at pathplanning's tolerance (1 s),
+                # and at ours with the long budget
+                loose = nav2_planner(goal_xy=PathPlanning.goal_xy, goal_yaw=PathPlanning.goal_yaw)
+                verdict += (f"; `pathplanning` found one in 1 s, to within its "
+                            f"{PathPlanning.goal_xy} m / {PathPlanning.goal_yaw} rad goal "
+                            f"tolerance; ours at that tolerance (1 s): {ours_again(m, loose)}; "
+                            f"ours at {GOAL_XY} m / 5 deg with {NAV2_LONG:g} s: "
+                            f"{ours_again(m, nav2_planner(budget=NAV2_LONG))}")  # fmt: skip
             unsolved.append(f"- {frac:.0%} pair {i} (start {np.round(m.start, 2).tolist()}, goal "
                             f"{np.round(m.goal, 2).tolist()}): ours (w=1.5) "
                             f"{results[0]['why'].get(i)}; {verdict}")  # fmt: skip
     lines += ["", "Pairs without a path from ours at the default weight, each checked with OMPL "
-              f"RRTConnect at {NAV2_LONG:g} s (and against `pathplanning`'s 1 s result):", "",
+              f"RRTConnect at {NAV2_LONG:g} s (and against `pathplanning`'s 1 s result; where that "
+              "found one, ours is run again at its goal tolerance and with the long budget):",
+              "",
               *(unsolved or ["- none"])]  # fmt: skip
     lines += ["", "Published by Nav2 for Smac Hybrid-A* (not measured here; their hardware "
               "and maps): 2-20 ms per plan on 147k-cell maps with 72 headings; a 75 m path in "
