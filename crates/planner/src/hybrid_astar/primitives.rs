@@ -19,6 +19,102 @@ pub(super) struct Primitive {
     pub(super) out: Vec<[f64; 3]>,
     /// Base cost (length, reverse, steering, turn); switch and steering change are added later.
     pub(super) cost: f64,
+    /// Runs of `sub`, in order and tiling it, each with discs that hold the footprint's cover
+    /// discs at every pose of the run ([`Cover`]); empty for a single-pose primitive.
+    pub(super) covers: Vec<Cover>,
+}
+
+/// The cover discs of a checker's footprint ([`crate::CollisionChecker::cover_discs`]):
+/// centres in the body frame and their radius (m).
+#[derive(Debug, Clone)]
+pub(super) struct DiscSet {
+    pub(super) centres: Vec<[f64; 2]>,
+    pub(super) radius: f64,
+}
+
+/// A run of a primitive's checked poses, `sub[..end]` after the previous run, and per cover
+/// disc `[x, y, reach]` in the primitive's start frame: at every pose of the run that disc lies
+/// within `reach` of `(x, y)`. When the grid is clear within `reach` of every such point, every
+/// pose of the run is free, decided from a few distance-transform look-ups instead of a check
+/// per pose.
+#[derive(Debug, Clone)]
+pub(super) struct Cover {
+    pub(super) end: usize,
+    pub(super) discs: Vec<[f64; 3]>,
+}
+
+/// Largest spread (m) of one disc's centres over a run, as a multiple of the disc radius:
+/// longer runs need more clearance to pass, shorter ones more look-ups.
+const RUN_SPREAD: f64 = 1.0;
+
+/// Splits the poses `sub` into runs whose cover discs each stay within [`RUN_SPREAD`] radii of
+/// a point, and bounds them ([`Cover`]): per disc, the centre of the run's bounding box and its
+/// half diagonal (every centre of the run lies that close). Linear in the poses: the search
+/// builds its primitives afresh, so a replan pays for this.
+pub(super) fn covers(sub: &[[f64; 3]], discs: &DiscSet) -> Vec<Cover> {
+    if sub.len() < 2 {
+        return Vec::new();
+    }
+    // where each disc is at each pose, in the primitive's start frame
+    let at: Vec<Vec<[f64; 2]>> = sub
+        .iter()
+        .map(|&[x, y, th]| {
+            let (s, c) = th.sin_cos();
+            discs
+                .centres
+                .iter()
+                .map(|&[bx, by]| [x + c * bx - s * by, y + s * bx + c * by])
+                .collect()
+        })
+        .collect();
+    let half_diag = |b: &[[f64; 4]]| {
+        b.iter()
+            .map(|&[x0, y0, x1, y1]| 0.5 * (x1 - x0).hypot(y1 - y0))
+            .fold(0.0, f64::max)
+    };
+    let grow = |b: &mut [[f64; 4]], k: usize| {
+        for (bb, p) in b.iter_mut().zip(&at[k]) {
+            *bb = [
+                bb[0].min(p[0]),
+                bb[1].min(p[1]),
+                bb[2].max(p[0]),
+                bb[3].max(p[1]),
+            ];
+        }
+    };
+    let limit = RUN_SPREAD * discs.radius;
+    let mut out = Vec::new();
+    let mut k0 = 0;
+    while k0 < sub.len() {
+        let mut boxes: Vec<[f64; 4]> = at[k0].iter().map(|p| [p[0], p[1], p[0], p[1]]).collect();
+        let mut k1 = k0 + 1;
+        while k1 < sub.len() {
+            let mut wider = boxes.clone();
+            grow(&mut wider, k1);
+            if half_diag(&wider) > limit {
+                break;
+            }
+            boxes = wider;
+            k1 += 1;
+        }
+        out.push(Cover {
+            end: k1,
+            discs: boxes
+                .iter()
+                .map(|&[x0, y0, x1, y1]| {
+                    let spread = 0.5 * (x1 - x0).hypot(y1 - y0);
+                    // a little slack for the rounding of the transform at run time
+                    [
+                        0.5 * (x0 + x1),
+                        0.5 * (y0 + y1),
+                        discs.radius + spread + 1e-9,
+                    ]
+                })
+                .collect(),
+        });
+        k0 = k1;
+    }
+    out
 }
 
 /// `p ⊕ d`: a relative pose applied to a world pose.
@@ -44,11 +140,14 @@ const LENGTH_SCALES: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 /// Every motion's primitives: per motion (direction and curvature, or a turn on the spot) one
 /// family of [`LENGTH_SCALES`] × `step` long primitives, shortest first (those shorter than the
 /// check spacing left out); returns the primitives and the families' indices into them.
+/// `swept` and `straight`: the cover discs of the checkers that check turning and straight
+/// motions.
 pub(super) fn primitive_set(
     cfg: &HybridAStarConfig,
     step: f64,
     check_step: f64,
     spacing: &Spacing,
+    (swept, straight): (&DiscSet, &DiscSet),
 ) -> (Vec<Primitive>, Vec<Vec<usize>>) {
     let kappa_max = cfg.model.max_curvature();
     let mut prims = Vec::new();
@@ -65,7 +164,10 @@ pub(super) fn primitive_set(
                     continue;
                 }
                 family.push(prims.len());
-                prims.push(Primitive::arc(cfg, dir, kappa, kappa_max, len, spacing));
+                let discs = if kappa == 0.0 { straight } else { swept };
+                let mut p = Primitive::arc(cfg, dir, kappa, kappa_max, len, spacing);
+                p.covers = covers(&p.sub, discs);
+                prims.push(p);
             }
             families.push(family);
         }
@@ -86,6 +188,7 @@ pub(super) fn primitive_set(
                     length: 0.0,
                     out: sub.clone(),
                     sub_sc: sub.iter().map(|d| d[2].sin_cos()).collect(),
+                    covers: covers(&sub, swept),
                     sub,
                     cost: cfg.costs.turn_in_place * turn.abs(),
                 });
@@ -172,6 +275,7 @@ impl Primitive {
             sub,
             out,
             cost,
+            covers: Vec::new(),
         }
     }
 }

@@ -1,16 +1,17 @@
 //! The search itself: bins, the open list, expansion with the adaptive primitive lengths.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
 use std::time::Instant;
 
 use super::bins::{BinTable, Slot};
-use super::primitives::{compose_sc, primitive_set, Primitive, Spacing};
+use super::open::QItem;
+use super::primitives::{compose_sc, primitive_set, Cover, DiscSet, Primitive, Spacing};
 use super::{HybridAStarConfig, NoPath, NoPathReason, PlanResult, SearchStats};
 use crate::collision::CollisionChecker;
 use crate::heuristic::{DeadlinePassed, ObstacleHeuristic};
 use crate::lut::{CurveKind, LengthTable};
+use crate::num::wrap_tau;
 // -------------------------------------------------------------------------------------------------
 
 /// One motion primitive in the body frame.
@@ -26,28 +27,6 @@ pub(super) struct Node {
     pub(super) run: f32,
     /// Its bin.
     pub(super) key: u64,
-}
-
-#[derive(Clone, Copy, PartialEq)]
-/// An open-list entry, 16 bytes (the heap is the search's largest array): `f`, then the
-/// heuristic in single precision for ties (nearer the goal first), then the node.
-pub(super) struct QItem {
-    pub(super) f: f64,
-    pub(super) h: f32,
-    pub(super) node: u32,
-}
-impl Eq for QItem {}
-impl Ord for QItem {
-    fn cmp(&self, o: &Self) -> Ordering {
-        o.f.total_cmp(&self.f)
-            .then_with(|| o.h.total_cmp(&self.h))
-            .then_with(|| o.node.cmp(&self.node))
-    }
-}
-impl PartialOrd for QItem {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
 }
 
 pub(super) const NO_PARENT: u32 = u32::MAX;
@@ -110,7 +89,17 @@ impl<'a> Search<'a> {
             1.5 * res * std::f64::consts::SQRT_2
         } / sub as f64;
         let spacing = Self::spacing(cfg, nominal, check_step);
-        let (prims, families) = primitive_set(cfg, step, check_step, &spacing);
+        let discs = |ch: &CollisionChecker| {
+            let (centres, radius) = ch.cover_discs();
+            DiscSet { centres, radius }
+        };
+        let (prims, families) = primitive_set(
+            cfg,
+            step,
+            check_step,
+            &spacing,
+            (&discs(checker), &discs(nominal)),
+        );
         let g = checker.geometry();
         let bin_count =
             (g.rows * sub) as u64 * (g.cols * sub) as u64 * (cfg.heading_bins * sub) as u64;
@@ -167,14 +156,17 @@ impl<'a> Search<'a> {
 
     fn bin_key(&self, p: [f64; 3]) -> Option<u64> {
         let g = self.checker.geometry();
-        let r = ((p[1] - g.origin[1]) / self.bin_cell).floor();
-        let c = ((p[0] - g.origin[0]) / self.bin_cell).floor();
+        // unfloored: `⌊v⌋ ≥ 0` iff `v ≥ 0`, `⌊v⌋ < n` iff `v < n`, and truncation floors v ≥ 0
+        let r = (p[1] - g.origin[1]) / self.bin_cell;
+        let c = (p[0] - g.origin[0]) / self.bin_cell;
         let (rows, cols) = ((g.rows * self.sub) as f64, (g.cols * self.sub) as f64);
         if !(r >= 0.0 && c >= 0.0 && r < rows && c < cols) {
             return None;
         }
         let nb = self.heading_bins;
-        let hb = ((p[2].rem_euclid(TAU) / TAU) * nb as f64).floor() as usize % nb;
+        // at most `nb` (for a heading of exactly 2π after wrapping): `% nb` without a division
+        let hb = ((wrap_tau(p[2]) / TAU) * nb as f64) as usize;
+        let hb = if hb >= nb { hb - nb } else { hb };
         Some(((r as u64 * cols as u64) + c as u64) * nb as u64 + hb as u64)
     }
 
@@ -239,17 +231,13 @@ impl<'a> Search<'a> {
         let Ok(h0) = self.heuristic(self.start) else {
             return self.no_path(NoPathReason::TimeLimit);
         };
-        self.open.push(QItem {
-            f: h0,
-            h: h0 as f32,
-            node: 0,
-        });
+        self.open.push(QItem::new(h0, h0 as f32, 0));
         let mut since_shot = usize::MAX / 2;
         while let Some(item) = self.open.pop() {
-            let ni = item.node as usize;
+            let ni = item.node() as usize;
             let key = self.nodes[ni].key;
             let slot = self.bins.get(key);
-            if slot.closed() || slot.node() != Some(item.node) {
+            if slot.closed() || slot.node() != Some(item.node()) {
                 continue; // expanded, or replaced by a cheaper node
             }
             self.bins.set(key, slot.close());
@@ -271,7 +259,7 @@ impl<'a> Search<'a> {
                 return Ok(self.reconstruct(ni, None));
             }
             // analytic expansion
-            let h_raw = f64::from(item.h) / self.cfg.heuristic_weight;
+            let h_raw = f64::from(item.h()) / self.cfg.heuristic_weight;
             let interval = 1 + (h_raw / self.cfg.analytic_scale).floor() as usize;
             since_shot += 1;
             if since_shot >= interval {
@@ -290,7 +278,22 @@ impl<'a> Search<'a> {
         self.no_path(NoPathReason::SearchExhausted)
     }
 
-    /// Whether every sub-pose of `prim` from `base` (with `(sin, cos)` of its heading) is free.
+    /// Whether `cover`'s run of poses from `base` (with `(sin, cos)` of its heading) is
+    /// certainly free: the grid is clear around each of its discs' bounds.
+    fn run_clear(
+        checker: &CollisionChecker,
+        base: [f64; 3],
+        (s, c): (f64, f64),
+        cover: &Cover,
+    ) -> bool {
+        cover.discs.iter().all(|&[x, y, reach]| {
+            checker.clear_beyond(base[0] + c * x - s * y, base[1] + s * x + c * y, reach)
+        })
+    }
+
+    /// Whether every sub-pose of `prim` from `base` (with `(sin, cos)` of its heading) is free:
+    /// the runs that their covers clear are free; the poses of the others are checked one by
+    /// one, the end pose first (the one most likely to collide).
     fn motion_free(&self, base: [f64; 3], (s, c): (f64, f64), prim: &Primitive) -> bool {
         let n = prim.sub.len();
         let checker = if prim.dir != 0 && prim.kappa == 0.0 {
@@ -298,6 +301,16 @@ impl<'a> Search<'a> {
         } else {
             self.checker
         };
+        // runs not cleared by their covers (past the 64th: never cleared)
+        let mut open = 0u64;
+        for (j, cover) in prim.covers.iter().enumerate().take(64) {
+            if !Self::run_clear(checker, base, (s, c), cover) {
+                open |= 1 << j;
+            }
+        }
+        if open == 0 && prim.covers.len() <= 64 && !prim.covers.is_empty() {
+            return true;
+        }
         let at = |k: usize| {
             let d = prim.sub[k];
             let (ds, dc) = prim.sub_sc[k];
@@ -310,7 +323,17 @@ impl<'a> Search<'a> {
         if n == 0 || at(n - 1) {
             return n == 0;
         }
-        !(0..n - 1).any(at)
+        if prim.covers.is_empty() {
+            return !(0..n - 1).any(at);
+        }
+        let mut k0 = 0;
+        for (j, cover) in prim.covers.iter().enumerate() {
+            if (j >= 64 || open & (1 << j) != 0) && (k0..cover.end.min(n - 1)).any(at) {
+                return false;
+            }
+            k0 = cover.end;
+        }
+        true
     }
 
     /// Creates the successors of node `ni`. Per motion, the longest primitive that is free is
@@ -337,12 +360,16 @@ impl<'a> Search<'a> {
         for family in families {
             // the nominal primitive, or the first longer one that leaves the node's bin
             let nominal = family.len().saturating_sub(3);
+            // the end pose and bin the search below starts with, computed here once
+            let mut found = None;
             let Some(mut v) = (nominal..family.len()).find(|&v| {
-                let end = prims[family[v]]
-                    .sub
-                    .last()
-                    .map(|d| compose_sc(node.pose, base_sc, *d));
-                end.is_none_or(|e| self.bin_key(e) != parent_key)
+                let Some(d) = prims[family[v]].sub.last() else {
+                    return true;
+                };
+                let end = compose_sc(node.pose, base_sc, *d);
+                let key = self.bin_key(end);
+                found = Some((v, end, key));
+                key != parent_key
             }) else {
                 continue;
             };
@@ -360,8 +387,13 @@ impl<'a> Search<'a> {
                 let Some(last) = prim.sub.last() else {
                     break;
                 };
-                let end = compose_sc(node.pose, base_sc, *last);
-                let key = self.bin_key(end);
+                let (end, key) = match found.take() {
+                    Some((w, end, key)) if w == v => (end, key),
+                    _ => {
+                        let end = compose_sc(node.pose, base_sc, *last);
+                        (end, self.bin_key(end))
+                    }
+                };
                 if key == parent_key {
                     break; // shorter ones stay in the bin too
                 }
@@ -389,8 +421,11 @@ impl<'a> Search<'a> {
                     g += self.cfg.costs.steering_change * (prim.kappa - node.kappa).abs()
                         / self.kappa_max;
                 }
-                if existing.node().is_some() && existing.g() <= g {
-                    break;
+                if let Some(holder) = existing.node() {
+                    let nodes = &self.nodes;
+                    if existing.g_at_most(g, || nodes[holder as usize].g) {
+                        break;
+                    }
                 }
                 // collision: the end pose first (most likely to collide), then the rest
                 if !self.motion_free(node.pose, base_sc, prim) {
@@ -426,11 +461,7 @@ impl<'a> Search<'a> {
                 });
                 // a replaced node stays in the heap and is skipped when popped
                 self.bins.set(key, Slot::open(idx, g));
-                self.open.push(QItem {
-                    f: g + h,
-                    h: h as f32,
-                    node: idx,
-                });
+                self.open.push(QItem::new(g + h, h as f32, idx));
                 break;
             }
         }
