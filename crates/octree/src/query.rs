@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use crate::key::{OcTreeKey, TREE_DEPTH, TREE_MAX_VAL};
-use crate::ray::normalized;
+use crate::ray::{axis_step, normalized};
 use crate::sensor::probability;
 use crate::tree::{corner_to_centre_key, NodeInfo, Octree, LEAF};
 use crate::OctreeError;
@@ -166,13 +166,7 @@ impl Octree {
         let mut t_max = [f64::MAX; 3];
         let mut t_delta = [f64::MAX; 3];
         for i in 0..3 {
-            step[i] = if dir[i] > 0.0 {
-                1
-            } else if dir[i] < 0.0 {
-                -1
-            } else {
-                0
-            };
+            step[i] = axis_step(dir[i]);
             if step[i] != 0 {
                 let border = self.coder.key_to_coord(key.0[i]) + step[i] as f64 * res * 0.5;
                 t_max[i] = (border - origin[i] as f64) / dir[i] as f64;

@@ -28,6 +28,19 @@ pub(crate) fn normalized(d: [f32; 3]) -> [f32; 3] {
     }
 }
 
+/// The key step along one axis of a ray direction: +1, -1, or 0 where the ray is parallel
+/// to that axis's cell borders.
+#[inline(always)]
+pub(crate) fn axis_step(d: f32) -> i32 {
+    if d > 0.0 {
+        1
+    } else if d < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
 /// End of a beam clipped to `maxrange`: `origin + direction * (float) maxrange`.
 #[inline]
 pub(crate) fn clipped_end(origin: [f32; 3], p: [f32; 3], maxrange: f64) -> [f32; 3] {
@@ -87,13 +100,7 @@ impl Walk {
         let mut t_max = [f64::MAX; 3];
         let mut t_delta = [f64::MAX; 3];
         for i in 0..3 {
-            step[i] = if dir[i] > 0.0 {
-                1
-            } else if dir[i] < 0.0 {
-                -1
-            } else {
-                0
-            };
+            step[i] = axis_step(dir[i]);
             if step[i] != 0 {
                 // (border - origin) / dir, the border's terms taken from `start`
                 t_max[i] = start.gap[i][usize::from(step[i] > 0)] / dir[i] as f64;
