@@ -157,7 +157,7 @@ def _replay(args: argparse.Namespace) -> int:
 def _drive(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from octopath.closed_loop import drive_from_run
+    from octopath.evaluate.drive import drive_from_run
 
     picture = args.picture
     if picture is None:

@@ -31,7 +31,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -39,6 +38,7 @@ import numpy as np
 
 from octopath.atomic import write_atomic
 from octopath.data.inputs import DatasetConfig, rotation, route_points, sensor_to_world
+from octopath.data.samples import FORMAT, VERSION, Samples, empty_arrays, load_split
 from octopath.executor import Executor, LocalExecutor
 from octopath.grid import world_to_ego
 
@@ -52,10 +52,6 @@ __all__ = [
     "samples_from_recording",
     "sensor_to_world",
 ]
-
-FORMAT = "octopath-dataset"
-VERSION = 1
-SPLITS = ("train", "val", "test")
 
 
 def _pose_at(t: np.ndarray, states: dict[str, np.ndarray], keys: Sequence[str]) -> np.ndarray:
@@ -82,7 +78,7 @@ def samples_from_recording(
     route = rec.route()
     grid = cfg.grid
     if len(rec.scan_times()) == 0:
-        return _empty(cfg)
+        return empty_arrays(cfg)
     # The robot's own loop builds the map and the windows (octopath.LocalPlanner), so the
     # samples are exactly what it sees at run time.
     planner = LocalPlanner(config=cfg, mount=rec.sensor_mount)
@@ -122,7 +118,7 @@ def samples_from_recording(
         out["clamped"].append(int(clamped.sum()))
         out["motion"].append([speed, np.interp(t, states["t"], states["omega"])])
     if not out["t"]:
-        return _empty(cfg)
+        return empty_arrays(cfg)
     return {
         "t": np.asarray(out["t"], np.float64),
         "pose": np.asarray(out["pose"], np.float64),
@@ -133,16 +129,6 @@ def samples_from_recording(
         "clamped": np.asarray(out["clamped"], np.int32),
         "motion": np.asarray(out["motion"], np.float64),
     }
-
-
-def _empty(cfg: DatasetConfig) -> dict[str, np.ndarray]:
-    g = cfg.grid
-    return {"t": np.zeros(0), "pose": np.zeros((0, 3)),
-            "windows": np.zeros((0, cfg.tau_in, g.rows, g.cols), np.float32),
-            "route": np.zeros((0, cfg.tau_in + cfg.tau_out, 2), np.float32),
-            "labels": np.zeros((0, cfg.tau_out), np.int32),
-            "future": np.zeros((0, cfg.tau_out, 2), np.float32),
-            "clamped": np.zeros(0, np.int32), "motion": np.zeros((0, 2))}  # fmt: skip
 
 
 def split_of(name: str, cfg: DatasetConfig) -> str:
@@ -258,62 +244,3 @@ def build_dataset(
                 "samples": counts, "clamped_labels": clamped}  # fmt: skip
     write_atomic(manifest_path, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
     return manifest
-
-
-@dataclass
-class Samples:
-    """A split of a dataset as NumPy arrays (leading axis: samples)."""
-
-    windows: np.ndarray
-    route: np.ndarray
-    labels: np.ndarray
-    future: np.ndarray
-    pose: np.ndarray
-    t: np.ndarray
-    recording: np.ndarray
-    config: DatasetConfig
-    motion: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-
-def load_split(dataset: str | os.PathLike[str], split: str) -> Samples:
-    """Loads one split (``train``, ``val``, ``test``) of a built dataset."""
-    import polars as pl
-
-    from octopath.errors import FormatError
-
-    if split not in SPLITS:
-        raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
-    dataset = Path(dataset)
-    try:
-        manifest = json.loads((dataset / "dataset.json").read_text())
-    except (OSError, ValueError) as e:
-        raise FormatError(f"{dataset}: not a finished dataset ({e})") from None
-    if manifest.get("format") != FORMAT or manifest.get("version") != VERSION:
-        raise FormatError(f"{dataset}: not an {FORMAT} v{VERSION} dataset")
-    try:
-        cfg = DatasetConfig.from_dict(manifest["config"])
-        names = [n for n, s in manifest["splits"].items() if s == split]
-    except (KeyError, TypeError, ValueError, AttributeError) as e:
-        raise FormatError(f"{dataset}/dataset.json: bad config or splits ({e})") from None
-    frames = [pl.read_parquet(dataset / f"{n}.parquet") for n in sorted(names)]
-    g = cfg.grid
-    if not frames or sum(len(f) for f in frames) == 0:
-        e = _empty(cfg)
-        return Samples(e["windows"], e["route"], e["labels"], e["future"], e["pose"], e["t"],
-                       np.zeros(0, dtype=object), cfg, e["motion"])  # fmt: skip
-    df = pl.concat(frames)
-    n = len(df)
-    return Samples(
-        windows=df["windows"].to_numpy().reshape(n, cfg.tau_in, g.rows, g.cols),
-        route=df["route"].to_numpy().reshape(n, cfg.tau_in + cfg.tau_out, 2),
-        labels=df["labels"].to_numpy().reshape(n, cfg.tau_out),
-        future=df["future"].to_numpy().reshape(n, cfg.tau_out, 2),
-        pose=df["pose"].to_numpy().reshape(n, 3),
-        t=df["t"].to_numpy(),
-        recording=df["recording"].to_numpy(),
-        config=cfg,
-        motion=df["motion"].to_numpy().reshape(n, 2),
-    )

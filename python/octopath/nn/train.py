@@ -23,7 +23,7 @@ import torch.distributed as dist
 from torch import nn
 
 from octopath.atomic import write_atomic
-from octopath.data.dataset import Samples, load_split
+from octopath.data.samples import Samples, load_split
 from octopath.nn.config import ModelConfig, TrainConfig, can_mirror
 from octopath.nn.model import OctoPathNet
 from octopath.progress import progress as progress_bar
