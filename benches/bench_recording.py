@@ -11,7 +11,13 @@ against its cell; the write table times that path against deriving the cells fro
 
 Reads (open the recording, then every frame's points, touched by a sum) are timed in CPU time
 too: both readers run on one thread, and on a shared machine wall time mostly measures the
-neighbours.
+neighbours. The reading table splits that up on an open recording, median of ``REPEATS``
+passes over all frames: ``scan(i)`` alone (version 1 hands out views of the mapping whose
+pages are not read yet, version 2 has rebuilt the points), then ``scan(i)`` with a first use
+of every point (a copy, as a consumer that keeps or transforms them pays), and for version 2
+the Rust chunk decode alone (CRC-32, zstd, points from ranges); the dataset builder's own time
+per frame (it reads each frame once and inserts it into the planner's map; CPU time of one
+run, the same run as the first table's) closes the row.
 
 Version 1 is written by the independent old-layout writer of ``octopath.testing.recordings_v1``.
 Best of ``REPEATS`` runs where timed (the machine is shared). The zstd level table compresses
@@ -62,10 +68,10 @@ def _best_cpu(fn) -> float:
     return min(cpus)
 
 
-def _once(fn) -> float:
-    t0 = time.perf_counter()
+def _once_cpu(fn) -> float:
+    t0 = time.process_time()
     fn()
-    return time.perf_counter() - t0
+    return time.process_time() - t0
 
 
 def _read_points(path: Path) -> float:
@@ -75,6 +81,49 @@ def _read_points(path: Path) -> float:
     for s in rec.scans():
         total += float(s.points[:, 2].sum())
     return total
+
+
+def _median_cpu(fn) -> float:
+    cpus = []
+    for _ in range(REPEATS):
+        t0 = time.process_time()
+        fn()
+        cpus.append(time.process_time() - t0)
+    return float(np.median(cpus))
+
+
+def _scan_only(rec: Recording) -> None:
+    for i in range(rec.num_scans):
+        rec.scan(i)
+
+
+def _scan_copy(rec: Recording) -> None:
+    for i in range(rec.num_scans):
+        np.array(rec.scan(i).points)
+
+
+def _decode_only(rec: Recording) -> None:
+    """The Rust part of a version 2 read: each image chunk's CRC-32, zstd and points."""
+    assert rec.lidar is not None
+    codec = rec.lidar.codec
+    for row in rec.frames().to_dicts():
+        lo = row["chunk_offset"]
+        codec.decode_chunk(rec._bin[lo : lo + row["chunk_bytes"]], codec=row["codec"],
+                           raw_bytes=row["raw_bytes"], crc32=row["crc32"],
+                           columns=row["columns"], count=row["count"],
+                           has_intensity=row["has_intensity"])  # fmt: skip
+
+
+def _reading(v1: Path, v2: Path, frames: int, t_d1: float, t_d2: float) -> str:
+    """One row of the reading table (ms per frame)."""
+    r1, r2 = Recording(v1), Recording(v2)
+    ms = [
+        1e3 * _median_cpu(lambda f=f, r=r: f(r)) / frames
+        for f, r in ((_scan_only, r1), (_scan_only, r2), (_scan_copy, r1), (_scan_copy, r2))
+    ]
+    dec = 1e3 * _median_cpu(lambda: _decode_only(r2)) / frames
+    return (f"| {ms[0]:.3f} | {ms[1]:.3f} | {ms[2]:.3f} | {ms[3]:.3f} | {ms[2] / ms[3]:.2f} "
+            f"| {dec:.3f} | {1e3 * t_d1 / frames:.0f} | {1e3 * t_d2 / frames:.0f} |")  # fmt: skip
 
 
 def _levels(rec: Recording) -> list[tuple[int, float, float, float]]:
@@ -106,11 +155,15 @@ def main() -> str:
     cal = default_calibration()
     sizes = ["| family | frames | points/frame | v1 MB | v2 MB | smaller | v2 write ms/frame "
              "| v2 write ms/frame, cells derived | v1 read ms/frame (CPU) | v2 read ms/frame (CPU) "
-             "| read v1/v2 | dataset v1 s | dataset v2 s |",
+             "| read v1/v2 | dataset v1 s (CPU) | dataset v2 s (CPU) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     speed = ["| family | threads | simulated s | no writes x real time "
              "| with v2 writes x real time | no writes ms/frame | with writes ms/frame |",
              "|---|---|---|---|---|---|---|"]  # fmt: skip
+    reading = ["| family | v1 scan | v2 scan | v1 scan + copy | v2 scan + copy "
+               "| scan + copy v1/v2 | v2 chunk decode (Rust) | dataset v1 ms/frame (CPU) "
+               "| dataset v2 ms/frame (CPU) |",
+               "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     levels = ["| family | zstd level | chunks MB | compress ms/frame | decompress ms/frame |",
               "|---|---|---|---|---|"]  # fmt: skip
     cfg = DatasetConfig(stride=4)
@@ -165,11 +218,12 @@ def main() -> str:
             t_derive = _best_cpu(lambda write=write: write(units=False))
             t_r1 = _best_cpu(lambda v1=v1: _read_points(v1))
             t_r2 = _best_cpu(lambda v2=v2: _read_points(v2))
-            t_d1 = _once(lambda v1=v1: samples_from_recording(v1, cfg))
-            t_d2 = _once(lambda v2=v2: samples_from_recording(v2, cfg))
+            t_d1 = _once_cpu(lambda v1=v1: samples_from_recording(v1, cfg))
+            t_d2 = _once_cpu(lambda v2=v2: samples_from_recording(v2, cfg))
             b1, b2 = folder_bytes(v1), folder_bytes(v2)
             for level, mb, t_c, t_d in _levels(rec):
                 levels.append(f"| {family} | {level} | {mb:.2f} | {t_c:.2f} | {t_d:.2f} |")
+            reading.append(f"| {family} " + _reading(v1, v2, frames, t_d1, t_d2))
             print(family, "done", file=sys.stderr, flush=True)
             sizes.append(
                 f"| {family} | {frames} | {pts / frames:.0f} | {b1 / 1e6:.1f} | {b2 / 1e6:.2f} "
@@ -182,7 +236,9 @@ def main() -> str:
                       "", "Size, write (CPU time), read, dataset builder (same scans, v1 against "
                       "v2):", "",
                       *sizes, "", "Simulator with recording writes (one thread, CPU time):", "",
-                      *speed, "", "zstd level of the chunks (same raw range images):", "",
+                      *speed, "", "Reading an open recording, ms per frame (CPU, median of "
+                      f"{REPEATS} passes):", "", *reading, "",
+                      "zstd level of the chunks (same raw range images):", "",
                       *levels])  # fmt: skip
 
 
