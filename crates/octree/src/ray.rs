@@ -217,12 +217,21 @@ fn unpack(k: u64) -> OcTreeKey {
 /// brick stays the map's cached one (the end cell never replaces it), and
 /// a walk that stops on `ke` marks it in the brick it stepped into.
 ///
-/// Measured on a 2 GHz Zen 1 core: about 10 cycles per step, set by the
-/// compare-and-branch chain of the axis choice, not by the marking (a walk
-/// that marks nothing is no faster). No faster were: four beams in AVX2
-/// lanes (Zen 1 splits 256-bit operations), a branch-free brick crossing
-/// through the links, a step count in place of the test against `ke`, an
-/// exit test on the stepped axis only, and set-ups done a block ahead.
+/// Measured on a 2 GHz Zen 1 core: about 10 cycles per step, not set by
+/// the marking (a walk that marks nothing is no faster). No faster were:
+/// four beams in AVX2 lanes (Zen 1 splits 256-bit operations), a
+/// branch-free brick crossing through the links, a step count in place of
+/// the test against `ke`, an exit test on the stepped axis only, and
+/// set-ups done a block ahead.
+///
+/// The cost is the loop's length (about 37 instructions a step), not the
+/// axis choice's mispredicts: a scan's consecutive beams take almost the
+/// same axis sequence, so its branches predict well (beams along one axis,
+/// which never mispredict, still take about 8 cycles a step). Hence also
+/// no faster: the axis chosen with SSE2 compare masks (no branch; 15 %
+/// faster on beams of random directions, 20-25 % slower on the street and
+/// indoor scans), and the exit test moved to the next step's chosen
+/// `tMax` (5-10 % slower on the street scan).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mark_beam(
