@@ -230,8 +230,11 @@ fn unpack(k: u64) -> OcTreeKey {
 /// which never mispredict, still take about 8 cycles a step). Hence also
 /// no faster: the axis chosen with SSE2 compare masks (no branch; 15 %
 /// faster on beams of random directions, 20-25 % slower on the street and
-/// indoor scans), and the exit test moved to the next step's chosen
-/// `tMax` (5-10 % slower on the street scan).
+/// indoor scans), the exit test moved to the next step's chosen `tMax`
+/// (5-10 % slower on the street scan), the same test as a count of the axes
+/// whose `tMax` is still within `length` (8-12 % slower on the street
+/// scan), and the step bound counted at brick crossings only (two
+/// instructions fewer a step; within the noise).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mark_beam(
