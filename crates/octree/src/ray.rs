@@ -224,17 +224,18 @@ fn unpack(k: u64) -> OcTreeKey {
 /// the test against `ke`, an exit test on the stepped axis only, and
 /// set-ups done a block ahead.
 ///
-/// The cost is the loop's length (about 37 instructions a step), not the
-/// axis choice's mispredicts: a scan's consecutive beams take almost the
-/// same axis sequence, so its branches predict well (beams along one axis,
-/// which never mispredict, still take about 8 cycles a step). Hence also
-/// no faster: the axis chosen with SSE2 compare masks (no branch; 15 %
-/// faster on beams of random directions, 20-25 % slower on the street and
-/// indoor scans), the exit test moved to the next step's chosen `tMax`
-/// (5-10 % slower on the street scan), the same test as a count of the axes
-/// whose `tMax` is still within `length` (8-12 % slower on the street
-/// scan), and the step bound counted at brick crossings only (two
-/// instructions fewer a step; within the noise).
+/// The cost is not the axis choice's mispredicts: a scan's consecutive
+/// beams take almost the same axis sequence, so its branches predict well
+/// (beams along one axis, which never mispredict, still take about 8
+/// cycles a step). Nor is it simply the loop's length (about 37
+/// instructions a step): shorter variants were no faster. Also no faster:
+/// the axis chosen with SSE2 compare masks (no branch; 15 % faster on beams
+/// of random directions, 20-25 % slower on the street and indoor scans),
+/// the exit test moved to the next step's chosen `tMax` (5-10 % slower on
+/// the street scan), the same test as a count of the axes whose `tMax` is
+/// still within `length` (8-12 % slower on the street scan), and the step
+/// bound counted at brick crossings only (two instructions fewer a step;
+/// within the noise).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mark_beam(
