@@ -159,10 +159,12 @@ class Predictor:
             raise ValueError(
                 f"reference route must have shape (B, {want_r[0]}, 2), got {np.shape(route)}"
             )
-        for name, a in (("windows", w), ("route", r)):
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"{name} has non-finite values")
-        if np.abs(w).max(initial=0) > 1.0 + 1e-6:
+        if not np.all(np.isfinite(r)):
+            raise ValueError("route has non-finite values")
+        largest = float(np.abs(w).max(initial=0))  # one pass: NaN and inf reach the maximum
+        if not np.isfinite(largest):
+            raise ValueError("windows has non-finite values")
+        if largest > 1.0 + 1e-6:
             raise ValueError("windows must lie in [-1, 1] (Octree.dense_window's scale)")
         return np.ascontiguousarray(w, np.float32), np.ascontiguousarray(r, np.float32), single
 
@@ -173,6 +175,12 @@ class Predictor:
         this width and precision where there is one and nothing is ``blocked``, else by beam
         search on the host over the (float32) encoder and step graphs."""
         w, r, _ = self._check(windows, route)
+        return self._decode(w, r, beam_width, blocked)
+
+    def _decode(
+        self, w: np.ndarray, r: np.ndarray, beam_width: int, blocked: Any
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`decode` of inputs :meth:`_check` has passed (checked once per call)."""
         if beam_width < 1:
             raise ValueError(f"beam_width must be >= 1, got {beam_width}")
         feeds = {"windows": w, "route": r}
@@ -229,7 +237,7 @@ class Predictor:
         w, r, single = self._check(windows, route)
         if blocked is not None and single:
             blocked = np.asarray(blocked)[None]
-        classes, _ = self.decode(w, r, beam_width, blocked)
+        classes, _ = self._decode(w, r, beam_width, blocked)
         traj = self._centres[classes[:, 0]]
         return traj[0] if single else traj
 
@@ -248,7 +256,7 @@ class Predictor:
         w, r, single = self._check(windows, route)
         if blocked is not None and single:
             blocked = np.asarray(blocked)[None]
-        classes, scores = self.decode(w, r, beam_width, blocked)
+        classes, scores = self._decode(w, r, beam_width, blocked)
         out = []
         for i in range(len(w)):
             hyps = self._centres[classes[i]]
