@@ -199,8 +199,8 @@ def targets(found: dict) -> list[str]:
     for name, threads, precision, goal in TARGETS:
         wall, cpu, low = found[name, threads, precision]
         torch_ms = found[name, threads, "torch"][0]
-        met = "yes" if wall <= goal and torch_ms >= 4 * wall else (
-            "on the minimum only" if low <= goal else "no")  # fmt: skip
+        met = "yes" if wall <= goal else "on the minimum only" if low <= goal else "no"
+        met += "" if torch_ms >= 4 * wall else ", under 4x torch"
         what = "float32" if precision == "f32" else precision
         rows.append(f"| {name} {what}, {threads} threads, <= {goal:.0f} ms and >= 4x torch | "
                     f"{wall:.2f} | {low:.2f} | {cpu:.2f} | {torch_ms:.2f} | "
@@ -338,6 +338,18 @@ class _BlockBeam(onnx_export._Beam):
         return top, which.gather(1, torch.div(j, cols, rounding_mode="trunc")) * cols + j % cols
 
 
+class _OneTopKBeam(onnx_export._Beam):
+    """One top-k per step over all ``K · N`` (beam, class) sums, as the reference ranks: no
+    per-beam top-k first, so three operators fewer per step but a top-k over 20,480 values."""
+
+    def extend(self, scores, z):
+        k, n = self.width, self.m.cfg.num_classes
+        total = (scores + torch.log_softmax(z, dim=1)).reshape(-1, k * n)
+        best, idx = total.topk(k, dim=1)
+        parent = torch.div(idx, n, rounding_mode="trunc")
+        return best, parent, (idx - parent * n).reshape(-1)
+
+
 def decoder_step(model: OctoPathNet, meta: dict, onnx: Path, root: Path, feeds: dict) -> list[str]:
     """Ways to rank each beam step, each exported and checked against today's graph, in
     paired CPU time."""
@@ -355,6 +367,11 @@ def decoder_step(model: OctoPathNet, meta: dict, onnx: Path, root: Path, feeds: 
     paths["LogSoftmax, then top-k (today's beam5.onnx)"] = onnx / "beam5.onnx"
     paths["LogSoftmax, top-k by blocks of a grid row"] = root / "beam5_blocks.onnx"
     onnx_export._export(_BlockBeam(model, 5).eval(), args, root / "beam5_blocks.onnx",
+                        ["windows", "route"], ["classes", "scores"], {}, props)  # fmt: skip
+    paths["LogSoftmax, one top-k over all K x N sums (the reference's ranking)"] = (
+        root / "beam5_one.onnx"
+    )
+    onnx_export._export(_OneTopKBeam(model, 5).eval(), args, root / "beam5_one.onnx",
                         ["windows", "route"], ["classes", "scores"], {}, props)  # fmt: skip
     paths["today's beam5_int8.onnx"] = onnx / "beam5_int8.onnx"
     want = session(onnx / "beam5.onnx", 1).run(None, feeds)

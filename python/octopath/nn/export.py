@@ -259,9 +259,22 @@ class _Beam(nn.Module):
         from the logits ``z`` ``(R, N)``."""
         return torch.log_softmax(z, dim=1).topk(k, dim=1)
 
+    def extend(
+        self, scores: torch.Tensor, z: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """One step of the search: from the beams' scores ``(B·K, 1)`` and logits ``(B·K, N)``,
+        the ``K`` best extensions of each sample, best first: their scores ``(B, K)``, parent
+        beams ``(B, K)`` and classes ``(B·K,)``."""
+        k, kk = self.width, min(self.width, self.m.cfg.num_classes)
+        top, cls = self.ranked(z, kk)  # (B*K, kk), each row best first
+        total = (scores + top).reshape(-1, k * kk)
+        best, idx = total.topk(k, dim=1)
+        parent = torch.div(idx, kk, rounding_mode="trunc")  # idx >= 0: trunc is floor
+        return best, parent, cls.reshape(-1, k * kk).gather(1, idx).reshape(-1)
+
     def forward(self, windows, route):
         m, k = self.m, self.width
-        b, kk = windows.shape[0], min(self.width, m.cfg.num_classes)
+        b = windows.shape[0]
         context, state = m.encode(windows, route)
         hs, cs = _layers(state)
         fixed = self.dec.fixed(context)
@@ -276,12 +289,8 @@ class _Beam(nn.Module):
         history = prev[:, None]
         for _ in range(m.cfg.tau_out - 1):
             z, hs, cs = self.dec(prev, fixed, hs, cs)
-            top, cls = self.ranked(z, kk)  # (B*K, kk), each row best first
-            total = (scores + top).reshape(-1, k * kk)
-            best, idx = total.topk(k, dim=1)
+            best, parent, prev = self.extend(scores, z)
             scores = best.reshape(-1, 1)
-            parent = torch.div(idx, kk, rounding_mode="trunc")  # idx >= 0: trunc is floor
-            prev = cls.reshape(-1, k * kk).gather(1, idx).reshape(-1)
             rows = (base + parent).reshape(-1)
             hs = [t.index_select(0, rows) for t in hs]
             cs = [t.index_select(0, rows) for t in cs]
