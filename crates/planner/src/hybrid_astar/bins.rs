@@ -12,30 +12,24 @@ use std::hash::{BuildHasherDefault, Hasher};
 /// Most bins held densely (a page pointer per [`PAGE`] bins: 1 MiB of pointers at most).
 pub(super) const DENSE_LIMIT: u64 = 1 << 27;
 
-/// Slots per page of the dense table (8 bytes each: 8 KiB).
-pub(super) const PAGE: usize = 1 << 10;
+/// Slots per page of the dense table (4 bytes each: 8 KiB).
+pub(super) const PAGE: usize = 1 << 11;
 
-/// A bin's holder: node index and its cost from the start, 8 bytes (the table's pages are
-/// the search's most scattered memory accesses, so half the bytes is fewer cache misses).
+/// A bin's holder: its node index, 4 bytes (the table's pages are the search's most scattered
+/// memory accesses, so fewer bytes per slot is fewer cache and TLB misses; the holder's cost,
+/// needed only when a successor lands in an occupied bin, is read from the node itself).
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Slot {
     /// Node index + 1 (0: empty), with [`CLOSED`] set once expanded.
     tag: u32,
-    /// The holder's cost in single precision: enough to decide almost every comparison; the
-    /// search falls back to the node's exact cost when the two are within rounding (rounding
-    /// must not change which duplicate wins, or the search's order would change with it).
-    g: f32,
 }
 
 const CLOSED: u32 = 1 << 31;
 
 impl Slot {
-    /// The slot of node `node` at cost `g`, open.
-    pub(super) fn open(node: u32, g: f64) -> Self {
-        Self {
-            tag: node + 1,
-            g: g as f32,
-        }
+    /// The slot of node `node`, open.
+    pub(super) fn open(node: u32) -> Self {
+        Self { tag: node + 1 }
     }
 
     /// The holder's node index, if any.
@@ -52,22 +46,6 @@ impl Slot {
     pub(super) fn close(self) -> Self {
         Self {
             tag: self.tag | CLOSED,
-            g: self.g,
-        }
-    }
-
-    /// Whether the holder's cost, exactly `exact()`, is at most `g`: decided from the single
-    /// precision copy unless `g` lies within a millionth of it (f32 rounds to 6·10⁻⁸).
-    #[inline]
-    pub(super) fn g_at_most(&self, g: f64, exact: impl FnOnce() -> f64) -> bool {
-        let a = f64::from(self.g);
-        let tol = 1e-6 * a.abs().max(g.abs());
-        if a + tol < g {
-            true
-        } else if a - tol > g {
-            false
-        } else {
-            exact() <= g
         }
     }
 }

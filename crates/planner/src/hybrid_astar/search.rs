@@ -227,7 +227,7 @@ impl<'a> Search<'a> {
             run: 0.0,
             key: k0,
         });
-        self.bins.set(k0, Slot::open(0, 0.0));
+        self.bins.set(k0, Slot::open(0));
         let Ok(h0) = self.heuristic(self.start) else {
             return self.no_path(NoPathReason::TimeLimit);
         };
@@ -422,8 +422,7 @@ impl<'a> Search<'a> {
                         / self.kappa_max;
                 }
                 if let Some(holder) = existing.node() {
-                    let nodes = &self.nodes;
-                    if existing.g_at_most(g, || nodes[holder as usize].g) {
+                    if self.nodes[holder as usize].g <= g {
                         break;
                     }
                 }
@@ -460,7 +459,7 @@ impl<'a> Search<'a> {
                     key,
                 });
                 // a replaced node stays in the heap and is skipped when popped
-                self.bins.set(key, Slot::open(idx, g));
+                self.bins.set(key, Slot::open(idx));
                 self.open.push(QItem::new(g + h, h as f32, idx));
                 break;
             }
