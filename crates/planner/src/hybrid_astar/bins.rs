@@ -1,4 +1,4 @@
-//! Which node holds each search bin, at what cost, and whether it has been expanded.
+//! Which node holds each search bin, and whether it has been expanded.
 //!
 //! The search looks a bin up for every successor it makes, so this is its hottest memory
 //! access. Up to [`DENSE_LIMIT`] bins the table is one slot per bin, indexed by the bin key
