@@ -1,5 +1,8 @@
 """The OctoPath network at the paper's size (64 x 64 grid, 256 units), batch 1.
 
+* Greedy decoding first (issue 19's <= 2 ms): today's graphs against the previous export's
+  and against a fused step tried and not adopted, session.run and Predictor.predict, paired
+  in one round-robin, 2 threads, with and without spinning.
 * Latency: onnxruntime (the graphs as first exported, today's fused float32 graphs, and their
   int8 forms) against eager torch (``OctoPathNet.greedy`` / ``OctoPathNet.beam``) in the same
   run, 1 and 2 threads, measured round-robin so that every variant sees the same load; medians
@@ -573,6 +576,105 @@ def accounting(onnx: Path, feeds: dict, w: np.ndarray, r: np.ndarray) -> list[st
     return [*rows, "", *python_side(onnx, w, r)]
 
 
+class _FusedGreedy(onnx_export._Greedy):
+    """Greedy decoding with one product per step, tried and not adopted (see
+    :func:`greedy_paired`): each step's output multiplied once by the output layer's and the
+    LSTM's recurrent weights side by side (``(H, N + 4H)``), so that a step hands one product,
+    not two, to the second intra-op thread; the next step adds its class embedding's own small
+    product. Quantising that product (the recurrent weights with the head's) kept 96.3 % of
+    the trained model's greedy decodings (81 held-out samples), against 100 % for the head
+    alone."""
+
+    def __init__(self, m: OctoPathNet) -> None:
+        super().__init__(m)
+        last = self.dec.cells[-1]
+        n_x = last.w_xh.shape[0] - last.hidden
+        self.register_buffer("w_x", last.w_xh[:n_x].clone())
+        big = torch.cat([self.dec.head.weight_t, last.w_xh[n_x:]], 1).contiguous()
+        self.register_buffer("head_hh", big)
+
+    def forward(self, windows, route):
+        dec = self.dec
+        context, state = self.m.encode(windows, route)
+        hs, cs = onnx_export._layers(state)
+        fixed = dec.fixed(context)
+        prev = self.m.start(windows.shape[0])
+        n, last = dec.head.weight_t.shape[1], len(dec.cells) - 1
+        addend = torch.cat([dec.head.bias.expand(hs[last].shape[0], -1),
+                            fixed[last].expand(hs[last].shape[0], -1)], 1)  # fmt: skip
+        gh, out = None, []
+        for _ in range(self.m.cfg.tau_out):
+            x = dec.embed[prev]
+            for i, cell in enumerate(dec.cells):
+                if i < last or gh is None:
+                    x, cs[i] = cell(x, fixed[i], hs[i], cs[i])
+                else:
+                    x, cs[i] = cell.gates(torch.addmm(gh, x, self.w_x), cs[i])
+                hs[i] = x
+            z, gh = torch.addmm(addend, x, self.head_hh).split([n, self.head_hh.shape[1] - n], 1)
+            prev = z.argmax(dim=-1)
+            out.append(prev)
+        return onnx_export._steps(out)
+
+
+def greedy_paired(model: OctoPathNet, meta: dict, onnx: Path, root: Path, w: np.ndarray,
+                  r: np.ndarray, repeats: int = 300) -> list[str]:  # fmt: skip
+    """Greedy decoding, today's graphs against the previous export's in one round-robin: the
+    previous int8 graph leaves the quantiser's split ``Gemm``s split (no ``_refuse_gemms``);
+    the float32 graph is the same as before but for the output's one Concat (its previous
+    form stacked an Unsqueeze per step), so the float32 rows set it against the fused step
+    tried (:class:`_FusedGreedy`). Plain session.run and Predictor.predict, 2 intra-op threads,
+    no spinning (today's also spinning)."""
+    cfg = model.cfg
+    args = (torch.zeros(1, cfg.tau_in, cfg.rows, cfg.cols),
+            torch.zeros(1, cfg.tau_in + cfg.tau_out, 2))  # fmt: skip
+    io = (["windows", "route"], ["classes"], {"windows": {0: "b"}, "route": {0: "b"}})
+    props = onnx_export.metadata(meta, "greedy")
+    prev = {"float32": root / "prev_greedy.onnx", "int8": root / "prev_greedy_int8.onnx"}
+    onnx_export._export(onnx_export._Greedy(model).eval(), args, prev["float32"], *io, props)
+    fused = root / "fused_greedy.onnx"
+    onnx_export._export(_FusedGreedy(model).eval(), args, fused, *io, props)
+    unfolded = root / "prev_unfolded.onnx"
+    onnx_export._export(onnx_export._Greedy(model, fold=False).eval(), args, unfolded, *io,
+                        props)  # fmt: skip
+    rejoin, onnx_export._refuse_gemms = onnx_export._refuse_gemms, lambda model: 0
+    try:
+        onnx_export.quantize(unfolded, prev["int8"])
+    finally:
+        onnx_export._refuse_gemms = rejoin
+    now = {"float32": onnx / "greedy.onnx", "int8": onnx / "greedy_int8.onnx"}
+    feeds = {"windows": w[None], "route": r[None]}
+    fns, counts = {}, {}
+    for precision in ("float32", "int8"):
+        pairs = [("previous", prev[precision]), ("today", now[precision])]
+        if precision == "float32":
+            pairs = [("today", now[precision]), ("one product per step (not adopted)", fused)]
+        for when, path in pairs:
+            s = session(path, 2)
+            assert (s.run(None, feeds)[0] == session(now[precision], 2).run(None, feeds)[0]).all()
+            p = Predictor(path, threads=2)
+            fns[(precision, when, "run")] = lambda s=s: s.run(None, feeds)
+            fns[(precision, when, "predict")] = lambda p=p: p.predict(w, r, beam_width=1)
+            counts[(precision, when)] = profile(path, feeds, runs=3)[1]
+        spin = session(now[precision], 2, spin=True)
+        fns[(precision, "today, spinning", "run")] = lambda s=spin: s.run(None, feeds)
+    t = round_robin(fns, repeats)
+    rows = ["| greedy, 2 threads, one round-robin (ms) | operators run | session.run, median / "
+            "minimum | Predictor.predict, median / minimum | run vs the first row (medians) |",
+            "|---|---|---|---|---|"]  # fmt: skip
+    for precision in ("float32", "int8"):
+        whens = [w_ for (p_, w_, k) in fns if p_ == precision and k == "run"]
+        base = t[(precision, whens[0], "run")][0]
+        for when in whens:
+            run = t[(precision, when, "run")]
+            pred = t.get((precision, when, "predict"))
+            n = counts.get((precision, when), counts[(precision, "today")])
+            rows.append(f"| {precision}, {when} | {n} | {run[0]:.2f} / {run[2]:.2f} | "
+                        + (f"{pred[0]:.2f} / {pred[2]:.2f}" if pred else "-")
+                        + f" | {run[0] / base:.2f}x |")  # fmt: skip
+    return rows
+
+
 def python_side(onnx: Path, w: np.ndarray, r: np.ndarray, repeats: int = 200) -> list[str]:
     """What Predictor.predict costs over the bare session.run (input checks, the feeds, the
     classes to metres): paired CPU time of the calling thread on 1 intra-op thread, and
@@ -824,7 +926,9 @@ def main() -> str:
         w = rng.uniform(-1, 1, (cfg.tau_in, 64, 64)).astype(np.float32)
         r = rng.normal(0, 3, (cfg.tau_in + cfg.tau_out, 2)).astype(np.float32)
         feeds = {"windows": w[None], "route": r[None]}
-        rows = latency(model, d / "onnx", first, w, r)
+        rows = greedy_paired(model, meta, d / "onnx", d, w, r)
+        progress(rows)
+        rows += ["", *latency(model, d / "onnx", first, w, r)]
         rows += ["", *load_share(d / "onnx", feeds)]
         progress(rows)
         rows += ["", *breakdown(d / "onnx", first, feeds)]

@@ -149,16 +149,20 @@ class _Cell(nn.Module):
     def forward(self, x, fixed, h, c):
         n = self.hidden
         if self.lstm:
-            g = torch.addmm(fixed, torch.cat([x, h], -1), self.w_xh)
-            ifo, cand = g.split([3 * n, n], -1)
-            i, f, o = torch.sigmoid(ifo).split([n, n, n], -1)
-            c = f * c + i * torch.tanh(cand)
-            return o * torch.tanh(c), c
+            return self.gates(torch.addmm(fixed, torch.cat([x, h], -1), self.w_xh), c)
         rzx, nx = (torch.matmul(x, self.w_x) + fixed).split([2 * n, n], -1)
         rzh, nh = (torch.matmul(h, self.w_h) + self.b_h).split([2 * n, n], -1)
         r, z = torch.sigmoid(rzx + rzh).split([n, n], -1)
         cand = torch.tanh(nx + r * nh)
         return cand + z * (h - cand), c
+
+    def gates(self, g, c):
+        """An LSTM's output and cell state from its gates' pre-activations ``g`` (i, f, o, g)."""
+        n = self.hidden
+        ifo, cand = g.split([3 * n, n], -1)
+        i, f, o = torch.sigmoid(ifo).split([n, n, n], -1)
+        c = f * c + i * torch.tanh(cand)
+        return o * torch.tanh(c), c
 
 
 class _Decoder(nn.Module):
@@ -232,7 +236,13 @@ class _Greedy(nn.Module):
             z, hs, cs = self.dec(prev, fixed, hs, cs)
             prev = z.argmax(dim=-1)  # argmax of the logits is argmax of the log-softmax
             out.append(prev)
-        return torch.stack(out, dim=1)
+        return _steps(out)
+
+
+def _steps(out: list[torch.Tensor]) -> torch.Tensor:
+    """Each step's classes ``(B,)`` as ``(B, steps)``: one Concat and a transpose, not an
+    Unsqueeze per step."""
+    return torch.cat(out).reshape(len(out), -1).transpose(0, 1)
 
 
 class _Beam(nn.Module):
@@ -391,6 +401,37 @@ def _part(node: Any) -> str | None:
     return "cells" if "/cells." in node.name else "encoder"
 
 
+def _refuse_gemms(model: Any) -> int:
+    """Puts back each ``Gemm`` that onnxruntime's dynamic quantiser split into ``<name>_MatMul``
+    + ``<name>_Add`` and then left in float32 (it splits every ``Gemm`` before choosing; the
+    cells' one, whose addend is the per-sample context projection, onnxruntime's own fusion
+    does not rejoin): one operator per step instead of two. Returns how many it rejoined."""
+    import onnx
+
+    graph = model.graph
+    users: dict[str, int] = {}
+    for n in graph.node:
+        for i in n.input:
+            users[i] = users.get(i, 0) + 1
+    outputs = {o.name for o in graph.output}
+    adds = {n.name: n for n in graph.node if n.op_type == "Add"}
+    nodes, dropped, rejoined = [], set(), 0
+    for n in graph.node:
+        add = adds.get(n.name[: -len("_MatMul")] + "_Add") if n.name.endswith("_MatMul") else None
+        if (n.op_type != "MatMul" or add is None or users.get(n.output[0]) != 1
+                or n.output[0] in outputs or n.output[0] not in add.input):  # fmt: skip
+            nodes.append(n)
+            continue
+        addend = add.input[1] if add.input[0] == n.output[0] else add.input[0]
+        nodes.append(onnx.helper.make_node("Gemm", [*n.input, addend], list(add.output),
+                                           name=n.name[: -len("_MatMul")]))  # fmt: skip
+        dropped.add(add.name)
+        rejoined += 1
+    del graph.node[:]
+    graph.node.extend(n for n in nodes if n.name not in dropped)
+    return rejoined
+
+
 def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
              unsigned: bool | None = None, parts: tuple[str, ...] = ("head",),
              reduce_range: bool = False) -> None:  # fmt: skip
@@ -408,7 +449,8 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
     int8 weights gave garbage on this AVX2 EPYC, and 7-bit ``reduce_range`` ones lost agreement),
     while uint8 × uint8 widens first. ``parts`` (of :data:`PARTS`) quantises others, and
     ``reduce_range`` (7-bit weights) is onnxruntime's remedy for that saturation, to measure.
-    The metadata is the source's, with form ``<form>_int8``, ``precision`` int8, and what was
+    The float32 ``Gemm``s the quantiser splits come back whole (:func:`_refuse_gemms`). The
+    metadata is the source's, with form ``<form>_int8``, ``precision`` int8, and what was
     quantised how."""
     import onnx
     from onnxruntime.quantization import QuantType, quantize_dynamic
@@ -439,6 +481,7 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
                              weight_type=QuantType.QUInt8 if u8 else QuantType.QInt8,
                              nodes_to_quantize=nodes, reduce_range=reduce_range)  # fmt: skip
         model = onnx.load(str(tmp))
+        _refuse_gemms(model)
         model.ir_version = min(model.ir_version, IR_VERSION)
         del model.metadata_props[:]
         for k, v in props.items():
