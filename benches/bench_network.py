@@ -2,7 +2,8 @@
 
 * Greedy decoding first (issue 19's <= 2 ms): today's graphs against the previous export's
   and against a fused step tried and not adopted, session.run and Predictor.predict, paired
-  in one round-robin, 2 threads, with and without spinning.
+  in one round-robin, 2 threads, with and without spinning; and what one small operator
+  costs without the profiler.
 * Latency: onnxruntime (the graphs as first exported, today's fused float32 graphs, and their
   int8 forms) against eager torch (``OctoPathNet.greedy`` / ``OctoPathNet.beam``) in the same
   run, 1 and 2 threads, measured round-robin so that every variant sees the same load; medians
@@ -675,6 +676,55 @@ def greedy_paired(model: OctoPathNet, meta: dict, onnx: Path, root: Path, w: np.
     return rows
 
 
+def op_overhead(ops: int = 200, repeats: int = 300) -> list[str]:
+    """What one small operator costs onnxruntime without the profiler: a chain of ``ops``
+    Sigmoids on a ``(1, 256)`` tensor (an LSTM gate's size) against a chain of one, paired
+    medians and minimums, 1 and 2 intra-op threads, no spinning."""
+    from onnx import TensorProto, helper
+
+    def graph(n: int) -> bytes:
+        nodes = [helper.make_node("Sigmoid", [f"x{i}"], [f"x{i + 1}"]) for i in range(n)]
+        g = helper.make_graph(nodes, "chain",
+                              [helper.make_tensor_value_info("x0", TensorProto.FLOAT, [1, 256])],
+                              [helper.make_tensor_value_info(f"x{n}", TensorProto.FLOAT,
+                                                             [1, 256])])  # fmt: skip
+        model = helper.make_model(g, opset_imports=[helper.make_opsetid("", 17)])
+        model.ir_version = IR_VERSION
+        return model.SerializeToString()
+
+    import onnxruntime as ort
+
+    x = {"x0": np.random.default_rng(0).random((1, 256), dtype=np.float32)}
+    rows = [
+        "| one small operator (Sigmoid on 1 x 256), no profiler | µs per operator, median "
+        "| minimum | session.run of one operator, minimum (µs) |",
+        "|---|---|---|---|",
+    ]
+    for threads in (1, 2):
+        o = ort.SessionOptions()
+        o.intra_op_num_threads, o.inter_op_num_threads = threads, 1
+        o.add_session_config_entry("session.intra_op.allow_spinning", "0")
+        one, many = (ort.InferenceSession(graph(n), o, providers=["CPUExecutionProvider"])
+                     for n in (1, ops + 1))  # fmt: skip
+        a, b = [], []
+        for _ in range(repeats):
+            for s, t in ((one, a), (many, b)):
+                t0 = time.perf_counter()
+                s.run(None, x)
+                t.append(time.perf_counter() - t0)
+        med = (np.median(b) - np.median(a)) / ops * 1e6
+        low = (min(b) - min(a)) / ops * 1e6
+        rows.append(f"| {threads} intra-op thread{'s' if threads > 1 else ''} | {med:.2f} | "
+                    f"{low:.2f} | {1e6 * min(a):.0f} |")  # fmt: skip
+    rows += [
+        "",
+        "The profiler's per-node times (the tables below) hold its own cost per node: "
+        "without it a small operator costs about a microsecond, so each operator cut from "
+        "a graph saves about that (the 18 cut from greedy int8, some 20 µs).",
+    ]
+    return rows
+
+
 def python_side(onnx: Path, w: np.ndarray, r: np.ndarray, repeats: int = 200) -> list[str]:
     """What Predictor.predict costs over the bare session.run (input checks, the feeds, the
     classes to metres): paired CPU time of the calling thread on 1 intra-op thread, and
@@ -927,6 +977,7 @@ def main() -> str:
         r = rng.normal(0, 3, (cfg.tau_in + cfg.tau_out, 2)).astype(np.float32)
         feeds = {"windows": w[None], "route": r[None]}
         rows = greedy_paired(model, meta, d / "onnx", d, w, r)
+        rows += ["", *op_overhead()]
         progress(rows)
         rows += ["", *latency(model, d / "onnx", first, w, r)]
         rows += ["", *load_share(d / "onnx", feeds)]
