@@ -621,7 +621,7 @@ class _FusedGreedy(onnx_export._Greedy):
 def greedy_paired(model: OctoPathNet, meta: dict, onnx: Path, root: Path, w: np.ndarray,
                   r: np.ndarray, repeats: int = 300) -> list[str]:  # fmt: skip
     """Greedy decoding, today's graphs against the previous export's in one round-robin: the
-    previous int8 graph leaves the quantiser's split ``Gemm``s split (no ``_refuse_gemms``);
+    previous int8 graph leaves the quantiser's split ``Gemm``s split (no ``_rejoin_gemms``);
     the float32 graph is the same as before but for the output's one Concat (its previous
     form stacked an Unsqueeze per step), so the float32 rows set it against the fused step
     tried (:class:`_FusedGreedy`). Plain session.run and Predictor.predict, 2 intra-op threads,
@@ -638,11 +638,11 @@ def greedy_paired(model: OctoPathNet, meta: dict, onnx: Path, root: Path, w: np.
     unfolded = root / "prev_unfolded.onnx"
     onnx_export._export(onnx_export._Greedy(model, fold=False).eval(), args, unfolded, *io,
                         props)  # fmt: skip
-    rejoin, onnx_export._refuse_gemms = onnx_export._refuse_gemms, lambda model: 0
+    rejoin, onnx_export._rejoin_gemms = onnx_export._rejoin_gemms, lambda model: 0
     try:
         onnx_export.quantize(unfolded, prev["int8"])
     finally:
-        onnx_export._refuse_gemms = rejoin
+        onnx_export._rejoin_gemms = rejoin
     now = {"float32": onnx / "greedy.onnx", "int8": onnx / "greedy_int8.onnx"}
     feeds = {"windows": w[None], "route": r[None]}
     fns, counts = {}, {}

@@ -86,7 +86,7 @@ def test_int8_graphs_keep_the_float_products_whole(tmp_path: Path):
     each step's gate product stays one operator, and the graph still decodes as before."""
     import onnx
 
-    from octopath.nn.export import _refuse_gemms
+    from octopath.nn.export import _rejoin_gemms
 
     path, _ = _model(tmp_path, 1)
     export(path, tmp_path / "onnx")
@@ -94,4 +94,4 @@ def test_int8_graphs_keep_the_float_products_whole(tmp_path: Path):
     ops = [n.op_type for n in model.graph.node]
     assert "MatMul" not in ops or not any(n.name.endswith("_MatMul") for n in model.graph.node)
     assert ops.count("Gemm") >= 6  # at least the gate product of each of the 6 steps
-    assert _refuse_gemms(model) == 0  # nothing left to rejoin
+    assert _rejoin_gemms(model) == 0  # nothing left to rejoin

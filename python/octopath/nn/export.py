@@ -401,7 +401,7 @@ def _part(node: Any) -> str | None:
     return "cells" if "/cells." in node.name else "encoder"
 
 
-def _refuse_gemms(model: Any) -> int:
+def _rejoin_gemms(model: Any) -> int:
     """Puts back each ``Gemm`` that onnxruntime's dynamic quantiser split into ``<name>_MatMul``
     + ``<name>_Add`` and then left in float32 (it splits every ``Gemm`` before choosing; the
     cells' one, whose addend is the per-sample context projection, onnxruntime's own fusion
@@ -449,7 +449,7 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
     int8 weights gave garbage on this AVX2 EPYC, and 7-bit ``reduce_range`` ones lost agreement),
     while uint8 × uint8 widens first. ``parts`` (of :data:`PARTS`) quantises others, and
     ``reduce_range`` (7-bit weights) is onnxruntime's remedy for that saturation, to measure.
-    The float32 ``Gemm``s the quantiser splits come back whole (:func:`_refuse_gemms`). The
+    The float32 ``Gemm``s the quantiser splits come back whole (:func:`_rejoin_gemms`). The
     metadata is the source's, with form ``<form>_int8``, ``precision`` int8, and what was
     quantised how."""
     import onnx
@@ -481,7 +481,7 @@ def quantize(src: str | os.PathLike[str], dst: str | os.PathLike[str],
                              weight_type=QuantType.QUInt8 if u8 else QuantType.QInt8,
                              nodes_to_quantize=nodes, reduce_range=reduce_range)  # fmt: skip
         model = onnx.load(str(tmp))
-        _refuse_gemms(model)
+        _rejoin_gemms(model)
         model.ir_version = min(model.ir_version, IR_VERSION)
         del model.metadata_props[:]
         for k, v in props.items():
