@@ -12,6 +12,14 @@ export: a 256 x 256 x 32 window vs filling the same grid from OctoMap's bounding
 iterator. Targets (issue 14): >= 50x at 0.1 m and >= 25x at 0.2 m on one thread for both
 scans, two threads >= 1.7x one thread, <= 16 bytes per node, the cycle's insert <= 25 ms.
 
+Machine ceiling: how much two threads can give at all here. The same independent work run
+once alone and then as two copies at the same time on two threads (each copy its own full
+one-thread insert into its own tree; and a pure-compute loop, SHA-256 over a buffer that fits
+L1, which releases the GIL); the aggregate throughput ratio is ``2 * t_alone / t_pair`` (2.0
+when the two CPUs are independent cores, about 1.0-1.3 for SMT siblings of one core). The
+per-copy CPU time against the alone run shows whether each copy ran slower while sharing (SMT,
+shared cache or memory) or only waited for a CPU (other load).
+
 Wall-clock scaling means little on a loaded machine, so two threads are also compared by CPU
 critical path: the calling thread's CPU time (the serial parts of an insert) plus the rest of
 the process's CPU time shared among the threads, the wall time an idle machine would give.
@@ -19,9 +27,11 @@ the process's CPU time shared among the threads, the wall time an idle machine w
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import statistics
+import threading
 import time
 from pathlib import Path
 
@@ -92,6 +102,60 @@ def insert_rows(label: str, points: np.ndarray, origin, res: float, repeats: int
         om.memoryUsage() / om.size(),
     )
     return rows, scaling, memory, trees["ours 1"], om
+
+
+def pair_ceiling(work, rounds: int = 7) -> tuple[list[float], list[float]]:
+    """``work`` run alone, then two copies at once on two threads, interleaved ``rounds``
+    times: the aggregate throughput ratios ``2 * t_alone / t_pair`` (wall) and the per-copy
+    CPU time ratios (the pair's process CPU time / 2 against the alone run's)."""
+    wall, cpu = [], []
+    for _ in range(rounds):
+        c_alone, w_alone, _ = timed(work)
+        gate = threading.Barrier(2)
+
+        def copy(gate: threading.Barrier = gate) -> None:
+            gate.wait()
+            work()
+
+        def pair() -> None:
+            threads = [threading.Thread(target=copy) for _ in range(2)]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+
+        c_pair, w_pair, _ = timed(pair)
+        wall.append(2 * w_alone / w_pair)
+        cpu.append(c_pair / 2 / c_alone)
+    return wall, cpu
+
+
+def ceiling_rows(points: np.ndarray) -> list[str]:
+    """The machine-ceiling table (see the module docs): the street-scan insert at 0.1 m on one
+    thread (three inserts a copy) and a SHA-256 loop, median and range over the rounds."""
+
+    def insert() -> None:
+        for _ in range(3):
+            op.Octree(0.1, threads=1).insert_point_cloud(points, STREET_ORIGIN)
+
+    block = bytes(range(256)) * 128  # 32 KiB: fits L1, hashed with the GIL released
+
+    def compute() -> None:
+        for _ in range(600):
+            hashlib.sha256(block).digest()
+
+    rows = [
+        "| independent work, two copies at once | throughput ratio (wall), median [range] "
+        "| CPU per copy vs alone, median [range] |",
+        "|---|---|---|",
+    ]
+    for name, work in (("street insert @ 0.1 m, 1 thread each", insert),
+                       ("SHA-256 loop (pure compute)", compute)):  # fmt: skip
+        wall, cpu = pair_ceiling(work)
+        rows.append(f"| {name} | {statistics.median(wall):.2f}x [{min(wall):.2f}, "
+                    f"{max(wall):.2f}] | {statistics.median(cpu):.2f}x [{min(cpu):.2f}, "
+                    f"{max(cpu):.2f}] |")  # fmt: skip
+    return rows
 
 
 def critical(fn, threads: int):
@@ -186,6 +250,8 @@ def main() -> str:
                          f"({ours.num_nodes()} nodes)")  # fmt: skip
             if label == "street" and res == 0.1:
                 street_tree, street_om = ours, om
+    # measured right after the inserts, under the same load, so it reads beside their ratios
+    ceiling = ceiling_rows(street)
     c = cycle_insert_ms(street)
     notes.append(f"planning cycle: street scan ({len(street)} pts) @ 0.1 m, max_range 20, "
                  f"2 threads (target 25 ms): into a fresh tree {c['fresh wall']:.1f} ms wall, "
@@ -245,4 +311,13 @@ def main() -> str:
     notes.append(f"machine load (1-minute load average, {os.cpu_count()} logical CPUs shared "
                  f"with other work): {load_start:.1f} at the start, {load_end:.1f} at the "
                  "end")  # fmt: skip
-    return "\n".join(lines) + "\n\n" + "\n".join(f"- {n}" for n in notes)
+    ceiling_head = (
+        "Machine ceiling (what two threads can give here at all, the two-thread rows' bound):"
+    )
+    return (
+        "\n".join(lines)
+        + f"\n\n{ceiling_head}\n\n"
+        + "\n".join(ceiling)
+        + "\n\n"
+        + "\n".join(f"- {n}" for n in notes)
+    )
