@@ -309,3 +309,61 @@ impl Octree {
         Some(v)
     }
 }
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+
+    /// The trace alone (the fused walks into one brick map, no tree update) for a raw
+    /// little-endian `f32` scan, for measuring changes to the walk:
+    /// `TRACE_SCAN=street.bin TRACE_RES=0.1 TRACE_OZ=1.8 cargo test --release -p
+    /// octopath-octree --lib trace_timing -- --ignored --nocapture` (origin `(0, 0, OZ)`).
+    /// Prints the minimum and median over `TRACE_REPS` runs (31).
+    #[test]
+    #[ignore = "a timing tool, run by hand"]
+    fn trace_timing() {
+        let var = |name: &str, default: &str| std::env::var(name).unwrap_or(default.into());
+        let Ok(bytes) = std::fs::read(var("TRACE_SCAN", "")) else {
+            eprintln!("TRACE_SCAN names no readable scan file");
+            return;
+        };
+        let res: f64 = var("TRACE_RES", "0.1").parse().expect("TRACE_RES");
+        let oz: f32 = var("TRACE_OZ", "0").parse().expect("TRACE_OZ");
+        let reps: usize = var("TRACE_REPS", "31").parse().expect("TRACE_REPS");
+        let f: Vec<f32> = bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        let coder = KeyCoder::new(res);
+        let origin = [0.0, 0.0, oz];
+        let ko = coder.point_to_key(origin).expect("origin in range");
+        let start = Start::new(&coder, origin, ko);
+        let beams: Vec<Beam> = f
+            .chunks_exact(3)
+            .filter_map(|c| beam_for(&coder, origin, [c[0], c[1], c[2]], -1.0).ok())
+            .collect();
+        let mut times = Vec::new();
+        let mut cells = 0;
+        for _ in 0..reps.max(1) {
+            let t0 = std::time::Instant::now();
+            let mut map = BrickMap::new(1024.max(beams.len() / 4));
+            for b in &beams {
+                mark_beam(&mut map, &coder, &start, b.end, b.key, b.hit);
+            }
+            times.push(t0.elapsed().as_secs_f64() * 1e3);
+            cells = map
+                .bricks
+                .iter()
+                .flat_map(|b| b.free.iter().chain(&b.occ))
+                .map(|w| w.count_ones() as usize)
+                .sum::<usize>();
+        }
+        times.sort_by(f64::total_cmp);
+        println!(
+            "TRACE {} beams: min {:.2} ms, median {:.2} ms, {cells} cells marked",
+            beams.len(),
+            times[0],
+            times[times.len() / 2]
+        );
+    }
+}

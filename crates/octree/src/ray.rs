@@ -236,6 +236,25 @@ fn unpack(k: u64) -> OcTreeKey {
 /// still within `length` (8-12 % slower on the street scan), and the step
 /// bound counted at brick crossings only (two instructions fewer a step;
 /// within the noise).
+///
+/// On the Zen 5 core (AVX-512; the `trace_timing` tool in `insert.rs`, the
+/// trace alone, minimum of 31 runs, before and after interleaved) a step
+/// costs about 3.3 ns on both scans (street 15.7 M steps at 0.1 m in 53 ms,
+/// dense indoor 4.05 M in 13.7 ms); per-beam set-up is small beside it. The
+/// bitmap write is not what bounds it: a walk that marks nothing took the
+/// same time (13.7 vs 13.7 ms dense, 52.7 vs 52.7 ms street, 0.1 m), so
+/// the load-OR-store on a word that 3 of 4 steps share costs nothing on the
+/// critical path. Also measured and not kept there: the current bitmap word
+/// in a register, written back when the lane's top bit changes or the walk
+/// ends (exact, but 7-25 % slower: dense 0.1 m 14.2-15.6 -> 16.3-19.6 ms,
+/// street 0.2 m 25.5-26.8 -> 28.8-31.5 ms; the word-change branch is taken
+/// once in about four steps, irregularly), and two walks stepped in one loop,
+/// each lane refilled with the next beam when its walk ends (1.6-1.9x slower:
+/// street 0.1 m 54-57 -> 91-93 ms, dense 16-18 -> 25-32 ms; the two lanes'
+/// state does not fit the registers, and the same walk as one lane in a
+/// struct was already 0-13 % slower). The step is throughput bound, not
+/// latency bound (its only loop-carried chain is one `addsd`), so there is
+/// no latency for a second walk to hide.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mark_beam(
