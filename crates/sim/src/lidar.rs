@@ -39,17 +39,19 @@
 //! [`octopath_lidar::RangeCodec::grid`].
 //!
 //! Range noise is Gaussian (σ = `range_noise`), dropouts are independent with probability
-//! `dropout`; both come from a ChaCha8 stream seeded with the scan seed, one stream per column,
-//! so results do not depend on how columns are split between threads: serial and parallel scans
-//! are bit-identical.
+//! `dropout`; both come from a counter-based generator ([`BeamNoise`]): column `k` of a scan
+//! reads the SplitMix64 sequence that starts at a key hashed from (scan seed, `k`), its lasers
+//! in order (one normal per laser, then one uniform per laser when `dropout > 0`). A column's
+//! numbers depend only on (seed, column, laser), never on how columns are split between
+//! threads: serial and parallel scans are bit-identical. (A ChaCha8 generator keyed per column
+//! did the same at about 3x the cost: its key set-up and block refills were 8 % of a scan.)
 
 use octopath_kinematics::Pose2;
 use octopath_lidar::{
     round_half_away, timing::LASER_FIRING_OFFSET_US, Calibration, GridBeams, LASER_COUNT,
     RANGE_UNIT_M,
 };
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::{Rng, RngCore};
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
@@ -426,6 +428,7 @@ impl Lidar {
         // A tilted sensor's beams leave their column's azimuth: no angular culling then.
         let tilted = self.config.mount.rpy[0] != 0.0 || self.config.mount.rpy[1] != 0.0;
         let noisy = self.config.range_noise > 0.0 || self.config.dropout > 0.0;
+        let dropout = self.config.dropout > 0.0;
         let unit = self.config.range_unit;
         // Kept ranges are at most `max_range`, so their units fit 16 bits when it does.
         let hand_over =
@@ -451,11 +454,7 @@ impl Lidar {
                 }
             }
             let actors: &[Shape] = actors;
-            let mut rng = noisy.then(|| {
-                let mut r = ChaCha8Rng::seed_from_u64(seed);
-                r.set_stream(k as u64);
-                r
-            });
+            let mut rng = noisy.then(|| BeamNoise::new(seed, k as u64));
             let beams = self.beams.column(k);
             let mut hits = [None; LASER_COUNT];
             if tilted {
@@ -489,8 +488,9 @@ impl Lidar {
                 let (noise, dropped) = match rng.as_mut() {
                     Some(r) => {
                         let z: f64 = r.sample(StandardNormal);
-                        let u: f64 = r.random();
-                        (z * self.config.range_noise, u < self.config.dropout)
+                        // No uniform drawn without dropouts (it would always keep the beam).
+                        let dropped = dropout && r.random::<f64>() < self.config.dropout;
+                        (z * self.config.range_noise, dropped)
                     }
                     None => (0.0, false),
                 };
@@ -556,5 +556,98 @@ impl Lidar {
     }
 }
 
+/// The noise of one scan column: a SplitMix64 sequence (Steele, Lea and Flood 2014) starting at
+/// a key mixed from the scan seed and the column, so that any column's numbers can be made on
+/// their own, in any order or thread, for the cost of two mixes (no key schedule).
+#[derive(Debug, Clone)]
+pub(crate) struct BeamNoise {
+    state: u64,
+}
+
+/// SplitMix64's increment (the golden ratio in 64 bits).
+const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// SplitMix64's output function: a bijective 64-bit mix.
+#[inline]
+fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl BeamNoise {
+    /// The sequence of column `column` of the scan seeded `seed`.
+    #[inline]
+    pub(crate) fn new(seed: u64, column: u64) -> Self {
+        Self {
+            state: mix64(seed ^ mix64(column.wrapping_add(1).wrapping_mul(GOLDEN))),
+        }
+    }
+}
+
+impl RngCore for BeamNoise {
+    #[inline]
+    fn next_u32(&mut self) -> u32 {
+        (self.next_u64() >> 32) as u32
+    }
+
+    #[inline]
+    fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(GOLDEN);
+        mix64(self.state)
+    }
+
+    fn fill_bytes(&mut self, dst: &mut [u8]) {
+        for chunk in dst.chunks_mut(8) {
+            let v = self.next_u64().to_le_bytes();
+            chunk.copy_from_slice(&v[..chunk.len()]);
+        }
+    }
+}
+
 /// Lasers sharing one azimuth offset: the offset (deg), their indices, their `(cos e, sin e)`.
 type LaserGroup = (f64, Vec<usize>, Vec<(f64, f64)>);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The column generators' uniforms and normals have the right moments, neighbouring
+    /// columns and seeds are uncorrelated, and a column's numbers do not depend on which other
+    /// columns were made before (they are a function of seed and column alone).
+    #[test]
+    fn beam_noise_is_uniform_normal_and_uncorrelated() {
+        let n = 200_000usize;
+        let (mut sum, mut sum2, mut prod) = (0.0, 0.0, 0.0);
+        let (mut zs, mut zs2, mut z4) = (0.0, 0.0, 0.0);
+        for k in 0..n as u64 {
+            let mut a = BeamNoise::new(42, k);
+            let mut b = BeamNoise::new(42, k + 1);
+            let (u, v): (f64, f64) = (a.random(), b.random());
+            sum += u;
+            sum2 += u * u;
+            prod += (u - 0.5) * (v - 0.5);
+            let z: f64 = BeamNoise::new(7, k).sample(StandardNormal);
+            zs += z;
+            zs2 += z * z;
+            z4 += z.powi(4);
+        }
+        let m = n as f64;
+        assert!((sum / m - 0.5).abs() < 5.0 * (1.0 / 12.0 / m).sqrt());
+        assert!((sum2 / m - 1.0 / 3.0).abs() < 0.003);
+        // Correlation of neighbouring columns: σ of the estimate is 1 / sqrt(n).
+        assert!((prod / m * 12.0).abs() < 5.0 / m.sqrt());
+        assert!((zs / m).abs() < 5.0 / m.sqrt());
+        assert!((zs2 / m - 1.0).abs() < 0.02);
+        assert!((z4 / m - 3.0).abs() < 0.1, "kurtosis {}", z4 / m);
+        // Order independence.
+        let first: Vec<u64> = (0..5).map(|_| BeamNoise::new(9, 3).next_u64()).collect();
+        let mut late = BeamNoise::new(9, 3);
+        let _ = BeamNoise::new(9, 2).next_u64();
+        assert_eq!(first[0], late.next_u64());
+        assert_ne!(
+            BeamNoise::new(9, 3).next_u64(),
+            BeamNoise::new(10, 3).next_u64()
+        );
+    }
+}

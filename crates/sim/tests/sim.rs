@@ -289,6 +289,34 @@ fn serial_and_parallel_scans_are_identical() {
     }
 }
 
+#[test]
+fn dropouts_happen_at_the_configured_rate_and_differ_by_seed() {
+    // Ground and a ceiling: without dropouts all but the near-horizontal beams return. With
+    // p = 0.1 the kept fraction of those is binomial (σ ≈ 0.0012): within 5σ of 0.9; two
+    // seeds drop other beams.
+    let cal = calibration();
+    let scene = empty_scene(Some(3.0));
+    let mut c = LidarConfig::pandar40p(cal);
+    c.parallel = false;
+    let all = Lidar::new(c.clone())
+        .unwrap()
+        .scan(&scene, &Pose2::default(), 0.0, 5);
+    let beams = all.len();
+    assert!(beams > 1800 * 30, "{beams} returns");
+    c.dropout = 0.1;
+    let lidar = Lidar::new(c).unwrap();
+    let a = lidar.scan(&scene, &Pose2::default(), 0.0, 5);
+    let b = lidar.scan(&scene, &Pose2::default(), 0.0, 6);
+    for s in [&a, &b] {
+        let kept = s.len() as f64 / beams as f64;
+        assert!(
+            (kept - 0.9).abs() < 5.0 * (0.09 / beams as f64).sqrt(),
+            "kept {kept}"
+        );
+    }
+    assert_ne!(a.column, b.column);
+}
+
 fn episode_hash(sim: &Simulator, seed: u64) -> (u64, usize) {
     let mut ep = sim.episode(seed, Mode::Record).unwrap();
     let mut h = DefaultHasher::new();
