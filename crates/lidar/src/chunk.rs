@@ -126,6 +126,8 @@ pub struct ChunkStore {
     decompressor: Option<zstd::bulk::Decompressor<'static>>,
     buf: Vec<u8>,
     range: Vec<u16>,
+    /// Raw bytes being stored ([`Self::store_filled`]).
+    scratch: Vec<u8>,
 }
 
 impl std::fmt::Debug for ChunkStore {
@@ -162,6 +164,48 @@ impl ChunkStore {
         StoredChunk {
             crc32: crc32(&raw),
             data: raw,
+            codec: ChunkCodec::Raw,
+            raw_bytes,
+        }
+    }
+
+    /// Stores the raw bytes that `fill` writes into this store's scratch buffer (kept between
+    /// calls: no fresh allocation per frame), compressed as [`Self::store`] does; `None`, and
+    /// nothing stored, when `fill` returns `None`. `fill`'s other result comes back with the
+    /// chunk.
+    pub fn store_filled<T>(
+        &mut self,
+        compress: bool,
+        fill: impl FnOnce(&mut Vec<u8>) -> Option<T>,
+    ) -> Option<(T, StoredChunk)> {
+        let mut raw = std::mem::take(&mut self.scratch);
+        let out = fill(&mut raw);
+        let stored = out.map(|v| (v, self.store_slice(&raw, compress)));
+        self.scratch = raw;
+        stored
+    }
+
+    /// [`Self::store`] of borrowed bytes (copied only when they stay raw).
+    fn store_slice(&mut self, raw: &[u8], compress: bool) -> StoredChunk {
+        let raw_bytes = raw.len();
+        if compress && !raw.is_empty() {
+            if self.compressor.is_none() {
+                self.compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).ok();
+            }
+            if let Some(packed) = self.compressor.as_mut().and_then(|c| c.compress(raw).ok()) {
+                if packed.len() < raw.len() {
+                    return StoredChunk {
+                        crc32: crc32(&packed),
+                        data: packed,
+                        codec: ChunkCodec::Zstd,
+                        raw_bytes,
+                    };
+                }
+            }
+        }
+        StoredChunk {
+            crc32: crc32(raw),
+            data: raw.to_vec(),
             codec: ChunkCodec::Raw,
             raw_bytes,
         }

@@ -354,6 +354,55 @@ impl RangeCodec {
         })
     }
 
+    /// [`RangeCodec::encode_units`] straight into a chunk's raw bytes: `raw` becomes the two
+    /// byte planes of the image ([`crate::chunk::image_bytes`] of it, no azimuths, no
+    /// intensity), with no `u16` image in between. Returns the columns, or `None` (`raw` then
+    /// unspecified) exactly where [`RangeCodec::encode_units`] does.
+    pub fn encode_units_planes(
+        &self,
+        xyz: &[[f32; 3]],
+        ring: &[u16],
+        column: &[u16],
+        units: &[u16],
+        raw: &mut Vec<u8>,
+    ) -> Option<usize> {
+        let ColumnModel::Grid { columns, .. } = self.model else {
+            return None;
+        };
+        let n = xyz.len();
+        if ring.len() != n || column.len() != n || units.len() != n {
+            return None;
+        }
+        let cells = columns * LASER_COUNT;
+        raw.clear();
+        raw.resize(2 * cells, 0);
+        let (lo, hi) = raw.split_at_mut(cells);
+        let dirs = self.dirs.get(..cells)?;
+        // Cells must strictly increase in decoding order (column, then ring): `next` is the
+        // least key the next point may have. The checks are folded into one flag per point,
+        // tested once per point (a branch that is never taken on good data).
+        let mut next = 0usize;
+        for (((p, &l), &k), &u) in xyz.iter().zip(ring).zip(column).zip(units) {
+            let (l, k) = (usize::from(l), usize::from(k));
+            let key = k * LASER_COUNT + l;
+            if (l >= LASER_COUNT) | (k >= columns) | (u == 0) | (key < next) {
+                return None;
+            }
+            next = key + 1;
+            let back = grid_point(&dirs[key], u);
+            let diff = (back[0].to_bits() ^ p[0].to_bits())
+                | (back[1].to_bits() ^ p[1].to_bits())
+                | (back[2].to_bits() ^ p[2].to_bits());
+            if diff != 0 {
+                return None;
+            }
+            let cell = l * columns + k;
+            lo[cell] = u as u8;
+            hi[cell] = (u >> 8) as u8;
+        }
+        Some(columns)
+    }
+
     /// A grid image, checked point by point as it is built: each point must be exactly the
     /// one its cell decodes to, and cells must come in decoding order (strictly increasing
     /// column, then ring), so decoding the image gives back the same points in the same order.
@@ -600,19 +649,48 @@ mod tests {
         }
         let image = codec.encode_units(&xyz, &ring, &col, &units);
         assert_eq!(image, codec.encode(&xyz, &ring, Some(&col)));
-        assert!(image.is_some());
-        // A unit that does not give the point back, a zero, a wrong column, short arrays.
+        let image = image.expect("an exact image");
+        // The planes path makes the chunk bytes of the same image (into a used buffer).
+        let mut raw = vec![7u8; 5];
+        let planes = |xyz: &[[f32; 3]], ring: &[u16], col: &[u16], units: &[u16], raw: &mut _| {
+            codec.encode_units_planes(xyz, ring, col, units, raw)
+        };
+        assert_eq!(planes(&xyz, &ring, &col, &units, &mut raw), Some(180));
+        assert_eq!(raw, crate::chunk::image_bytes(&image.range, &[], &[]));
+        // A unit that does not give the point back, a zero, a wrong column, a ring out of
+        // range, cells out of order or repeated, short arrays: refused by both.
         for (i, v) in [(5, units[5] + 1), (7, 0)] {
             let mut bad = units.clone();
             bad[i] = v;
             assert!(codec.encode_units(&xyz, &ring, &col, &bad).is_none());
+            assert!(planes(&xyz, &ring, &col, &bad, &mut raw).is_none());
         }
         let mut bad_col = col.clone();
         bad_col[3] += 1;
         assert!(codec.encode_units(&xyz, &ring, &bad_col, &units).is_none());
+        assert!(planes(&xyz, &ring, &bad_col, &units, &mut raw).is_none());
+        let mut bad_ring = ring.clone();
+        bad_ring[4] = LASER_COUNT as u16;
+        assert!(codec.encode_units(&xyz, &bad_ring, &col, &units).is_none());
+        assert!(planes(&xyz, &bad_ring, &col, &units, &mut raw).is_none());
+        for swap in [true, false] {
+            // Points 8 and 9 swapped, or point 8 twice.
+            let (mut x, mut r, mut c, mut u) =
+                (xyz.clone(), ring.clone(), col.clone(), units.clone());
+            (x[9], r[9], c[9], u[9]) = (xyz[8], ring[8], col[8], units[8]);
+            if swap {
+                (x[8], r[8], c[8], u[8]) = (xyz[9], ring[9], col[9], units[9]);
+            }
+            assert!(codec.encode_units(&x, &r, &c, &u).is_none());
+            assert!(planes(&x, &r, &c, &u, &mut raw).is_none());
+        }
         assert!(codec.encode_units(&xyz, &ring, &col, &units[1..]).is_none());
+        assert!(planes(&xyz, &ring, &col, &units[1..], &mut raw).is_none());
         let firing = RangeCodec::firing(calibration());
         assert!(firing.encode_units(&xyz, &ring, &col, &units).is_none());
+        assert!(firing
+            .encode_units_planes(&xyz, &ring, &col, &units, &mut raw)
+            .is_none());
     }
 
     #[test]

@@ -565,6 +565,16 @@ impl PyRangeCodec {
         }
         let codec = &self.codec;
         let stored = py.detach(|| {
+            if let (Some(u), Some(c), None) = (units, column, intensity) {
+                // The simulator's frames: checked cells straight into the chunk's planes.
+                return CHUNKS
+                    .with_borrow_mut(|st| {
+                        st.store_filled(compress, |raw| {
+                            codec.encode_units_planes(xyz, ring, c, u, raw)
+                        })
+                    })
+                    .map(|(columns, st)| (st, columns));
+            }
             let image = match (units, column) {
                 (Some(u), Some(c)) => codec.encode_units(xyz, ring, c, u)?,
                 _ => codec.encode(xyz, ring, column)?,
