@@ -7,9 +7,10 @@
 //! completes it, stamped with the revolution's start `k T` and the poses and readings of that
 //! instant. A high-rate [`StateSample`] log holds every physics step.
 //!
-//! Determinism: the scene comes from the episode seed; the robot's noise, the expert's style and
-//! the scans' noise each draw from their own ChaCha8 stream derived from it
-//! ([`scan_seed`] for frame `k`), in a fixed order, with no hash-map iteration and no
+//! Determinism: the scene comes from the episode seed; the robot's noise and the expert's style
+//! each draw from their own ChaCha8 stream derived from it, the scans' noise from a
+//! counter-based generator keyed by [`scan_seed`] for frame `k` and the column
+//! ([`crate::Lidar`]), in a fixed order, with no hash-map iteration and no
 //! thread-count dependence. The same seed and parameters give bit-identical outputs on a given
 //! build; across platforms they can differ only where the platform's `sin`/`cos`/`exp` differ in
 //! the last bit.
