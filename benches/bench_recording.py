@@ -6,8 +6,18 @@ of the process: the simulator runs serially, and CPU time is what a loaded machi
 least).
 
 The simulator hands its 4 mm range units to the writer, which then only checks each point
-against its cell; the write table times that path against deriving the cells from the points
-(the units left out), on the same frames in the same run.
+against its cell, straight into the chunk's byte planes in a reused buffer; the write table
+times that path against deriving the cells from the points (the units left out), on the same
+frames in the same run.
+
+Tried and not kept (2026-12-25, 2-CPU AMD EPYC with AVX-512, shared, load 2-4; the machine's
+speed swung by 1.5-2x over minutes, so only same-run ratios count): the compact beam table of
+``GridBeams`` (90 kB) in the codec instead of the 1.7 MB direction table: decode 0.13 ->
+0.20 ms/frame, encode 0.45 -> 0.50-0.73 (slower: the table is read in order and prefetched);
+in the simulator's loop, where the scans evict it, add_scan 0.81 -> 0.71 ms median of 9, within
+the spread, not adopted. The decode compiled for AVX2 (run-time dispatch, same bits):
+0.125 vs 0.128 ms/frame in Rust alone (no gain: bound by memory, about 20 GB/s of directions
+and points).
 
 Reads (open the recording, then every frame's points, touched by a sum) are timed in CPU time
 too: both readers run on one thread, and on a shared machine wall time mostly measures the

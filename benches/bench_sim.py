@@ -5,6 +5,11 @@ and the same episode without writes (what the simulator itself costs).
 Simulated seconds per wall-clock second on one thread (``parallel=False``) and on every core
 (``parallel=True``; the scans are identical either way), and km of driving recorded per minute.
 Target: >= 20x real time on the 2-core machine. Best of two runs each (the machine is shared).
+
+Tried on the scan and not kept (2026-12-25, ``crates/sim/examples/scan_bench.rs``, same
+checksums): gathering a column's returns on the stack and appending them once per column
+instead of one push per return: 2.4 % fewer instructions (cachegrind, 529 -> 517 M for 9
+scans), time 0.98-1.03x of before (paired medians of 12 interleaved runs), within the noise.
 """
 
 from __future__ import annotations
