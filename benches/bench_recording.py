@@ -17,7 +17,8 @@ speed swung by 1.5-2x over minutes, so only same-run ratios count): the compact 
 in the simulator's loop, where the scans evict it, add_scan 0.81 -> 0.71 ms median of 9, within
 the spread, not adopted. The decode compiled for AVX2 (run-time dispatch, same bits):
 0.125 vs 0.128 ms/frame in Rust alone (no gain: bound by memory, about 20 GB/s of directions
-and points).
+and points). A full-column fast path in the writer's check (rings 0-39 of one column checked
+in one branch-free pass): encode 0.33-0.45 -> 0.39-0.44 ms/frame, no gain.
 
 Reads (open the recording, then every frame's points, touched by a sum) are timed in CPU time
 too: both readers run on one thread, and on a shared machine wall time mostly measures the
@@ -30,7 +31,8 @@ per frame (it reads each frame once and inserts it into the planner's map; CPU t
 run, the same run as the first table's) closes the row.
 
 Version 1 is written by the independent old-layout writer of ``octopath.testing.recordings_v1``.
-Best of ``REPEATS`` runs where timed (the machine is shared). The zstd level table compresses
+Best of ``REPEATS`` runs where timed (the machine is shared); the simulator's two columns are
+the best of ``SIM_REPEATS`` runs each, taken by turns. The zstd level table compresses
 the same raw range-image chunks with the ``zstandard`` package (the same C library the Rust
 writer links) at levels 1-3.
 """
@@ -56,6 +58,7 @@ from octopath.testing.recordings_v1 import write_v1
 
 DURATION = 5.0
 REPEATS = 3
+SIM_REPEATS = 5
 FAMILIES = ("indoor", "streets", "outdoor")
 _RUN = itertools.count()  # a fresh folder name per timed run
 
@@ -76,6 +79,17 @@ def _best_cpu(fn) -> float:
         fn()
         cpus.append(time.process_time() - t0)
     return min(cpus)
+
+
+def _paired_best_cpu(a, b) -> tuple[float, float]:
+    """Best CPU times of ``a`` and ``b`` over ``SIM_REPEATS`` rounds, run by turns: this
+    machine's speed swings by 1.5-2x within a minute (its neighbours), and turns let both see
+    the same swings, so the two columns of a row can be compared."""
+    ta, tb = [], []
+    for _ in range(SIM_REPEATS):
+        ta.append(_once_cpu(a))
+        tb.append(_once_cpu(b))
+    return min(ta), min(tb)
 
 
 def _once_cpu(fn) -> float:
@@ -187,8 +201,7 @@ def main() -> str:
                 while ep.next_frame() is not None:
                     pass
 
-            t_bare = _best_cpu(bare)
-            t_rec = _best_cpu(lambda sim=sim, family=family: record_episode(
+            t_bare, t_rec = _paired_best_cpu(bare, lambda sim=sim, family=family: record_episode(
                 sim, 1, root / f"{family}-{next(_RUN)}"))  # fmt: skip
             n_frames = DURATION * 10  # 10 Hz
             speed.append(f"| {family} | 1 | {DURATION:.0f} | {DURATION / t_bare:.1f}x | "

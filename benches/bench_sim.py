@@ -4,7 +4,8 @@ and the same episode without writes (what the simulator itself costs).
 
 Simulated seconds per wall-clock second on one thread (``parallel=False``) and on every core
 (``parallel=True``; the scans are identical either way), and km of driving recorded per minute.
-Target: >= 20x real time on the 2-core machine. Best of two runs each (the machine is shared).
+Target: >= 20x real time on the 2-core machine. Best of three runs each, with and without
+writes by turns (the machine is shared).
 
 Tried on the scan and not kept (2026-12-25, ``crates/sim/examples/scan_bench.rs``, same
 checksums): gathering a column's returns on the stack and appending them once per column
@@ -25,7 +26,7 @@ from octopath.sim import default_calibration, record_episode
 DURATION = 20.0
 
 
-REPEATS = 2
+REPEATS = 3
 
 
 def run(family: str, parallel: bool, root: Path, k: int) -> tuple[float, float, int]:
@@ -36,23 +37,24 @@ def run(family: str, parallel: bool, root: Path, k: int) -> tuple[float, float, 
     return time.perf_counter() - t0, summary["distance"], summary["points"]
 
 
-def best(family: str, parallel: bool, root: Path) -> tuple[float, float, int]:
-    """Best wall time of ``REPEATS`` runs (the machine is shared)."""
-    runs = [run(family, parallel, root, k) for k in range(REPEATS)]
-    return min(runs)
-
-
 def scan_only(family: str, parallel: bool) -> float:
     """Wall time of the same episode without writing (frames to NumPy only)."""
     sim = op.Simulator(family, default_calibration(), duration=DURATION, parallel=parallel)
-    walls = []
-    for _ in range(REPEATS):
-        ep = sim.episode(1)
-        t0 = time.perf_counter()
-        while ep.next_frame() is not None:
-            pass
-        walls.append(time.perf_counter() - t0)
-    return min(walls)
+    ep = sim.episode(1)
+    t0 = time.perf_counter()
+    while ep.next_frame() is not None:
+        pass
+    return time.perf_counter() - t0
+
+
+def best(family: str, parallel: bool, root: Path) -> tuple[tuple[float, float, int], float]:
+    """Best wall times of ``REPEATS`` runs with writes and without, taken by turns (the machine
+    is shared, and its speed swings within a minute: turns let both see the same swings)."""
+    runs, bare = [], []
+    for k in range(REPEATS):
+        runs.append(run(family, parallel, root, k))
+        bare.append(scan_only(family, parallel))
+    return min(runs), min(bare)
 
 
 def main() -> str:
@@ -66,13 +68,12 @@ def main() -> str:
     with tempfile.TemporaryDirectory() as tmp:
         for family in ("indoor", "streets", "outdoor"):
             for parallel in (False, True):
-                wall, dist, points = best(family, parallel, Path(tmp))
+                (wall, dist, points), bare = best(family, parallel, Path(tmp))
                 lines.append(
                     f"| {family} | {threads if parallel else 1} | {DURATION:.0f} | {wall:.2f} | "
                     f"{DURATION / wall:.1f}x | {dist / 1000 / (wall / 60):.2f} | "
                     f"{points / wall / 1e6:.2f} M |"
                 )
-                bare = scan_only(family, parallel)
                 lines.append(
                     f"| {family}, no writes | {threads if parallel else 1} | {DURATION:.0f} | "
                     f"{bare:.2f} | {DURATION / bare:.1f}x | {dist / 1000 / (bare / 60):.2f} | "
