@@ -218,23 +218,32 @@ impl CurvePath {
 /// Drives `signed_len` metres of one steer from pose `p` with turning radius `r` (closed form).
 #[inline]
 pub(crate) fn advance(p: [f64; 3], steer: Steer, signed_len: f64, r: f64) -> [f64; 3] {
+    advance_sc(p, p[2].sin_cos(), steer, signed_len, r).0
+}
+
+/// [`advance`] with `(sin, cos)` of `p`'s heading already known; also returns `(sin, cos)` of
+/// the end pose's heading. Bit for bit what [`advance`] and `end[2].sin_cos()` give: an arc's
+/// end heading is the argument its sine and cosine are taken of, a straight's is `p`'s.
+#[inline]
+pub(crate) fn advance_sc(
+    p: [f64; 3],
+    (s0, c0): (f64, f64),
+    steer: Steer,
+    signed_len: f64,
+    r: f64,
+) -> ([f64; 3], (f64, f64)) {
     let [x, y, th] = p;
     match steer {
-        Steer::Straight => {
-            let (s, c) = th.sin_cos();
-            [x + signed_len * c, y + signed_len * s, th]
-        }
+        Steer::Straight => ([x + signed_len * c0, y + signed_len * s0, th], (s0, c0)),
         Steer::Left => {
             let d = signed_len / r;
-            let (s0, c0) = th.sin_cos();
             let (s1, c1) = (th + d).sin_cos();
-            [x + r * (s1 - s0), y + r * (c0 - c1), th + d]
+            ([x + r * (s1 - s0), y + r * (c0 - c1), th + d], (s1, c1))
         }
         Steer::Right => {
             let d = signed_len / r;
-            let (s0, c0) = th.sin_cos();
             let (s1, c1) = (th - d).sin_cos();
-            [x + r * (s0 - s1), y + r * (c1 - c0), th - d]
+            ([x + r * (s0 - s1), y + r * (c1 - c0), th - d], (s1, c1))
         }
     }
 }

@@ -4,8 +4,12 @@
 /// Analytic candidates (cheapest first) collision-checked per shot.
 const SHOTS_PER_EXPANSION: usize = 3;
 
+/// A shot's poses are checked every this many first (see `curve_free`): on the bench's 20 %
+/// box maps a colliding candidate's first colliding pose is its 32nd of 209 on average.
+const SHOT_STRIDE: usize = 8;
+
 use super::search::{Node, Search};
-use crate::curves::{advance, CurvePath, Dubins, ReedsShepp, Steer};
+use crate::curves::{advance, advance_sc, CurvePath, Dubins, ReedsShepp, Steer};
 use crate::lut::{CurveKind, LengthTable};
 
 impl Search<'_> {
@@ -84,39 +88,45 @@ impl Search<'_> {
             .find(|c| !c.segments.is_empty() && self.curve_free(p, c))
     }
 
-    /// Collision check along `path` from `p` in driving order; the goal itself was checked
-    /// with the nominal footprint, the poses before it with the swept one.
+    /// Collision check along `path` from `p`; the goal itself was checked with the nominal
+    /// footprint, the poses before it with the swept one. The verdict is that of checking every
+    /// pose; only the order differs, to find a collision sooner: every [`SHOT_STRIDE`]th pose
+    /// first, in driving order, then the others. The poses are [`SHOT_STRIDE`]`·check_step`
+    /// apart at most, much less than an obstacle that a path crosses usually blocks.
     fn curve_free(&self, p: [f64; 3], path: &CurvePath) -> bool {
         let last_seg = path.segments.iter().rposition(|s| s.length.abs() > 1e-12);
+        let collides = |&(r, (s, c), straight): &([f64; 3], (f64, f64), bool)| {
+            let checker = if straight { self.nominal } else { self.checker };
+            checker.collides_sc(r[0], r[1], r[2], s, c)
+        };
+        // the poses, with (sin, cos) of their headings and whether they are on a straight
+        let mut poses: Vec<([f64; 3], (f64, f64), bool)> = Vec::new();
         let mut q = p;
         for (si, seg) in path.segments.iter().enumerate() {
             let l = seg.length.abs();
             if l <= 1e-12 {
                 continue;
             }
-            let kappa = if seg.steer == Steer::Straight {
-                0.0
-            } else {
-                1.0 / self.radius
-            };
+            let straight = seg.steer == Steer::Straight;
+            let kappa = if straight { 0.0 } else { 1.0 / self.radius };
             let n = self.spacing.steps(l, kappa);
+            let sc0 = q[2].sin_cos();
             for k in 1..=n {
                 if Some(si) == last_seg && k == n {
                     break;
                 }
                 let s = seg.length * k as f64 / n as f64;
-                let r = advance(q, seg.steer, s, self.radius);
-                let checker = if seg.steer == Steer::Straight {
-                    self.nominal
-                } else {
-                    self.checker
-                };
-                if checker.collides(r[0], r[1], r[2]) {
+                let (r, sc) = advance_sc(q, sc0, seg.steer, s, self.radius);
+                poses.push((r, sc, straight));
+                if poses.len() % SHOT_STRIDE == 0 && collides(&(r, sc, straight)) {
                     return false;
                 }
             }
             q = advance(q, seg.steer, seg.length, self.radius);
         }
-        true
+        !poses
+            .iter()
+            .enumerate()
+            .any(|(i, pose)| (i + 1) % SHOT_STRIDE != 0 && collides(pose))
     }
 }
