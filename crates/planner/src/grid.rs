@@ -107,8 +107,16 @@ impl GridGeometry {
     /// The cell `(row, col)` containing `(x, y)`, or `None` outside the grid.
     #[inline]
     pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
-        let (r, c) = self.cell_signed(x, y);
-        self.in_bounds(r, c).then_some((r as usize, c as usize))
+        let r = (y - self.origin[1]) / self.resolution;
+        let c = (x - self.origin[0]) / self.resolution;
+        // `⌊v⌋ ∈ [0, n)` iff `v ∈ [0, n)`, and there truncation is the floor (the search's
+        // collision checks call this several times per pose: no rounding call, no signed
+        // indices); NaN is off the grid
+        if r >= 0.0 && c >= 0.0 && r < self.rows as f64 && c < self.cols as f64 {
+            Some((r as usize, c as usize))
+        } else {
+            None
+        }
     }
 
     /// Whether signed indices lie on the grid.

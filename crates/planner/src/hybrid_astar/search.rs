@@ -54,10 +54,11 @@ pub(super) struct Search<'a> {
     pub(super) nh_euclid_only: bool,
     /// How densely motions are collision-checked.
     pub(super) spacing: Spacing,
-    /// Bin size (m), bins per grid cell side and heading bins at this refinement level.
+    /// Bin size (m) at this refinement level.
     pub(super) bin_cell: f64,
-    pub(super) sub: usize,
-    pub(super) heading_bins: usize,
+    /// Bin rows, columns and heading bins at this refinement level, as floats (compared with
+    /// every successor's pose).
+    bin_dims: [f64; 3],
     pub(super) max_expansions: usize,
     /// Shortest allowed reversing segment (m); 0 when unconstrained.
     pub(super) min_reverse: f64,
@@ -126,8 +127,11 @@ impl<'a> Search<'a> {
             nh_euclid_only: cfg.model.turns_in_place(),
             spacing,
             bin_cell: res / sub as f64,
-            sub,
-            heading_bins: cfg.heading_bins * sub,
+            bin_dims: [
+                (g.rows * sub) as f64,
+                (g.cols * sub) as f64,
+                (cfg.heading_bins * sub) as f64,
+            ],
             max_expansions,
             min_reverse: 0.0,
             nodes: Vec::new(),
@@ -159,15 +163,16 @@ impl<'a> Search<'a> {
         // unfloored: `⌊v⌋ ≥ 0` iff `v ≥ 0`, `⌊v⌋ < n` iff `v < n`, and truncation floors v ≥ 0
         let r = (p[1] - g.origin[1]) / self.bin_cell;
         let c = (p[0] - g.origin[0]) / self.bin_cell;
-        let (rows, cols) = ((g.rows * self.sub) as f64, (g.cols * self.sub) as f64);
+        let [rows, cols, nb] = self.bin_dims;
         if !(r >= 0.0 && c >= 0.0 && r < rows && c < cols) {
             return None;
         }
-        let nb = self.heading_bins;
         // at most `nb` (for a heading of exactly 2π after wrapping): `% nb` without a division
-        let hb = ((wrap_tau(p[2]) / TAU) * nb as f64) as usize;
+        // (through `i64`, in whose range all are: a conversion is then one instruction)
+        let (r, c, ncols, nb) = (r as i64, c as i64, cols as i64, nb as i64);
+        let hb = ((wrap_tau(p[2]) / TAU) * nb as f64) as i64;
         let hb = if hb >= nb { hb - nb } else { hb };
-        Some(((r as u64 * cols as u64) + c as u64) * nb as u64 + hb as u64)
+        Some(((r * ncols + c) * nb + hb) as u64)
     }
 
     fn heuristic(&mut self, p: [f64; 3]) -> Result<f64, DeadlinePassed> {
