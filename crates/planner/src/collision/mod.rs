@@ -412,8 +412,8 @@ impl CollisionChecker {
                     return true;
                 }
                 // clearance of the centre itself (see `clearance_lower`)
-                let dx = pcx - (g.origin[0] + (col as f64 + 0.5) * res);
-                let dy = pcy - (g.origin[1] + (r as f64 + 0.5) * res);
+                let dx = pcx - (g.origin[0] + (col as i64 as f64 + 0.5) * res);
+                let dy = pcy - (g.origin[1] + (r as i64 as f64 + 0.5) * res);
                 let lower = d - (dx * dx + dy * dy).sqrt() - h;
                 if lower > self.r_circ {
                     return false;
@@ -508,8 +508,9 @@ impl CollisionChecker {
         let g = self.grid.geometry();
         let (r, c) = g.cell_of(x, y)?;
         let res = g.resolution;
-        let dx = x - (g.origin[0] + (c as f64 + 0.5) * res);
-        let dy = y - (g.origin[1] + (r as f64 + 0.5) * res);
+        // (cell indices fit `i64`, whose conversion to a float is one instruction on x86-64)
+        let dx = x - (g.origin[0] + (c as i64 as f64 + 0.5) * res);
+        let dy = y - (g.origin[1] + (r as i64 as f64 + 0.5) * res);
         let d = self.dist[r * g.cols + c] as f64;
         Some(d - (dx * dx + dy * dy).sqrt() - 0.5 * res * std::f64::consts::SQRT_2)
     }
