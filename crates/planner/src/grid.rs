@@ -110,10 +110,12 @@ impl GridGeometry {
         let r = (y - self.origin[1]) / self.resolution;
         let c = (x - self.origin[0]) / self.resolution;
         // `⌊v⌋ ∈ [0, n)` iff `v ∈ [0, n)`, and there truncation is the floor (the search's
-        // collision checks call this several times per pose: no rounding call, no signed
-        // indices); NaN is off the grid
-        if r >= 0.0 && c >= 0.0 && r < self.rows as f64 && c < self.cols as f64 {
-            Some((r as usize, c as usize))
+        // collision checks call this several times per pose: no rounding call); NaN is off the
+        // grid. Conversions go through `i64` (every count and index fits): between it and a
+        // float they are one instruction each on x86-64, unsigned ones a branchy sequence.
+        let (rows, cols) = (self.rows as i64 as f64, self.cols as i64 as f64);
+        if r >= 0.0 && c >= 0.0 && r < rows && c < cols {
+            Some((r as i64 as usize, c as i64 as usize))
         } else {
             None
         }
