@@ -218,10 +218,12 @@ impl ObstacleHeuristic {
         // unfloored: the range test is the same, and truncation floors non-negative values
         let r = (y - self.origin[1]) / self.resolution;
         let c = (x - self.origin[0]) / self.resolution;
-        if !(r >= 0.0 && c >= 0.0 && r < self.rows as f64 && c < self.cols as f64) {
+        // (conversions through `i64`, one instruction each on x86-64; see `GridGeometry::cell_of`)
+        let (rows, cols) = (self.rows as i64, self.cols as i64);
+        if !(r >= 0.0 && c >= 0.0 && r < rows as f64 && c < cols as f64) {
             return None;
         }
-        Some(r as usize * self.cols + c as usize)
+        Some((r as i64 * cols + c as i64) as usize)
     }
 
     /// The grid distance (m) from the goal to the cell holding `(x, y)`, minus one cell

@@ -100,7 +100,16 @@ impl Search<'_> {
             checker.collides_sc(r[0], r[1], r[2], s, c)
         };
         // the poses, with (sin, cos) of their headings and whether they are on a straight
-        let mut poses: Vec<([f64; 3], (f64, f64), bool)> = Vec::new();
+        let steps = |seg: &crate::curves::Segment| {
+            let kappa = if seg.steer == Steer::Straight {
+                0.0
+            } else {
+                1.0 / self.radius
+            };
+            self.spacing.steps(seg.length.abs(), kappa)
+        };
+        let mut poses: Vec<([f64; 3], (f64, f64), bool)> =
+            Vec::with_capacity(path.segments.iter().map(steps).sum());
         let mut q = p;
         for (si, seg) in path.segments.iter().enumerate() {
             let l = seg.length.abs();
@@ -108,8 +117,7 @@ impl Search<'_> {
                 continue;
             }
             let straight = seg.steer == Steer::Straight;
-            let kappa = if straight { 0.0 } else { 1.0 / self.radius };
-            let n = self.spacing.steps(l, kappa);
+            let n = steps(seg);
             let sc0 = q[2].sin_cos();
             for k in 1..=n {
                 if Some(si) == last_seg && k == n {
