@@ -59,6 +59,8 @@ pub(super) struct Search<'a> {
     /// Bin rows, columns and heading bins at this refinement level, as floats (compared with
     /// every successor's pose).
     bin_dims: [f64; 3],
+    /// Bin columns and heading bins.
+    bin_dims_i: [i64; 2],
     pub(super) max_expansions: usize,
     /// Shortest allowed reversing segment (m); 0 when unconstrained.
     pub(super) min_reverse: f64,
@@ -132,6 +134,7 @@ impl<'a> Search<'a> {
                 (g.cols * sub) as f64,
                 (cfg.heading_bins * sub) as f64,
             ],
+            bin_dims_i: [(g.cols * sub) as i64, (cfg.heading_bins * sub) as i64],
             max_expansions,
             min_reverse: 0.0,
             nodes: Vec::new(),
@@ -163,14 +166,15 @@ impl<'a> Search<'a> {
         // unfloored: `⌊v⌋ ≥ 0` iff `v ≥ 0`, `⌊v⌋ < n` iff `v < n`, and truncation floors v ≥ 0
         let r = (p[1] - g.origin[1]) / self.bin_cell;
         let c = (p[0] - g.origin[0]) / self.bin_cell;
-        let [rows, cols, nb] = self.bin_dims;
+        let [rows, cols, nbf] = self.bin_dims;
         if !(r >= 0.0 && c >= 0.0 && r < rows && c < cols) {
             return None;
         }
+        // through `i64`, in whose range all are: a conversion is then one instruction
+        let [ncols, nb] = self.bin_dims_i;
+        let (r, c) = (r as i64, c as i64);
         // at most `nb` (for a heading of exactly 2π after wrapping): `% nb` without a division
-        // (through `i64`, in whose range all are: a conversion is then one instruction)
-        let (r, c, ncols, nb) = (r as i64, c as i64, cols as i64, nb as i64);
-        let hb = ((wrap_tau(p[2]) / TAU) * nb as f64) as i64;
+        let hb = ((wrap_tau(p[2]) / TAU) * nbf) as i64;
         let hb = if hb >= nb { hb - nb } else { hb };
         Some(((r * ncols + c) * nb + hb) as u64)
     }
