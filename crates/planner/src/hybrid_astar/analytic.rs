@@ -91,8 +91,9 @@ impl Search<'_> {
     /// Collision check along `path` from `p`; the goal itself was checked with the nominal
     /// footprint, the poses before it with the swept one. The verdict is that of checking every
     /// pose; only the order differs, to find a collision sooner: every [`SHOT_STRIDE`]th pose
-    /// first, in driving order, then the others. The poses are [`SHOT_STRIDE`]`·check_step`
-    /// apart at most, much less than an obstacle that a path crosses usually blocks.
+    /// first, in driving order, then the others: an obstacle that a path crosses usually
+    /// blocks a run of consecutive poses (on arcs they are the check spacing apart, a fraction
+    /// of a cell), so the first of them checked is seldom far past the run's start.
     fn curve_free(&self, p: [f64; 3], path: &CurvePath) -> bool {
         let last_seg = path.segments.iter().rposition(|s| s.length.abs() > 1e-12);
         let collides = |&(r, (s, c), straight): &([f64; 3], (f64, f64), bool)| {
@@ -126,7 +127,7 @@ impl Search<'_> {
                 let s = seg.length * k as f64 / n as f64;
                 let (r, sc) = advance_sc(q, sc0, seg.steer, s, self.radius);
                 poses.push((r, sc, straight));
-                if poses.len() % SHOT_STRIDE == 0 && collides(&(r, sc, straight)) {
+                if poses.len().is_multiple_of(SHOT_STRIDE) && collides(&(r, sc, straight)) {
                     return false;
                 }
             }
@@ -135,6 +136,6 @@ impl Search<'_> {
         !poses
             .iter()
             .enumerate()
-            .any(|(i, pose)| (i + 1) % SHOT_STRIDE != 0 && collides(pose))
+            .any(|(i, pose)| !(i + 1).is_multiple_of(SHOT_STRIDE) && collides(pose))
     }
 }
