@@ -533,6 +533,29 @@ mod tests {
     }
 
     #[test]
+    fn cell_of_is_the_floored_cell_in_bounds() {
+        let g = GridGeometry::new(7, 5, [-1.25, 2.0], 0.5).unwrap();
+        let mut rng = crate::rng::Rng::new(8);
+        let mut pts: Vec<[f64; 2]> = (0..20_000)
+            .map(|_| [rng.range(-3.0, 3.0), rng.range(0.0, 7.0)])
+            .collect();
+        // cell edges and the grid's own edges, where truncation and flooring could differ
+        for i in -2..=12 {
+            for j in -2..=16 {
+                pts.push([-1.25 + 0.5 * i as f64, 2.0 + 0.5 * j as f64]);
+                pts.push([-1.25 + 0.5 * i as f64 - 1e-12, 2.0 + 0.5 * j as f64 - 1e-12]);
+            }
+        }
+        for [x, y] in pts {
+            let (r, c) = g.cell_signed(x, y);
+            let want = g.in_bounds(r, c).then_some((r as usize, c as usize));
+            assert_eq!(g.cell_of(x, y), want, "{x} {y}");
+        }
+        assert_eq!(g.cell_of(f64::NAN, 2.5), None);
+        assert_eq!(g.cell_of(0.0, f64::INFINITY), None);
+    }
+
+    #[test]
     fn f32_convention() {
         let g = GridGeometry::new(1, 4, [0.0, 0.0], 1.0).unwrap();
         let grid = OccupancyGrid::from_f32(&[-1.0, 0.2, 0.5, 1.0], g, 0.5).unwrap();

@@ -320,3 +320,27 @@ fn check_samples(path: &CurvePath, step: f64) -> Result<(), PlannerError> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod advance_tests {
+    use super::*;
+
+    #[test]
+    fn advance_sc_is_advance_and_its_sin_cos_bit_for_bit() {
+        let mut rng = crate::rng::Rng::new(3);
+        for _ in 0..20_000 {
+            let p = [
+                rng.range(-50.0, 50.0),
+                rng.range(-50.0, 50.0),
+                rng.range(-7.0, 7.0),
+            ];
+            let steer = [Steer::Left, Steer::Straight, Steer::Right][rng.below(3)];
+            let (len, r) = (rng.range(-12.0, 12.0), rng.range(0.5, 10.0));
+            let (q, (s, c)) = advance_sc(p, p[2].sin_cos(), steer, len, r);
+            let want = advance(p, steer, len, r);
+            let (ws, wc) = want[2].sin_cos();
+            assert_eq!(q.map(f64::to_bits), want.map(f64::to_bits));
+            assert_eq!((s.to_bits(), c.to_bits()), (ws.to_bits(), wc.to_bits()));
+        }
+    }
+}

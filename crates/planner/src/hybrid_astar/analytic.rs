@@ -139,3 +139,96 @@ impl Search<'_> {
             .any(|(i, pose)| !(i + 1).is_multiple_of(SHOT_STRIDE) && collides(pose))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::time::Instant;
+
+    use super::*;
+    use crate::collision::CollisionChecker;
+    use crate::heuristic::ObstacleHeuristic;
+    use crate::{maps, Footprint, HybridAStar, HybridAStarConfig};
+
+    /// `curve_free`'s verdict, pose by pose in driving order as before its reordering.
+    fn free_in_driving_order(s: &Search, p: [f64; 3], path: &CurvePath) -> bool {
+        let last_seg = path.segments.iter().rposition(|s| s.length.abs() > 1e-12);
+        let mut q = p;
+        for (si, seg) in path.segments.iter().enumerate() {
+            let l = seg.length.abs();
+            if l <= 1e-12 {
+                continue;
+            }
+            let straight = seg.steer == Steer::Straight;
+            let n = s
+                .spacing
+                .steps(l, if straight { 0.0 } else { 1.0 / s.radius });
+            for k in 1..=n {
+                if Some(si) == last_seg && k == n {
+                    break;
+                }
+                let r = advance(q, seg.steer, seg.length * k as f64 / n as f64, s.radius);
+                let checker = if straight { s.nominal } else { s.checker };
+                if checker.collides(r[0], r[1], r[2]) {
+                    return false;
+                }
+            }
+            q = advance(q, seg.steer, seg.length, s.radius);
+        }
+        true
+    }
+
+    #[test]
+    fn shot_check_order_keeps_the_verdict() {
+        let fp = Footprint {
+            length: 4.3,
+            width: 2.0,
+            center_offset: [0.0, 0.0],
+        };
+        let mut cfg = HybridAStarConfig::car(fp, 4.39);
+        cfg.collision.safety_margin = 0.0;
+        let planner = HybridAStar::new(cfg.clone()).unwrap();
+        let (mut free, mut blocked) = (0, 0);
+        for seed in 0..3 {
+            let m = maps::random_boxes(0.2, seed);
+            let nominal = CollisionChecker::new(m.grid.clone(), cfg.collision).unwrap();
+            let motion = planner
+                .sweep_checker_until(&nominal, None)
+                .unwrap()
+                .unwrap();
+            let mut heur = ObstacleHeuristic::new(&nominal, [m.goal[0], m.goal[1]]);
+            let s = Search::new(
+                &cfg,
+                (&motion, &nominal),
+                &mut heur,
+                m.start,
+                m.goal,
+                Instant::now(),
+                0,
+                1,
+            );
+            let rs = ReedsShepp::new(s.radius).unwrap();
+            let mut rng = crate::rng::Rng::new(seed + 40);
+            for _ in 0..150 {
+                let p = [
+                    rng.range(50.0, 99.0),
+                    rng.range(50.0, 99.0),
+                    rng.range(-3.2, 3.2),
+                ];
+                for path in rs.all_paths(p, m.goal).unwrap().iter().take(4) {
+                    let want = free_in_driving_order(&s, p, path);
+                    assert_eq!(s.curve_free(p, path), want, "{seed} {p:?}");
+                    if want {
+                        free += 1;
+                    } else {
+                        blocked += 1;
+                    }
+                }
+            }
+        }
+        // both verdicts exercised
+        assert!(
+            free >= 10 && blocked >= 100,
+            "{free} free, {blocked} blocked"
+        );
+    }
+}
