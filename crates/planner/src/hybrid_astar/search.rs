@@ -1,4 +1,19 @@
 //! The search itself: bins, the open list, expansion with the adaptive primitive lengths.
+//!
+//! Where the time goes (callgrind instruction counts, `examples/profile_hastar` on
+//! `random_boxes(0.2, 3)` at weight 1, 59,597 expansions, the process-wide tables warm; these
+//! are stable where this shared machine's timings swing ±10 %): about 13,000 instructions per
+//! expansion before issue #17's last round, 11,000 after. Of those now: the swept and nominal
+//! footprint checks of the successors about 30 % (half of the poses reach the exact test), the
+//! search loop itself (bin keys, bins, nodes, heap) about 17 %, the heuristics about 15 % (the
+//! 2-D field settled lazily per plan, since the bench clears its cache, and the trilinear
+//! Reeds-Shepp table), the analytic shots about 10 % (a shot's first colliding pose was its 32nd
+//! of 209 on average, checked in driving order; now every 8th pose first), the per-plan set-up
+//! (distance transform, primitives) 2 %. Memory was not the bottleneck: the pages of the bins
+//! table in one flat, zeroed allocation advised for huge pages, and an open list holding its best
+//! entry outside the heap, each changed neither the instruction count (±0.3 %) nor CPU time
+//! beyond the noise. Unsigned float conversions and `floor` calls (the wheels target baseline
+//! x86-64, without SSE4.1) were 8 % of the instructions in the cell look-ups alone.
 
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
