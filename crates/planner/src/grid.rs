@@ -107,8 +107,18 @@ impl GridGeometry {
     /// The cell `(row, col)` containing `(x, y)`, or `None` outside the grid.
     #[inline]
     pub fn cell_of(&self, x: f64, y: f64) -> Option<(usize, usize)> {
-        let (r, c) = self.cell_signed(x, y);
-        self.in_bounds(r, c).then_some((r as usize, c as usize))
+        let r = (y - self.origin[1]) / self.resolution;
+        let c = (x - self.origin[0]) / self.resolution;
+        // `⌊v⌋ ∈ [0, n)` iff `v ∈ [0, n)`, and there truncation is the floor (the search's
+        // collision checks call this several times per pose: no rounding call); NaN is off the
+        // grid. Conversions go through `i64` (every count and index fits): between it and a
+        // float they are one instruction each on x86-64, unsigned ones a branchy sequence.
+        let (rows, cols) = (self.rows as i64 as f64, self.cols as i64 as f64);
+        if r >= 0.0 && c >= 0.0 && r < rows && c < cols {
+            Some((r as i64 as usize, c as i64 as usize))
+        } else {
+            None
+        }
     }
 
     /// Whether signed indices lie on the grid.
@@ -520,6 +530,29 @@ mod tests {
             .is_none()
         );
         assert_eq!(first, 1);
+    }
+
+    #[test]
+    fn cell_of_is_the_floored_cell_in_bounds() {
+        let g = GridGeometry::new(7, 5, [-1.25, 2.0], 0.5).unwrap();
+        let mut rng = crate::rng::Rng::new(8);
+        let mut pts: Vec<[f64; 2]> = (0..20_000)
+            .map(|_| [rng.range(-3.0, 3.0), rng.range(0.0, 7.0)])
+            .collect();
+        // cell edges and the grid's own edges, where truncation and flooring could differ
+        for i in -2..=12 {
+            for j in -2..=16 {
+                pts.push([-1.25 + 0.5 * i as f64, 2.0 + 0.5 * j as f64]);
+                pts.push([-1.25 + 0.5 * i as f64 - 1e-12, 2.0 + 0.5 * j as f64 - 1e-12]);
+            }
+        }
+        for [x, y] in pts {
+            let (r, c) = g.cell_signed(x, y);
+            let want = g.in_bounds(r, c).then_some((r as usize, c as usize));
+            assert_eq!(g.cell_of(x, y), want, "{x} {y}");
+        }
+        assert_eq!(g.cell_of(f64::NAN, 2.5), None);
+        assert_eq!(g.cell_of(0.0, f64::INFINITY), None);
     }
 
     #[test]

@@ -218,23 +218,32 @@ impl CurvePath {
 /// Drives `signed_len` metres of one steer from pose `p` with turning radius `r` (closed form).
 #[inline]
 pub(crate) fn advance(p: [f64; 3], steer: Steer, signed_len: f64, r: f64) -> [f64; 3] {
+    advance_sc(p, p[2].sin_cos(), steer, signed_len, r).0
+}
+
+/// [`advance`] with `(sin, cos)` of `p`'s heading already known; also returns `(sin, cos)` of
+/// the end pose's heading. Bit for bit what [`advance`] and `end[2].sin_cos()` give: an arc's
+/// end heading is the argument its sine and cosine are taken of, a straight's is `p`'s.
+#[inline]
+pub(crate) fn advance_sc(
+    p: [f64; 3],
+    (s0, c0): (f64, f64),
+    steer: Steer,
+    signed_len: f64,
+    r: f64,
+) -> ([f64; 3], (f64, f64)) {
     let [x, y, th] = p;
     match steer {
-        Steer::Straight => {
-            let (s, c) = th.sin_cos();
-            [x + signed_len * c, y + signed_len * s, th]
-        }
+        Steer::Straight => ([x + signed_len * c0, y + signed_len * s0, th], (s0, c0)),
         Steer::Left => {
             let d = signed_len / r;
-            let (s0, c0) = th.sin_cos();
             let (s1, c1) = (th + d).sin_cos();
-            [x + r * (s1 - s0), y + r * (c0 - c1), th + d]
+            ([x + r * (s1 - s0), y + r * (c0 - c1), th + d], (s1, c1))
         }
         Steer::Right => {
             let d = signed_len / r;
-            let (s0, c0) = th.sin_cos();
             let (s1, c1) = (th - d).sin_cos();
-            [x + r * (s0 - s1), y + r * (c1 - c0), th - d]
+            ([x + r * (s0 - s1), y + r * (c1 - c0), th - d], (s1, c1))
         }
     }
 }
@@ -310,4 +319,28 @@ fn check_samples(path: &CurvePath, step: f64) -> Result<(), PlannerError> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod advance_tests {
+    use super::*;
+
+    #[test]
+    fn advance_sc_is_advance_and_its_sin_cos_bit_for_bit() {
+        let mut rng = crate::rng::Rng::new(3);
+        for _ in 0..20_000 {
+            let p = [
+                rng.range(-50.0, 50.0),
+                rng.range(-50.0, 50.0),
+                rng.range(-7.0, 7.0),
+            ];
+            let steer = [Steer::Left, Steer::Straight, Steer::Right][rng.below(3)];
+            let (len, r) = (rng.range(-12.0, 12.0), rng.range(0.5, 10.0));
+            let (q, (s, c)) = advance_sc(p, p[2].sin_cos(), steer, len, r);
+            let want = advance(p, steer, len, r);
+            let (ws, wc) = want[2].sin_cos();
+            assert_eq!(q.map(f64::to_bits), want.map(f64::to_bits));
+            assert_eq!((s.to_bits(), c.to_bits()), (ws.to_bits(), wc.to_bits()));
+        }
+    }
 }

@@ -1,4 +1,19 @@
 //! The search itself: bins, the open list, expansion with the adaptive primitive lengths.
+//!
+//! Where the time goes (callgrind instruction counts, `examples/profile_hastar` on
+//! `random_boxes(0.2, 3)` at weight 1, 59,597 expansions, the process-wide tables warm; these
+//! are stable where this shared machine's timings swing ±10 %): about 13,000 instructions per
+//! expansion before issue #17's last round, 11,000 after. Of those now: the swept and nominal
+//! footprint checks of the successors about 30 % (half of the poses reach the exact test), the
+//! search loop itself (bin keys, bins, nodes, heap) about 17 %, the heuristics about 15 % (the
+//! 2-D field settled lazily per plan, since the bench clears its cache, and the trilinear
+//! Reeds-Shepp table), the analytic shots about 10 % (a shot's first colliding pose was its 32nd
+//! of 209 on average, checked in driving order; now every 8th pose first), the per-plan set-up
+//! (distance transform, primitives) 2 %. Memory was not the bottleneck: the pages of the bins
+//! table in one flat, zeroed allocation advised for huge pages, and an open list holding its best
+//! entry outside the heap, each changed neither the instruction count (±0.3 %) nor CPU time
+//! beyond the noise. Unsigned float conversions and `floor` calls (the wheels target baseline
+//! x86-64, without SSE4.1) were 8 % of the instructions in the cell look-ups alone.
 
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
@@ -54,10 +69,13 @@ pub(super) struct Search<'a> {
     pub(super) nh_euclid_only: bool,
     /// How densely motions are collision-checked.
     pub(super) spacing: Spacing,
-    /// Bin size (m), bins per grid cell side and heading bins at this refinement level.
+    /// Bin size (m) at this refinement level.
     pub(super) bin_cell: f64,
-    pub(super) sub: usize,
-    pub(super) heading_bins: usize,
+    /// Bin rows, columns and heading bins at this refinement level, as floats (compared with
+    /// every successor's pose).
+    bin_dims: [f64; 3],
+    /// Bin columns and heading bins.
+    bin_dims_i: [i64; 2],
     pub(super) max_expansions: usize,
     /// Shortest allowed reversing segment (m); 0 when unconstrained.
     pub(super) min_reverse: f64,
@@ -126,8 +144,12 @@ impl<'a> Search<'a> {
             nh_euclid_only: cfg.model.turns_in_place(),
             spacing,
             bin_cell: res / sub as f64,
-            sub,
-            heading_bins: cfg.heading_bins * sub,
+            bin_dims: [
+                (g.rows * sub) as f64,
+                (g.cols * sub) as f64,
+                (cfg.heading_bins * sub) as f64,
+            ],
+            bin_dims_i: [(g.cols * sub) as i64, (cfg.heading_bins * sub) as i64],
             max_expansions,
             min_reverse: 0.0,
             nodes: Vec::new(),
@@ -159,15 +181,17 @@ impl<'a> Search<'a> {
         // unfloored: `⌊v⌋ ≥ 0` iff `v ≥ 0`, `⌊v⌋ < n` iff `v < n`, and truncation floors v ≥ 0
         let r = (p[1] - g.origin[1]) / self.bin_cell;
         let c = (p[0] - g.origin[0]) / self.bin_cell;
-        let (rows, cols) = ((g.rows * self.sub) as f64, (g.cols * self.sub) as f64);
+        let [rows, cols, nbf] = self.bin_dims;
         if !(r >= 0.0 && c >= 0.0 && r < rows && c < cols) {
             return None;
         }
-        let nb = self.heading_bins;
+        // through `i64`, in whose range all are: a conversion is then one instruction
+        let [ncols, nb] = self.bin_dims_i;
+        let (r, c) = (r as i64, c as i64);
         // at most `nb` (for a heading of exactly 2π after wrapping): `% nb` without a division
-        let hb = ((wrap_tau(p[2]) / TAU) * nb as f64) as usize;
+        let hb = ((wrap_tau(p[2]) / TAU) * nbf) as i64;
         let hb = if hb >= nb { hb - nb } else { hb };
-        Some(((r as u64 * cols as u64) + c as u64) * nb as u64 + hb as u64)
+        Some(((r * ncols + c) * nb + hb) as u64)
     }
 
     fn heuristic(&mut self, p: [f64; 3]) -> Result<f64, DeadlinePassed> {
