@@ -11,6 +11,9 @@
 //! inflated grid ([`crate::ObstacleHeuristic`], cached per grid and goal). Every few expansions,
 //! more often as the heuristic shrinks, the planner tries an analytic Reeds-Shepp (Dubins) shot
 //! to the goal and accepts it when the shared checker finds it collision-free.
+//! The first collision-free shot ends the search, as in Dolgov et al. and Nav2 Smac: so even at
+//! `heuristic_weight = 1` the path is not guaranteed optimal (from a far node the shot can be a
+//! costlier manoeuvre than what further expansion would find).
 //!
 //! Every call terminates: it stops after [`HybridAStarConfig::max_expansions`] expansions or
 //! [`HybridAStarConfig::time_budget`], whichever comes first, and reports a [`NoPathReason`].
