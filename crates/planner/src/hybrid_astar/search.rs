@@ -14,6 +14,13 @@
 //! entry outside the heap, each changed neither the instruction count (±0.3 %) nor CPU time
 //! beyond the noise. Unsigned float conversions and `floor` calls (the wheels target baseline
 //! x86-64, without SSE4.1) were 8 % of the instructions in the cell look-ups alone.
+//!
+//! Issue #17's next round (the same query, the second plan of a process, so the Reeds-Shepp
+//! table's lazily filled entries, 14 % of a first plan, are warm): 658.5 M instructions, 11,049
+//! per expansion. A [`Node`] without its bin key (recomputed at each pop, where the parent's
+//! bin is needed anyway, instead of once more in `expand`): 646.0 M (−1.9 %), 56 bytes instead
+//! of 64. Storing the last moving primitive instead of the curvature (48 bytes, the curvature
+//! read from the primitive table) was +0.5 % on top of that, so it stays an `f64`.
 
 use std::collections::BinaryHeap;
 use std::f64::consts::TAU;
@@ -40,9 +47,10 @@ pub(super) struct Node {
     pub(super) kappa: f64,
     /// Length (m) driven in the current direction since the last switch.
     pub(super) run: f32,
-    /// Its bin.
-    pub(super) key: u64,
 }
+
+// no bin key stored: it is recomputed at each pop (cheaper than 64-byte nodes)
+const _: () = assert!(std::mem::size_of::<Node>() == 56);
 
 pub(super) const NO_PARENT: u32 = u32::MAX;
 
@@ -249,7 +257,6 @@ impl<'a> Search<'a> {
             dir: 0,
             kappa: 0.0,
             run: 0.0,
-            key: k0,
         });
         self.bins.set(k0, Slot::open(0));
         let Ok(h0) = self.heuristic(self.start) else {
@@ -259,7 +266,10 @@ impl<'a> Search<'a> {
         let mut since_shot = usize::MAX / 2;
         while let Some(item) = self.open.pop() {
             let ni = item.node() as usize;
-            let key = self.nodes[ni].key;
+            // every stored node's pose has a bin; `expand` reuses it as the parent's bin
+            let Some(key) = self.bin_key(self.nodes[ni].pose) else {
+                continue;
+            };
             let slot = self.bins.get(key);
             if slot.closed() || slot.node() != Some(item.node()) {
                 continue; // expanded, or replaced by a cheaper node
@@ -295,7 +305,7 @@ impl<'a> Search<'a> {
                     return Ok(self.reconstruct(ni, Some(path)));
                 }
             }
-            if self.expand(ni).is_err() {
+            if self.expand(ni, key).is_err() {
                 return self.no_path(NoPathReason::TimeLimit);
             }
         }
@@ -363,10 +373,10 @@ impl<'a> Search<'a> {
     /// Creates the successors of node `ni`. Per motion, the longest primitive that is free is
     /// used; shorter ones are tried only when the longer one collides (or leaves the grid), and
     /// never one that stays in the node's bin.
-    fn expand(&mut self, ni: usize) -> Result<(), DeadlinePassed> {
+    fn expand(&mut self, ni: usize, key: u64) -> Result<(), DeadlinePassed> {
         let prims = std::mem::take(&mut self.prims);
         let families = std::mem::take(&mut self.families);
-        let r = self.expand_with(ni, &prims, &families);
+        let r = self.expand_with(ni, key, &prims, &families);
         self.prims = prims;
         self.families = families;
         r
@@ -375,11 +385,12 @@ impl<'a> Search<'a> {
     fn expand_with(
         &mut self,
         ni: usize,
+        key: u64,
         prims: &[Primitive],
         families: &[Vec<usize>],
     ) -> Result<(), DeadlinePassed> {
         let node = self.nodes[ni];
-        let parent_key = self.bin_key(node.pose);
+        let parent_key = Some(key);
         let base_sc = node.pose[2].sin_cos();
         for family in families {
             // the nominal primitive, or the first longer one that leaves the node's bin
@@ -480,7 +491,6 @@ impl<'a> Search<'a> {
                     dir: if moving { prim.dir } else { node.dir },
                     kappa: if moving { prim.kappa } else { node.kappa },
                     run,
-                    key,
                 });
                 // a replaced node stays in the heap and is skipped when popped
                 self.bins.set(key, Slot::open(idx));
