@@ -67,6 +67,18 @@ pub struct StoredChunk {
     pub crc32: u32,
 }
 
+impl StoredChunk {
+    /// `data` stored as it is.
+    fn raw(data: Vec<u8>) -> Self {
+        Self {
+            crc32: crc32(&data),
+            raw_bytes: data.len(),
+            codec: ChunkCodec::Raw,
+            data,
+        }
+    }
+}
+
 /// CRC-32 (IEEE 802.3, zlib's `crc32`) of some bytes.
 pub fn crc32(data: &[u8]) -> u32 {
     crc32fast::hash(data)
@@ -144,29 +156,8 @@ impl ChunkStore {
 
     /// Stores raw bytes, zstd-compressed when `compress` and that makes them smaller.
     pub fn store(&mut self, raw: Vec<u8>, compress: bool) -> StoredChunk {
-        let raw_bytes = raw.len();
-        if compress && !raw.is_empty() {
-            if self.compressor.is_none() {
-                self.compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).ok();
-            }
-            // Compressing into memory fails only without memory: the bytes stay raw then.
-            if let Some(packed) = self.compressor.as_mut().and_then(|c| c.compress(&raw).ok()) {
-                if packed.len() < raw.len() {
-                    return StoredChunk {
-                        crc32: crc32(&packed),
-                        data: packed,
-                        codec: ChunkCodec::Zstd,
-                        raw_bytes,
-                    };
-                }
-            }
-        }
-        StoredChunk {
-            crc32: crc32(&raw),
-            data: raw,
-            codec: ChunkCodec::Raw,
-            raw_bytes,
-        }
+        self.compressed(&raw, compress)
+            .unwrap_or_else(|| StoredChunk::raw(raw))
     }
 
     /// Stores the raw bytes that `fill` writes into this store's scratch buffer (kept between
@@ -180,35 +171,31 @@ impl ChunkStore {
     ) -> Option<(T, StoredChunk)> {
         let mut raw = std::mem::take(&mut self.scratch);
         let out = fill(&mut raw);
-        let stored = out.map(|v| (v, self.store_slice(&raw, compress)));
+        let stored = out.map(|v| {
+            let chunk = self.compressed(&raw, compress);
+            (v, chunk.unwrap_or_else(|| StoredChunk::raw(raw.clone())))
+        });
         self.scratch = raw;
         stored
     }
 
-    /// [`Self::store`] of borrowed bytes (copied only when they stay raw).
-    fn store_slice(&mut self, raw: &[u8], compress: bool) -> StoredChunk {
-        let raw_bytes = raw.len();
-        if compress && !raw.is_empty() {
-            if self.compressor.is_none() {
-                self.compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).ok();
-            }
-            if let Some(packed) = self.compressor.as_mut().and_then(|c| c.compress(raw).ok()) {
-                if packed.len() < raw.len() {
-                    return StoredChunk {
-                        crc32: crc32(&packed),
-                        data: packed,
-                        codec: ChunkCodec::Zstd,
-                        raw_bytes,
-                    };
-                }
-            }
+    /// `raw` zstd-compressed, when `compress` and that makes it smaller; `None` otherwise (the
+    /// caller then stores the bytes raw).
+    fn compressed(&mut self, raw: &[u8], compress: bool) -> Option<StoredChunk> {
+        if !compress || raw.is_empty() {
+            return None;
         }
-        StoredChunk {
-            crc32: crc32(raw),
-            data: raw.to_vec(),
-            codec: ChunkCodec::Raw,
-            raw_bytes,
+        if self.compressor.is_none() {
+            self.compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL).ok();
         }
+        // Compressing into memory fails only without memory: the bytes stay raw then.
+        let packed = self.compressor.as_mut()?.compress(raw).ok()?;
+        (packed.len() < raw.len()).then(|| StoredChunk {
+            crc32: crc32(&packed),
+            data: packed,
+            codec: ChunkCodec::Zstd,
+            raw_bytes: raw.len(),
+        })
     }
 
     /// [`Self::load`] and [`image_parts`] in one: `(range, azimuth, intensity)` of a stored
